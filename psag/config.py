@@ -1,0 +1,221 @@
+"""Typed, frozen stage configs loaded from params.yaml.
+
+params.yaml holds `profile: <name>`, one section per stage (`corpus:`, `robot:`, ...) and
+`profiles: {<name>: {<section>: {...}}}`. The chosen profile's entry for a section is deep-merged
+over that section, then the result is checked against the stage's frozen dataclass: an unknown key,
+a missing required key or a value of the wrong type raises ConfigError naming the dotted key.
+The profile is, in order of precedence: the `profile` argument, env PSAG_PROFILE, the file's choice.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import pathlib
+import types
+import typing
+from typing import Any, Literal, Union
+
+import yaml
+
+PROFILE_ENV = "PSAG_PROFILE"
+
+
+class ConfigError(ValueError):
+    """A params.yaml problem; the message names the file and the dotted key."""
+
+
+def read_params(params_path: str | os.PathLike = "params.yaml") -> dict:
+    """The raw mapping of params.yaml (a missing or malformed file is a ConfigError)."""
+    path = pathlib.Path(params_path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: parameter file not found") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+    return data
+
+
+def resolve_profile(params: dict, profile: str | None = None, source: str = "params.yaml") -> str:
+    """The profile name in force: argument, then env PSAG_PROFILE, then the file's `profile`."""
+    name = profile or os.environ.get(PROFILE_ENV) or params.get("profile")
+    profiles = params.get("profiles") or {}
+    if not isinstance(profiles, dict):
+        raise ConfigError(f"{source}: key 'profiles' must be a mapping of profile names")
+    if name is None:
+        return ""  # no profile chosen anywhere: sections are used as written
+    if not isinstance(name, str):
+        raise ConfigError(f"{source}: key 'profile' must be a string, got {name!r}")
+    if name not in profiles:
+        known = ", ".join(sorted(profiles)) or "none"
+        raise ConfigError(f"{source}: unknown profile {name!r} (profiles defined: {known})")
+    return name
+
+
+def deep_merge(base: Any, over: Any) -> Any:
+    """`over` merged into `base`: mappings merge key by key, anything else is replaced."""
+    if isinstance(base, dict) and isinstance(over, dict):
+        out = dict(base)
+        for key, value in over.items():
+            out[key] = deep_merge(base[key], value) if key in base else value
+        return out
+    return over
+
+
+def section_params(section: str, params_path: str | os.PathLike = "params.yaml",
+                   profile: str | None = None) -> tuple[dict, str]:
+    """The raw mapping of `section` after the profile is applied, and the profile's name."""
+    params = read_params(params_path)
+    source = str(params_path)
+    name = resolve_profile(params, profile, source)
+    if section not in params:
+        raise ConfigError(f"{source}: no section {section!r}")
+    base = params[section] or {}
+    if not isinstance(base, dict):
+        raise ConfigError(f"{source}: section {section!r} must be a mapping")
+    over = ((params.get("profiles") or {}).get(name) or {}).get(section) or {} if name else {}
+    if not isinstance(over, dict):
+        raise ConfigError(f"{source}: profiles.{name}.{section} must be a mapping")
+    return deep_merge(base, over), name
+
+
+def load_config(section: str, cls: type, params_path: str | os.PathLike = "params.yaml",
+                profile: str | None = None):
+    """The `section` of params.yaml, with the profile applied, as an instance of frozen dataclass `cls`."""
+    if not (dataclasses.is_dataclass(cls) and cls.__dataclass_params__.frozen):
+        raise TypeError(f"{cls!r} must be a frozen dataclass")
+    raw, name = section_params(section, params_path, profile)
+    try:
+        return from_mapping(cls, raw, section)
+    except ConfigError as exc:
+        where = f" (profile {name!r})" if name else ""
+        raise ConfigError(f"{params_path}{where}: {exc}") from None
+
+
+def from_mapping(cls: type, data: Any, key: str):
+    """Build dataclass `cls` from a plain mapping, checking every value; `key` is the dotted prefix."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{key}: expected a mapping for {cls.__name__}, got {_show(data)}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - set(fields), key=str)
+    if unknown:
+        allowed = ", ".join(fields)
+        raise ConfigError(f"{_join(key, unknown[0])}: unknown key (allowed: {allowed})")
+    values = {}
+    for name, field in fields.items():
+        dotted = _join(key, name)
+        if name in data:
+            values[name] = convert(hints[name], data[name], dotted)
+        elif field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"{dotted}: missing required key ({_type_name(hints[name])})")
+    try:
+        return cls(**values)
+    except (ValueError, TypeError) as exc:  # a __post_init__ check of the dataclass itself
+        raise ConfigError(f"{key}: {exc}") from None
+
+
+def convert(tp: Any, value: Any, key: str) -> Any:
+    """`value` checked against type `tp` (and converted: list -> tuple, int -> float, str -> Path)."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if tp is Any:
+        return value
+    if origin is Union or origin is types.UnionType:
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for option in args:
+            if option is type(None):
+                continue
+            try:
+                return convert(option, value, key)
+            except ConfigError as exc:
+                errors.append(exc)
+        raise ConfigError(f"{key}: expected {_type_name(tp)}, got {_show(value)}")
+    if origin is Literal:
+        if value in args and not (isinstance(value, bool) and not any(a is value for a in args)):
+            return value
+        raise ConfigError(f"{key}: expected one of {list(args)}, got {_show(value)}")
+    if dataclasses.is_dataclass(tp):
+        return from_mapping(tp, value, key)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: expected {_type_name(tp)} (a list), got {_show(value)}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(convert(args[0], v, f"{key}[{i}]") for i, v in enumerate(value))
+        if args and len(value) != len(args):
+            raise ConfigError(f"{key}: expected {len(args)} items ({_type_name(tp)}), got {len(value)}")
+        if not args:
+            return tuple(value)
+        return tuple(convert(a, v, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if origin is list:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: expected {_type_name(tp)}, got {_show(value)}")
+        item = args[0] if args else Any
+        return [convert(item, v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key}: expected {_type_name(tp)}, got {_show(value)}")
+        ktype, vtype = args if args else (Any, Any)
+        return {convert(ktype, k, f"{key}.{k}"): convert(vtype, v, _join(key, k)) for k, v in value.items()}
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{key}: expected bool, got {_show(value)}")
+    if tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise ConfigError(f"{key}: expected int, got {_show(value)}")
+    if tp is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "-inf", "infinity"):
+            return -math.inf if value.strip().startswith("-") else math.inf
+        raise ConfigError(f"{key}: expected float, got {_show(value)}")
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        raise ConfigError(f"{key}: expected str, got {_show(value)}")
+    if tp is pathlib.Path:
+        if isinstance(value, str):
+            return pathlib.Path(value)
+        raise ConfigError(f"{key}: expected a path string, got {_show(value)}")
+    raise TypeError(f"{key}: config type {tp!r} is not supported by psag.config")
+
+
+def to_plain(obj: Any) -> Any:
+    """A config (or part of one) as JSON-able plain data: dataclasses -> dicts, tuples -> lists."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [to_plain(v) for v in obj]
+    if isinstance(obj, dict):
+        return {str(k): to_plain(v) for k, v in obj.items()}
+    if isinstance(obj, pathlib.PurePath):
+        return str(obj)
+    if isinstance(obj, float) and math.isinf(obj):
+        return "inf" if obj > 0 else "-inf"  # JSON has no infinity
+    return obj
+
+
+def _join(prefix: str, name: Any) -> str:
+    return f"{prefix}.{name}" if prefix else str(name)
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) < 60 else text[:57] + '...'}"
+
+
+def _type_name(tp: Any) -> str:
+    if isinstance(tp, type) and typing.get_origin(tp) is None:
+        return tp.__name__
+    return str(tp).replace("typing.", "")
