@@ -1,0 +1,114 @@
+"""The PSAG tables (DESIGN.md, Data products): nodes, edges, subtasks, version 1.
+
+Frames and units: SI, world z-up; positions in m; quaternions (w, x, y, z), unit norm.
+nodes: one row per (frame, node). `pos/quat_receptacle` is the node's pose in the frame of its
+  `receptacle` node (what transfers to a new scene). `scale` is the extent along the node's
+  principal axes (m); `size_nunocs` the same extents divided by the largest one (the per-axis
+  proportions that NUNOCS normalizes away). A piece made by a cut is a new node with `parent` set.
+  `level` is the interaction level from the hand (0 = the hand, 1 = touched by it, ...; null =
+  never interacts).
+edges: one row per (frame, src, dst, relation). `min_distance` < 0 means penetration. Closest points
+  in world and in each node's NUNOCS box ([0, 1]^3 along its principal axes). `contact_points` is
+  the contact region on dst (world). `force`/`torque` are exerted by src on dst in the world frame,
+  torque about dst's origin; they exist from v1 and are null until the `ground` stage fills them.
+subtasks: one row per subtask, frames [start_frame, end_frame), with the constraint change that
+  starts it (`trigger`) and the edge it concerns (`src`, `dst`), which are null for `start`.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from .tables import TableContract
+
+VEC3 = pa.list_(pa.float64(), 3)
+QUAT = pa.list_(pa.float64(), 4)
+POINTS = pa.list_(pa.list_(pa.float32(), 3))
+
+ROLES = frozenset({"hand", "tool", "object", "receptacle", "other"})
+RELATIONS = frozenset({"contact", "inside", "split"})
+TRIGGERS = frozenset({"start", "contact_made", "contact_broken", "split"})
+
+
+def _f(name, type_, nullable=False, doc=""):
+    return pa.field(name, type_, nullable=nullable, metadata={b"doc": doc.encode()} if doc else None)
+
+
+def _unit_quaternions(*columns):
+    def check(table: pa.Table):
+        for name in columns:
+            col = table.column(name).drop_null() if table.column(name).null_count else table.column(name)
+            if len(col) == 0:
+                continue
+            q = np.asarray(pc.list_flatten(col).to_numpy(zero_copy_only=False)).reshape(-1, 4)
+            bad = np.abs(np.linalg.norm(q, axis=1) - 1.0) > 1e-3
+            if bad.any():
+                return f"column {name!r}: {int(bad.sum())} quaternions are not unit norm"
+        return None
+    return check
+
+
+def _frames_ordered(table: pa.Table):
+    if len(table) and pc.any(pc.less_equal(table["end_frame"], table["start_frame"])).as_py():
+        return "column 'end_frame': every subtask needs end_frame > start_frame"
+    return None
+
+
+NODES = TableContract(
+    name="nodes", version=1,
+    fields=(
+        _f("frame", pa.int32()), _f("time", pa.float64(), doc="s"),
+        _f("node", pa.string(), doc="node id, stable over frames"),
+        _f("label", pa.string(), doc="category, e.g. avocado, knife"),
+        _f("role", pa.string(), doc="hand | tool | object | receptacle | other"),
+        _f("level", pa.int8(), nullable=True, doc="interaction level from the hand"),
+        _f("parent", pa.string(), nullable=True, doc="node this piece was cut from"),
+        _f("pos_world", VEC3, doc="m"), _f("quat_world", QUAT, doc="w, x, y, z"),
+        _f("receptacle", pa.string(), nullable=True, doc="node whose frame *_receptacle uses"),
+        _f("pos_receptacle", VEC3, nullable=True, doc="m"),
+        _f("quat_receptacle", QUAT, nullable=True, doc="w, x, y, z"),
+        _f("scale", VEC3, doc="extent along the principal axes, m"),
+        _f("size_nunocs", VEC3, nullable=True, doc="scale / max(scale)"),
+        _f("n_points", pa.int32(), nullable=True, doc="points or particles behind the estimate"),
+    ),
+    allowed={"role": ROLES},
+    checks=(_unit_quaternions("quat_world", "quat_receptacle"),),
+)
+
+EDGES = TableContract(
+    name="edges", version=1,
+    fields=(
+        _f("frame", pa.int32()), _f("time", pa.float64(), doc="s"),
+        _f("src", pa.string()), _f("dst", pa.string()),
+        _f("relation", pa.string(), doc="contact | inside | split"),
+        _f("contact", pa.bool_()),
+        _f("min_distance", pa.float64(), doc="m, negative = penetration"),
+        _f("closest_src", VEC3, nullable=True, doc="world, m"),
+        _f("closest_dst", VEC3, nullable=True, doc="world, m"),
+        _f("closest_src_nunocs", VEC3, nullable=True, doc="in src's NUNOCS box"),
+        _f("closest_dst_nunocs", VEC3, nullable=True, doc="in dst's NUNOCS box"),
+        _f("contact_points", POINTS, nullable=True, doc="contact region on dst, world, m"),
+        _f("contact_normal", VEC3, nullable=True, doc="unit, world, from dst towards src"),
+        _f("contact_area", pa.float64(), nullable=True, doc="m^2"),
+        _f("force", VEC3, nullable=True, doc="N, by src on dst, world; null until ground"),
+        _f("torque", VEC3, nullable=True, doc="N m, about dst's origin, world; null until ground"),
+    ),
+    allowed={"relation": RELATIONS},
+)
+
+SUBTASKS = TableContract(
+    name="subtasks", version=1,
+    fields=(
+        _f("subtask", pa.int32(), doc="index in time order"),
+        _f("start_frame", pa.int32()), _f("end_frame", pa.int32(), doc="exclusive"),
+        _f("t_start", pa.float64(), doc="s"), _f("t_end", pa.float64(), doc="s"),
+        _f("label", pa.string(), doc="e.g. approach, cut, pour"),
+        _f("trigger", pa.string(), doc="start | contact_made | contact_broken | split"),
+        _f("src", pa.string(), nullable=True), _f("dst", pa.string(), nullable=True),
+    ),
+    allowed={"trigger": TRIGGERS},
+    checks=(_frames_ordered,),
+)
+
+TABLES = {c.name: c for c in (NODES, EDGES, SUBTASKS)}
