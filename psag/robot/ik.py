@@ -1,0 +1,195 @@
+"""Inverse kinematics with Drake.
+
+`PoseIK` solves for the joint angles of one arm that put its tool frame at a world pose, within
+the joint limits and keeping a clearance between the two arms (tools included), with restarts
+from random seeds; it raises `UnreachablePose` with the best residual when no solution exists.
+`DiffIK` streams Cartesian targets through Drake's differential IK (a QP with joint position and
+velocity limits) on the arm's control plant.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from psag.robot import panda
+from psag.robot.config import RobotConfig
+from psag.robot.scenario import Scenario
+
+PANDA_REACH = 0.855  # published maximum reach of the Panda from joint 2 [m]
+
+
+class UnreachablePose(ValueError):
+    """No joint configuration within limits and clearances puts the tool at the target."""
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    q: np.ndarray                 # full station position vector (both arms)
+    q_arm: np.ndarray             # the solved arm's 7 joint angles
+    position_error: float         # [m]
+    angle_error_deg: float
+    min_distance: float           # smallest signed distance among unfiltered pairs [m]
+
+
+def to_rigid_transform(X):
+    from pydrake.math import RigidTransform
+    if isinstance(X, RigidTransform):
+        return X
+    if hasattr(X, "rigid_transform"):
+        return X.rigid_transform()
+    pos, quat = X
+    from pydrake.common.eigen_geometry import Quaternion
+    q = np.asarray(quat, float)
+    return RigidTransform(Quaternion(q / np.linalg.norm(q)), np.asarray(pos, float))
+
+
+def pose_error(X_a, X_b) -> tuple[float, float]:
+    """(position error [m], rotation angle [deg]) between two RigidTransforms."""
+    dp = float(np.linalg.norm(X_a.translation() - X_b.translation()))
+    R = X_a.rotation().inverse().multiply(X_b.rotation())
+    ang = float(np.degrees(R.ToAngleAxis().angle()))
+    return dp, ang
+
+
+class PoseIK:
+    def __init__(self, scenario: Scenario, cfg: RobotConfig):
+        from psag.robot.station import build_station
+        self.cfg = cfg
+        self.station = build_station(scenario, cfg)
+        self.diagram = self.station.builder.Build()
+        self.plant = self.station.plant
+        self.context = self.diagram.CreateDefaultContext()
+        self.plant_context = self.plant.GetMyContextFromRoot(self.context)
+        self.lo, self.hi, _, _ = panda.joint_limits()
+        self._rng = np.random.default_rng(cfg.ik_seed)
+
+    def tool_pose(self, q: np.ndarray, arm: str):
+        a = self.station.arms[arm]
+        self.plant.SetPositions(self.plant_context, q)
+        return self.plant.EvalBodyPoseInWorld(self.plant_context, a.tool_body)
+
+    def min_distance(self, q: np.ndarray) -> float:
+        self.plant.SetPositions(self.plant_context, q)
+        qo = self.plant.get_geometry_query_input_port().Eval(self.plant_context)
+        pairs = qo.ComputeSignedDistancePairwiseClosestPoints(max_distance=1.0)
+        return min([p.distance for p in pairs], default=np.inf)
+
+    def solve(self, arm: str, X_WT, q_current: np.ndarray | None = None) -> IKSolution:
+        """Joint angles of `arm` that put its tool frame at X_WT; the other arm stays at q_current."""
+        from pydrake.multibody.inverse_kinematics import InverseKinematics
+        from pydrake.solvers import Solve
+
+        if arm not in self.station.arms or self.station.arms[arm].tool_body is None:
+            raise ValueError(f"IK: arm {arm!r} holds no tool (arms: {list(self.station.arms)})")
+        X_WT = to_rigid_transform(X_WT)
+        a = self.station.arms[arm]
+        plant = self.plant
+        q_current = self.station.default_q() if q_current is None else np.asarray(q_current, float)
+        idx = _arm_position_indices(plant, a.model)
+        tool_frame = a.tool_body.body_frame()
+        tol_p, tol_a = self.cfg.ik_position_tol, np.radians(self.cfg.ik_angle_tol_deg)
+
+        seeds = [q_current[idx], panda.HOME_Q, np.array(a.q0)]
+        seeds += [self._rng.uniform(self.lo, self.hi) for _ in range(self.cfg.ik_restarts)]
+        best = None
+        for seed in seeds:
+            ik = InverseKinematics(plant, self.plant_context, with_joint_limits=True)
+            prog, qv = ik.get_mutable_prog(), ik.q()
+            others = [i for i in range(plant.num_positions()) if i not in set(idx)]
+            if others:
+                prog.AddBoundingBoxConstraint(q_current[others], q_current[others], qv[others])
+            ik.AddPositionConstraint(tool_frame, np.zeros(3), plant.world_frame(),
+                                     X_WT.translation() - tol_p / np.sqrt(3), X_WT.translation() + tol_p / np.sqrt(3))
+            ik.AddOrientationConstraint(plant.world_frame(), X_WT.rotation(), tool_frame,
+                                        _identity_rotation(), tol_a)
+            if self.cfg.ik_min_distance > 0:
+                ik.AddMinimumDistanceLowerBoundConstraint(self.cfg.ik_min_distance, 0.05)
+            q_guess = q_current.copy()
+            q_guess[idx] = seed
+            prog.AddQuadraticErrorCost(np.eye(len(idx)) * 1e-2, q_current[idx], qv[idx])
+            result = Solve(prog, q_guess)
+            q = result.GetSolution(qv)
+            sol = self._check(arm, X_WT, q, idx)
+            if best is None or _score(sol) < _score(best):
+                best = sol
+            if result.is_success() and self._acceptable(sol):
+                return sol
+        raise UnreachablePose(self._explain(arm, X_WT, best))
+
+    def _check(self, arm, X_WT, q, idx) -> IKSolution:
+        q = np.clip(q, -np.inf, np.inf)
+        dp, da = pose_error(self.tool_pose(q, arm), X_WT)
+        return IKSolution(q, q[idx], dp, da, self.min_distance(q))
+
+    def _acceptable(self, s: IKSolution) -> bool:
+        return (s.position_error <= 1e-3 and s.angle_error_deg <= 1.0
+                and s.min_distance >= self.cfg.ik_min_distance - 1e-4
+                and np.all(s.q_arm >= self.lo - 1e-6) and np.all(s.q_arm <= self.hi + 1e-6))
+
+    def _explain(self, arm: str, X_WT, s: IKSolution) -> str:
+        a = self.station.arms[arm]
+        X_WB = self.plant.GetFrameByName("panda_link0", a.model).CalcPoseInWorld(self.plant_context)
+        shoulder = X_WB.translation() + X_WB.rotation().matrix() @ np.array([0, 0, 0.333])
+        reach = float(np.linalg.norm(X_WT.translation() - shoulder))
+        why = []
+        if reach > PANDA_REACH:
+            why.append(f"target is {reach:.3f} m from the shoulder, beyond the Panda's reach of {PANDA_REACH} m")
+        if s.min_distance < self.cfg.ik_min_distance - 1e-4:
+            why.append(f"best solution violates the {self.cfg.ik_min_distance} m clearance (distance {s.min_distance:.4f} m)")
+        why = "; ".join(why) or "no configuration within the joint limits satisfies position and orientation"
+        p = np.round(X_WT.translation(), 4).tolist()
+        return (f"arm {arm!r}: tool pose at {p} is unreachable: {why} "
+                f"(best residual {s.position_error * 1e3:.1f} mm, {s.angle_error_deg:.1f} deg)")
+
+
+def _score(s: IKSolution) -> float:
+    return s.position_error / 1e-3 + s.angle_error_deg + 10 * max(0.0, -s.min_distance)
+
+
+def _identity_rotation():
+    from pydrake.math import RotationMatrix
+    return RotationMatrix()
+
+
+def _arm_position_indices(plant, model) -> list[int]:
+    return [plant.GetJointByName(j, model).position_start() for j in panda.JOINTS]
+
+
+class DiffIK:
+    """Streaming Cartesian targets -> joint positions for one arm (Drake differential IK)."""
+
+    def __init__(self, scenario: Scenario, arm: str, cfg: RobotConfig, dt: float | None = None):
+        from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsParameters
+        from psag.robot.station import arm_control_plant
+        self.plant, self.model, self.tool_body = arm_control_plant(scenario, arm, cfg)
+        if self.tool_body is None:
+            raise ValueError(f"DiffIK: arm {arm!r} holds no tool")
+        self.context = self.plant.CreateDefaultContext()
+        self.dt = dt or cfg.control_dt
+        lo, hi, vel, _ = panda.joint_limits()
+        p = DifferentialInverseKinematicsParameters(7, 7)
+        p.set_time_step(self.dt)
+        p.set_joint_position_limits((lo, hi))
+        v = vel * cfg.diff_ik_velocity_scale
+        p.set_joint_velocity_limits((-v, v))
+        p.set_nominal_joint_position(np.array(panda.HOME_Q))
+        p.set_joint_centering_gain(np.eye(7) * 0.0)
+        self.params = p
+
+    def tool_pose(self, q: np.ndarray):
+        self.plant.SetPositions(self.context, q)
+        return self.plant.EvalBodyPoseInWorld(self.context, self.tool_body)
+
+    def step(self, q: np.ndarray, X_WT_desired) -> tuple[np.ndarray, np.ndarray, str]:
+        """One step toward the target: (q_next, v, status name)."""
+        from pydrake.multibody.inverse_kinematics import (DoDifferentialInverseKinematics,
+                                                          DifferentialInverseKinematicsStatus)
+        self.plant.SetPositions(self.context, q)
+        self.plant.SetVelocities(self.context, np.zeros(7))
+        res = DoDifferentialInverseKinematics(self.plant, self.context, to_rigid_transform(X_WT_desired),
+                                              self.tool_body.body_frame(), self.params)
+        if res.status != DifferentialInverseKinematicsStatus.kSolutionFound or res.joint_velocities is None:
+            return q.copy(), np.zeros(7), str(res.status).split(".")[-1]
+        v = np.asarray(res.joint_velocities).ravel()
+        return q + v * self.dt, v, "kSolutionFound"

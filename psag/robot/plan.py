@@ -1,0 +1,49 @@
+"""A tool's planned trajectory from simulation: the p_t^s and f_t^s of equation 2."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from psag.robot.geometry import rotation_from_wxyz, wxyz_from_rotation
+
+
+@dataclass(frozen=True)
+class ToolPlan:
+    tool: str
+    t: np.ndarray        # (T,) [s], increasing
+    pos: np.ndarray      # (T, 3) world position of the tool frame [m]
+    quat: np.ndarray     # (T, 4) world orientation (w, x, y, z)
+    force: np.ndarray    # (T, 3) force exerted by the material on the tool, world [N]
+
+    def __post_init__(self):
+        T = len(self.t)
+        for name, arr, shape in (("pos", self.pos, (T, 3)), ("quat", self.quat, (T, 4)), ("force", self.force, (T, 3))):
+            if np.shape(arr) != shape:
+                raise ValueError(f"plan of {self.tool}: {name} has shape {np.shape(arr)}, expected {shape}")
+        if T < 1 or np.any(np.diff(self.t) <= 0):
+            raise ValueError(f"plan of {self.tool}: times must be increasing, got {T} samples")
+        if not np.all(np.isfinite(self.pos)) or not np.all(np.isfinite(self.force)):
+            raise ValueError(f"plan of {self.tool}: non-finite position or force")
+
+    @staticmethod
+    def hold(tool: str, pos, quat, force=(0.0, 0.0, 0.0), duration: float = 1.0) -> "ToolPlan":
+        return ToolPlan(tool, np.array([0.0, duration]), np.array([pos, pos], float),
+                        np.array([quat, quat], float), np.array([force, force], float))
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(pos, quat, force) at time t: linear in position and force, slerp in orientation;
+        held at the ends."""
+        tc = float(np.clip(t, self.t[0], self.t[-1]))
+        if len(self.t) == 1:
+            return self.pos[0].copy(), self.quat[0].copy(), self.force[0].copy()
+        pos = np.array([np.interp(tc, self.t, self.pos[:, i]) for i in range(3)])
+        f = np.array([np.interp(tc, self.t, self.force[:, i]) for i in range(3)])
+        rots = Rotation.from_quat(np.c_[self.quat[:, 1:], self.quat[:, :1]])
+        q = wxyz_from_rotation(Slerp(self.t, rots)([tc])[0])
+        return pos, q, f
