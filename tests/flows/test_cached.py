@@ -1,0 +1,126 @@
+"""The cached per-item task, driven by a small real stage: each item hashes its input and params.
+
+Checks: a second run is all cached; changing one item's input or params recomputes that item only;
+a deleted or altered artifact recomputes; a change of the stage's code recomputes all; a failing
+item does not stop the others.
+"""
+import hashlib
+import json
+import pathlib
+
+import pytest
+from prefect import flow
+
+from flows.cached import Item, map_items
+
+
+def expected_digest(params, input_bytes):
+    return hashlib.sha256(json.dumps(params, sort_keys=True).encode() + input_bytes).hexdigest()
+
+
+class HashStage:
+    """Writes out_dir/digest.txt = sha256(params, input bytes); fails for items whose params say so."""
+
+    def __init__(self, items_by_id):
+        self.items = items_by_id
+        self.calls = []
+
+    def __call__(self, item_id, out_dir):
+        self.calls.append(item_id)
+        item = self.items[item_id]
+        if item.params.get("fail"):
+            raise ValueError(f"video {item_id}: scene spec names an unknown material")
+        data = b"".join(pathlib.Path(p).read_bytes() for p in item.inputs)
+        out = out_dir / "digest.txt"
+        out.write_text(expected_digest(item.params, data))
+        return {"digest": str(out)}
+
+
+@pytest.fixture
+def workspace(tmp_path):
+    root = tmp_path / "repo"
+    (root / "stagecode").mkdir(parents=True)
+    (root / "stagecode" / "stage.py").write_text("SCALE = 1\n")
+    (root / "inputs").mkdir()
+    for name in "abc":
+        (root / "inputs" / f"{name}.txt").write_text(f"frames of {name}")
+    return root
+
+
+def make_items(root, params=None):
+    params = params or {}
+    return [Item(id=n, params=params.get(n, {"n": i}), out_dir=root / "out" / n,
+                 inputs=(root / "inputs" / f"{n}.txt",)) for i, n in enumerate("abc")]
+
+
+def run(root, items):
+    stage = HashStage({i.id: i for i in items})
+
+    @flow(name="hash-stage")
+    def hash_flow():
+        return map_items("hash", items, stage, code_paths=["stagecode"], root=root,
+                         storage=root / ".prefect" / "results", show_progress=False)
+
+    return hash_flow(), stage.calls
+
+
+def test_second_run_is_cached(workspace):
+    items = make_items(workspace)
+    first, calls = run(workspace, items)
+    assert calls == ["a", "b", "c"] and first.cached == [] and not first.failed
+    for item in items:
+        got = pathlib.Path(first.results[item.id]["digest"]).read_text()
+        assert got == expected_digest(item.params, pathlib.Path(item.inputs[0]).read_bytes())
+    second, calls = run(workspace, items)
+    assert calls == [] and second.cached == ["a", "b", "c"]
+    assert second.results == first.results
+    # the cached record stores paths relative to the repository root
+    record = json.loads(next((workspace / ".prefect" / "results").iterdir()).read_text())
+    assert "out/" in json.dumps(record) and str(workspace) not in json.dumps(record.get("result", ""))
+
+
+def test_changing_one_input_or_param_recomputes_that_item_only(workspace):
+    run(workspace, make_items(workspace))
+    (workspace / "inputs" / "b.txt").write_text("new frames of b")
+    outcome, calls = run(workspace, make_items(workspace))
+    assert calls == ["b"] and outcome.cached == ["a", "c"]
+    assert pathlib.Path(outcome.results["b"]["digest"]).read_text() == expected_digest(
+        {"n": 1}, b"new frames of b")
+    outcome, calls = run(workspace, make_items(workspace, {"c": {"n": 2, "viscosity": 0.5}}))
+    assert calls == ["c"] and outcome.cached == ["a", "b"]
+
+
+def test_missing_or_altered_artifact_recomputes(workspace):
+    items = make_items(workspace)
+    first, _ = run(workspace, items)
+    pathlib.Path(first.results["a"]["digest"]).unlink()
+    pathlib.Path(first.results["c"]["digest"]).write_text("edited by hand")
+    outcome, calls = run(workspace, items)
+    assert calls == ["a", "c"] and outcome.cached == ["b"]
+    assert "missing" in outcome.recomputed["a"] and "altered" in outcome.recomputed["c"]
+    for item in items:
+        assert pathlib.Path(outcome.results[item.id]["digest"]).read_text() == expected_digest(
+            item.params, pathlib.Path(item.inputs[0]).read_bytes())
+    # the recomputed results replaced the stale records: next run is all cached again
+    _, calls = run(workspace, items)
+    assert calls == []
+
+
+def test_stage_code_change_recomputes_everything(workspace):
+    run(workspace, make_items(workspace))
+    (workspace / "stagecode" / "helper.py").write_text("def helper(): return 2\n")
+    _, calls = run(workspace, make_items(workspace))
+    assert calls == ["a", "b", "c"]
+
+
+def test_failing_item_does_not_stop_the_batch(workspace):
+    items = make_items(workspace, {"a": {"fail": True}})
+    outcome, calls = run(workspace, items)
+    assert calls == ["a", "b", "c"]
+    assert set(outcome.results) == {"b", "c"}
+    assert "video a: scene spec names an unknown material" in outcome.failed["a"]
+    assert "1 failed" in outcome.summary()
+    (workspace / "inputs" / "d.txt").unlink(missing_ok=True)
+    missing = [Item(id="d", params={}, out_dir=workspace / "out" / "d", inputs=(workspace / "inputs" / "d.txt",))]
+    outcome, calls = run(workspace, missing + items[1:])
+    assert calls == [] and "no such file" in outcome.failed["d"] and outcome.cached == ["b", "c"]
