@@ -15,7 +15,7 @@ class RobotConfig:
     mpm_dt_max: float = 5e-4
     # Equation 2: p_cmd = k1 * p_sim + k2 * (f_measured - f_sim); k2 per world axis [m/N].
     k1: float = 1.0
-    k2: tuple[float, float, float] = (0.0, 0.0, 5e-4)
+    k2: tuple[float, float, float] = (0.0, 0.0, 2e-3)
     # First-order low-pass on the measured force before it enters equation 2 [s].
     force_filter_tau: float = 0.01
     # Largest admissible commanded offset k2*(f - f_sim) per axis [m]; bounds a wild sensor.

@@ -1,0 +1,151 @@
+"""Co-simulation: a Drake LeafSystem wrapping a psag.sim.Simulator (the MPM world).
+
+Every exchange period (robot.control_dt) the system reads the tool bodies' poses and spatial
+velocities from the plant, places each MPM tool collider at its body's pose, advances the MPM
+world one action step with the body's twist, and stores the wrench the material exerted on each
+tool. Its output, a list of ExternallyAppliedSpatialForce, is applied to the tool bodies by the
+plant during the next period (explicit coupling: one exchange period of lag). The MPM substeps
+per exchange follow from the two time steps: ceil(control_dt / dt_max), dt_max being the smaller
+of robot.mpm_dt_max and the CFL limit of the stiffest material at the grid's dx.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from psag.robot.config import RobotConfig, mpm_substeps
+
+
+@dataclass
+class MpmCoupling:
+    """What the MPM world holds: particle bodies, a grid box, the tools and static fixtures that
+    take part (by name, from the scenario), and the grid resolution."""
+    bodies: list
+    box_lo: tuple
+    box_hi: tuple
+    res: int
+    tools: list[str]
+    fixtures: list[str] = field(default_factory=list)
+    damping: float = 0.0
+    device: str = "cpu"
+    wall_friction: float = 0.5
+    substeps: int | None = None
+    dt: float | None = None
+
+    def sim_config(self, cfg: RobotConfig):
+        import psag.sim as sim
+        probe = sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=cfg.control_dt, substeps=1)
+        cfl = min(0.5 * probe.dx / b.material.wave_speed for b in self.bodies)
+        self.substeps = mpm_substeps(cfg.control_dt, min(cfg.mpm_dt_max, cfl))
+        self.dt = cfg.control_dt / self.substeps
+        return sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=self.dt, substeps=self.substeps,
+                             damping=self.damping, wall_friction=self.wall_friction)
+
+    def colliders(self, station, q=None):
+        """MPM colliders of the tools (placed at their bodies' poses for positions q) and fixtures."""
+        import psag.sim as sim
+        plant, scenario = station.plant, station.scenario
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, station.default_q() if q is None else q)
+        out = []
+        for name in self.tools:
+            arm = station.arm_of_tool(name)
+            X = plant.EvalBodyPoseInWorld(ctx, arm.tool_body)
+            out.append(sim.Collider(name, tuple(s.to_sim() for s in arm.tool.shapes), tuple(X.translation()),
+                                    tuple(X.rotation().ToQuaternion().wxyz()), friction=arm.tool.friction,
+                                    kinematic=True))
+        fx = {f.name: f for f in scenario.fixtures}
+        for name in self.fixtures:
+            if name not in fx:
+                raise KeyError(f"MPM world: no fixture {name!r} in scenario {scenario.name} (fixtures: {sorted(fx)})")
+            f = fx[name]
+            out.append(sim.Collider(name, tuple(s.to_sim() for s in f.shapes), f.pose.pos, f.pose.quat,
+                                    friction=f.friction, kinematic=False,
+                                    cavity=f.cavity.to_sim() if f.cavity else None))
+        return out
+
+    def make_simulator(self, station, cfg: RobotConfig):
+        import psag.sim as sim
+        scene = sim.Scene(self.sim_config(cfg), bodies=list(self.bodies), colliders=self.colliders(station))
+        return sim.Simulator(scene, device=self.device)
+
+    def add_to(self, builder, station):
+        """Add the MPM world system to the diagram and wire it to the plant; returns the system."""
+        world = builder.AddSystem(make_mpm_world(station, self.make_simulator(station, station.cfg), self.tools,
+                                                 station.cfg.control_dt))
+        world.set_name("mpm_world")
+        plant = station.plant
+        builder.Connect(plant.get_body_poses_output_port(), world.GetInputPort("body_poses"))
+        builder.Connect(plant.get_body_spatial_velocities_output_port(), world.GetInputPort("body_spatial_velocities"))
+        builder.Connect(world.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+        return world
+
+
+def make_mpm_world(station, simulator, tools: list[str], period: float):
+    from pydrake.common.value import AbstractValue
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialForce, SpatialVelocity
+    from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+    from pydrake.systems.framework import BasicVector, LeafSystem
+
+    if abs(simulator.cfg.step_duration - period) > 1e-12:
+        raise ValueError(f"MPM action step {simulator.cfg.step_duration} s differs from the exchange period {period} s")
+    missing = [t for t in tools if t not in simulator.tool_names]
+    if missing:
+        raise KeyError(f"MPM world has no tool collider(s) {missing} (tools: {simulator.tool_names})")
+    bodies = [station.arm_of_tool(t).tool_body for t in tools]
+    body_index = [int(b.index()) for b in bodies]
+    order = [simulator.tool_names.index(t) for t in tools]        # our slot -> sim tool row
+    col = [simulator.collider_names.index(t) for t in tools]      # our slot -> wrench row
+    n = len(tools)
+
+    class MpmWorld(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.sim = simulator
+            self.tools = list(tools)
+            self.poses_in = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+            self.vel_in = self.DeclareAbstractInputPort("body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+            self.xd = self.DeclareDiscreteState(BasicVector(np.zeros(7 * n)))  # wrench (6) + work (1) per tool
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+            ticket = {self.xd_ticket()}
+            self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+                                           self._forces, ticket)
+            self.DeclareVectorOutputPort("engine_wrench", 6 * n,
+                                         lambda c, o: o.SetFromVector(self._x(c)[:6 * n]), ticket)
+
+        def tool_slot(self, tool: str) -> int:
+            return self.tools.index(tool)
+
+        def _x(self, context):
+            return context.get_discrete_state(self.xd).get_value()
+
+        def _update(self, context, discrete_state):
+            poses = self.poses_in.Eval(context)
+            vels = self.vel_in.Eval(context)
+            twists = np.zeros((len(self.sim.tool_names), 6))
+            for k in range(n):
+                X = poses[body_index[k]]
+                self.sim.set_tool_pose(self.tools[k], X.translation(), X.rotation().ToQuaternion().wxyz())
+                V = vels[body_index[k]]
+                twists[order[k]] = np.concatenate([V.translational(), V.rotational()])
+            r = self.sim.step(twists)
+            x = np.zeros(7 * n)
+            for k in range(n):
+                x[6 * k:6 * k + 6] = r.wrench[col[k]]
+                x[6 * n + k] = r.work[col[k]]
+            discrete_state.set_value(self.xd, x)
+
+        def _forces(self, context, output):
+            x = self._x(context)
+            out = []
+            for k in range(n):
+                F = ExternallyAppliedSpatialForce()
+                F.body_index = bodies[k].index()
+                F.p_BoBq_B = np.zeros(3)       # the collider frame is the tool body frame
+                F.F_Bq_W = SpatialForce(x[6 * k + 3:6 * k + 6], x[6 * k:6 * k + 3])
+                out.append(F)
+            output.set_value(out)
+
+    return MpmWorld()
