@@ -1,0 +1,417 @@
+"""Warp kernels of the explicit MLS-MPM (APIC transfers, quadratic B-splines).
+
+One code path for CPU and CUDA, float32, written against the warp API that 1.0.2 and 1.19 share
+(output-argument ``svd3``, explicit ``atomic_add``, ``wp.constant`` globals).
+Conventions: twists are ``spatial_vector(v, w)`` (linear velocity of the collider origin first,
+then angular velocity, both world frame); warp quaternions are (x, y, z, w).
+"""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+ELASTIC = wp.constant(0)
+VON_MISES = wp.constant(1)
+DRUCKER_PRAGER = wp.constant(2)
+FLUID = wp.constant(3)
+MODEL_IDS = {"elastic": 0, "von_mises": 1, "drucker_prager": 2, "fluid": 3}
+
+BOX = wp.constant(0)
+SPHERE = wp.constant(1)
+CYLINDER = wp.constant(2)
+CAPSULE = wp.constant(3)
+CUP = wp.constant(4)
+TRAY = wp.constant(5)
+MESH = wp.constant(6)
+
+MIN_STRETCH = wp.constant(0.05)
+
+
+@wp.func
+def zero33() -> wp.mat33:
+    return wp.mat33(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@wp.func
+def eye33() -> wp.mat33:
+    return wp.mat33(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+# ----------------------------------------------------------------------------------- distances
+@wp.func
+def sdf_box(p: wp.vec3, h: wp.vec3) -> float:
+    qx = wp.abs(p[0]) - h[0]
+    qy = wp.abs(p[1]) - h[1]
+    qz = wp.abs(p[2]) - h[2]
+    outside = wp.length(wp.vec3(wp.max(qx, 0.0), wp.max(qy, 0.0), wp.max(qz, 0.0)))
+    return outside + wp.min(wp.max(qx, wp.max(qy, qz)), 0.0)
+
+
+@wp.func
+def sdf_cylinder(p: wp.vec3, r: float, hh: float) -> float:
+    dr = wp.length(wp.vec2(p[0], p[1])) - r
+    dz = wp.abs(p[2]) - hh
+    return wp.min(wp.max(dr, dz), 0.0) + wp.length(wp.vec2(wp.max(dr, 0.0), wp.max(dz, 0.0)))
+
+
+@wp.func
+def sdf_capsule(p: wp.vec3, r: float, hh: float) -> float:
+    z = wp.clamp(p[2], -hh, hh)
+    return wp.length(p - wp.vec3(0.0, 0.0, z)) - r
+
+
+@wp.func
+def sdf_volume(p: wp.vec3, vol: wp.array3d(dtype=float), vlo: wp.vec3, vinv: float) -> float:
+    q = (p - vlo) * vinv
+    nx = float(vol.shape[0] - 1) - 0.001
+    ny = float(vol.shape[1] - 1) - 0.001
+    nz = float(vol.shape[2] - 1) - 0.001
+    qc = wp.vec3(wp.clamp(q[0], 0.0, nx), wp.clamp(q[1], 0.0, ny), wp.clamp(q[2], 0.0, nz))
+    i = int(qc[0])
+    j = int(qc[1])
+    k = int(qc[2])
+    tx = qc[0] - float(i)
+    ty = qc[1] - float(j)
+    tz = qc[2] - float(k)
+    c00 = vol[i, j, k] * (1.0 - tx) + vol[i + 1, j, k] * tx
+    c10 = vol[i, j + 1, k] * (1.0 - tx) + vol[i + 1, j + 1, k] * tx
+    c01 = vol[i, j, k + 1] * (1.0 - tx) + vol[i + 1, j, k + 1] * tx
+    c11 = vol[i, j + 1, k + 1] * (1.0 - tx) + vol[i + 1, j + 1, k + 1] * tx
+    c0 = c00 * (1.0 - ty) + c10 * ty
+    c1 = c01 * (1.0 - ty) + c11 * ty
+    # outside the sampled box: the boundary value plus the distance to the box
+    return c0 * (1.0 - tz) + c1 * tz + wp.length(q - qc) / vinv
+
+
+@wp.func
+def shape_sdf(kind: int, p: wp.vec3, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3, vinv: float) -> float:
+    d = float(0.0)
+    if kind == BOX:
+        d = sdf_box(p, wp.vec3(a[0], a[1], a[2]))
+    if kind == SPHERE:
+        d = wp.length(p) - a[0]
+    if kind == CYLINDER:
+        d = sdf_cylinder(p, a[0], a[1])
+    if kind == CAPSULE:
+        d = sdf_capsule(p, a[0], a[1])
+    if kind == CUP:
+        outer = sdf_cylinder(p, a[0], a[1])
+        inner = sdf_cylinder(p - wp.vec3(0.0, 0.0, a[2]), a[0] - a[2], a[1])
+        d = wp.max(outer, -inner)
+    if kind == TRAY:
+        outer = sdf_box(p, wp.vec3(a[0], a[1], a[2]))
+        inner = sdf_box(p - wp.vec3(0.0, 0.0, a[3]), wp.vec3(a[0] - a[3], a[1] - a[3], a[2]))
+        d = wp.max(outer, -inner)
+    if kind == MESH:
+        d = sdf_volume(p, vol, vlo, vinv)
+    return d
+
+
+@wp.func
+def shape_normal(kind: int, p: wp.vec3, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3, vinv: float,
+                 h: float) -> wp.vec3:
+    ex = wp.vec3(h, 0.0, 0.0)
+    ey = wp.vec3(0.0, h, 0.0)
+    ez = wp.vec3(0.0, 0.0, h)
+    g = wp.vec3(
+        shape_sdf(kind, p + ex, a, vol, vlo, vinv) - shape_sdf(kind, p - ex, a, vol, vlo, vinv),
+        shape_sdf(kind, p + ey, a, vol, vlo, vinv) - shape_sdf(kind, p - ey, a, vol, vlo, vinv),
+        shape_sdf(kind, p + ez, a, vol, vlo, vinv) - shape_sdf(kind, p - ez, a, vol, vlo, vinv),
+    )
+    return g / (wp.length(g) + 1.0e-12)
+
+
+@wp.func
+def coulomb(vrel: wp.vec3, n: wp.vec3, mu: float) -> wp.vec3:
+    """Remove the approaching normal velocity; Coulomb friction on the tangential part."""
+    vn = wp.dot(vrel, n)
+    out = vrel
+    if vn < 0.0:
+        vt = vrel - vn * n
+        vt_len = wp.length(vt)
+        scale = wp.max(0.0, 1.0 + mu * vn / (vt_len + 1.0e-12))
+        out = vt * scale
+    return out
+
+
+# ------------------------------------------------------------------------------ constitutive
+@wp.func
+def kirchhoff(model: int, F: wp.mat33, C: wp.mat33, mu: float, lam: float, visc: float) -> wp.mat33:
+    tau = zero33()
+    if model == FLUID:
+        J = wp.determinant(F)
+        tau = (lam * (J - 1.0) * J) * eye33() + (visc * J) * (C + wp.transpose(C))
+    if model == DRUCKER_PRAGER:
+        U = wp.mat33()
+        s = wp.vec3()
+        V = wp.mat33()
+        wp.svd3(F, U, s, V)
+        e = wp.vec3(wp.log(wp.max(s[0], MIN_STRETCH)), wp.log(wp.max(s[1], MIN_STRETCH)),
+                    wp.log(wp.max(s[2], MIN_STRETCH)))
+        tr = e[0] + e[1] + e[2]
+        d = 2.0 * mu * e + wp.vec3(lam * tr, lam * tr, lam * tr)
+        tau = U * wp.diag(d) * wp.transpose(U)
+    if model == ELASTIC or model == VON_MISES:
+        J = wp.max(wp.determinant(F), 1.0e-4)
+        tau = mu * (F * wp.transpose(F) - eye33()) + (lam * wp.log(J)) * eye33()
+    return tau
+
+
+@wp.func
+def plastic_return(model: int, Ft: wp.mat33, mu: float, lam: float, ys: float, alpha: float) -> wp.mat33:
+    Fn = Ft
+    if model == VON_MISES or model == DRUCKER_PRAGER:
+        U = wp.mat33()
+        s = wp.vec3()
+        V = wp.mat33()
+        wp.svd3(Ft, U, s, V)
+        e = wp.vec3(wp.log(wp.max(s[0], MIN_STRETCH)), wp.log(wp.max(s[1], MIN_STRETCH)),
+                    wp.log(wp.max(s[2], MIN_STRETCH)))
+        tr = e[0] + e[1] + e[2]
+        eh = e - wp.vec3(tr / 3.0, tr / 3.0, tr / 3.0)
+        en = wp.length(eh)
+        if model == VON_MISES:
+            dg = en - ys / (2.0 * mu)
+            if dg > 0.0:
+                e = e - (dg / en) * eh
+                Fn = U * wp.diag(wp.vec3(wp.exp(e[0]), wp.exp(e[1]), wp.exp(e[2]))) * wp.transpose(V)
+        if model == DRUCKER_PRAGER:
+            if tr >= 0.0:
+                Fn = U * wp.transpose(V)  # no tension: the grain separates
+            else:
+                dg = en + (3.0 * lam + 2.0 * mu) / (2.0 * mu) * tr * alpha
+                if dg > 0.0:
+                    e = e - (dg / (en + 1.0e-12)) * eh
+                    Fn = U * wp.diag(wp.vec3(wp.exp(e[0]), wp.exp(e[1]), wp.exp(e[2]))) * wp.transpose(V)
+    if model == FLUID:
+        J = wp.clamp(wp.determinant(Ft), 0.5, 1.5)
+        c = wp.pow(J, 1.0 / 3.0)
+        Fn = wp.mat33(c, 0.0, 0.0, 0.0, c, 0.0, 0.0, 0.0, c)
+    return Fn
+
+
+# ------------------------------------------------------------------------------- transfers
+@wp.func
+def bspline(fx: wp.vec3) -> wp.mat33:
+    """Rows: quadratic B-spline weights of the 3 nodes, columns: axes."""
+    w0 = wp.vec3(0.5 * (1.5 - fx[0]) * (1.5 - fx[0]), 0.5 * (1.5 - fx[1]) * (1.5 - fx[1]),
+                 0.5 * (1.5 - fx[2]) * (1.5 - fx[2]))
+    w1 = wp.vec3(0.75 - (fx[0] - 1.0) * (fx[0] - 1.0), 0.75 - (fx[1] - 1.0) * (fx[1] - 1.0),
+                 0.75 - (fx[2] - 1.0) * (fx[2] - 1.0))
+    w2 = wp.vec3(0.5 * (fx[0] - 0.5) * (fx[0] - 0.5), 0.5 * (fx[1] - 0.5) * (fx[1] - 0.5),
+                 0.5 * (fx[2] - 0.5) * (fx[2] - 0.5))
+    return wp.mat33(w0[0], w0[1], w0[2], w1[0], w1[1], w1[2], w2[0], w2[1], w2[2])
+
+
+@wp.func
+def base_node(xg: wp.vec3, nx: int, ny: int, nz: int) -> wp.vec3i:
+    return wp.vec3i(wp.clamp(int(xg[0] - 0.5), 0, nx - 3), wp.clamp(int(xg[1] - 0.5), 0, ny - 3),
+                    wp.clamp(int(xg[2] - 0.5), 0, nz - 3))
+
+
+@wp.kernel
+def p2g(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.array(dtype=wp.mat33),
+        F: wp.array(dtype=wp.mat33), mass: wp.array(dtype=float), vol: wp.array(dtype=float),
+        model: wp.array(dtype=int), mu: wp.array(dtype=float), lam: wp.array(dtype=float),
+        visc: wp.array(dtype=float), fric: wp.array(dtype=float),
+        lo: wp.vec3, inv_dx: float, dt: float,
+        grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float)):
+    p = wp.tid()
+    xg = (x[p] - lo) * inv_dx
+    b = base_node(xg, grid_m.shape[0], grid_m.shape[1], grid_m.shape[2])
+    fx = xg - wp.vec3(float(b[0]), float(b[1]), float(b[2]))
+    W = bspline(fx)
+    m = mass[p]
+    Cp = C[p]
+    tau = kirchhoff(model[p], F[p], Cp, mu[p], lam[p], visc[p])
+    affine = (-dt * vol[p] * 4.0 * inv_dx * inv_dx) * tau + m * Cp
+    mv = m * v[p]
+    mf = m * fric[p]
+    dx = 1.0 / inv_dx
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                w = W[i, 0] * W[j, 1] * W[k, 2]
+                dpos = (wp.vec3(float(i), float(j), float(k)) - fx) * dx
+                wp.atomic_add(grid_mv, b[0] + i, b[1] + j, b[2] + k, w * (mv + affine * dpos))
+                wp.atomic_add(grid_m, b[0] + i, b[1] + j, b[2] + k, w * m)
+                wp.atomic_add(grid_mu, b[0] + i, b[1] + j, b[2] + k, w * mf)
+
+
+@wp.kernel
+def grid_update(grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=float), gravity: wp.vec3,
+                dt: float, damp: float, v_out: wp.array3d(dtype=wp.vec3)):
+    i, j, k = wp.tid()
+    m = grid_m[i, j, k]
+    v = wp.vec3(0.0, 0.0, 0.0)
+    if m > 1.0e-15:
+        v = (grid_mv[i, j, k] / m + dt * gravity) * damp
+    v_out[i, j, k] = v
+
+
+@wp.kernel
+def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
+            v_in: wp.array3d(dtype=wp.vec3), v_out: wp.array3d(dtype=wp.vec3),
+            lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
+            twists: wp.array2d(dtype=wp.spatial_vector), pose_row: int, step: int, c: int,
+            shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
+            vinv: float, friction: float, softness: float,
+            impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3), work: wp.array(dtype=float)):
+    i, j, k = wp.tid()
+    v = v_in[i, j, k]
+    m = grid_m[i, j, k]
+    if m > 1.0e-15:
+        xw = lo + wp.vec3(float(i), float(j), float(k)) * dx
+        X = poses[pose_row, c]
+        Xs = wp.transform_multiply(X, shape_xf)
+        pl = wp.transform_point(wp.transform_inverse(Xs), xw)
+        phi = shape_sdf(kind, pl, a, vol, vlo, vinv)
+        # full projection inside, fading as a half-Gaussian over a thin layer outside: its zero
+        # slope at the surface makes the response (and so the loss) C1 in the collider pose
+        influence = float(0.0)
+        if phi <= 0.0:
+            influence = 1.0
+        elif softness > 0.0:
+            if phi < 4.0 * softness:
+                influence = wp.exp(-(phi / softness) * (phi / softness))
+        if influence > 0.0:
+            nl = shape_normal(kind, pl, a, vol, vlo, vinv, 0.05 * dx)
+            n = wp.transform_vector(Xs, nl)
+            tw = twists[step, c]
+            r = xw - wp.transform_get_translation(X)
+            vc = wp.spatial_top(tw) + wp.cross(wp.spatial_bottom(tw), r)
+            mu = wp.sqrt(friction * grid_mu[i, j, k] / m)
+            vnew = v + influence * (vc + coulomb(v - vc, n, mu) - v)
+            dp = m * (vnew - v)
+            # reaction on the collider, and the work its contact does on the material
+            wp.atomic_add(impulse, c, -dp)
+            wp.atomic_add(ang_impulse, c, -wp.cross(r, dp))
+            wp.atomic_add(work, c, wp.dot(dp, vc))
+            v = vnew
+    v_out[i, j, k] = v
+
+
+@wp.kernel
+def walls(v_in: wp.array3d(dtype=wp.vec3), bound: int, mu: float, v_out: wp.array3d(dtype=wp.vec3)):
+    i, j, k = wp.tid()
+    v = v_in[i, j, k]
+    nx = v_in.shape[0]
+    ny = v_in.shape[1]
+    nz = v_in.shape[2]
+    if i < bound:
+        v = coulomb(v, wp.vec3(1.0, 0.0, 0.0), mu)
+    if i >= nx - bound:
+        v = coulomb(v, wp.vec3(-1.0, 0.0, 0.0), mu)
+    if j < bound:
+        v = coulomb(v, wp.vec3(0.0, 1.0, 0.0), mu)
+    if j >= ny - bound:
+        v = coulomb(v, wp.vec3(0.0, -1.0, 0.0), mu)
+    if k < bound:
+        v = coulomb(v, wp.vec3(0.0, 0.0, 1.0), mu)
+    if k >= nz - bound:
+        v = coulomb(v, wp.vec3(0.0, 0.0, -1.0), mu)
+    v_out[i, j, k] = v
+
+
+@wp.kernel
+def g2p(x: wp.array(dtype=wp.vec3), F: wp.array(dtype=wp.mat33), grid_v: wp.array3d(dtype=wp.vec3),
+        model: wp.array(dtype=int), mu: wp.array(dtype=float), lam: wp.array(dtype=float),
+        ys: wp.array(dtype=float), alpha: wp.array(dtype=float),
+        lo: wp.vec3, inv_dx: float, dt: float,
+        x_out: wp.array(dtype=wp.vec3), v_out: wp.array(dtype=wp.vec3), C_out: wp.array(dtype=wp.mat33),
+        F_out: wp.array(dtype=wp.mat33)):
+    p = wp.tid()
+    xg = (x[p] - lo) * inv_dx
+    b = base_node(xg, grid_v.shape[0], grid_v.shape[1], grid_v.shape[2])
+    fx = xg - wp.vec3(float(b[0]), float(b[1]), float(b[2]))
+    W = bspline(fx)
+    nv = wp.vec3(0.0, 0.0, 0.0)
+    nC = zero33()
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                w = W[i, 0] * W[j, 1] * W[k, 2]
+                gv = grid_v[b[0] + i, b[1] + j, b[2] + k]
+                dpos = wp.vec3(float(i), float(j), float(k)) - fx
+                nv = nv + w * gv
+                nC = nC + (4.0 * inv_dx * w) * wp.outer(gv, dpos)
+    x_out[p] = x[p] + dt * nv
+    v_out[p] = nv
+    C_out[p] = nC
+    Ft = (eye33() + dt * nC) * F[p]
+    F_out[p] = plastic_return(model[p], Ft, mu[p], lam[p], ys[p], alpha[p])
+
+
+@wp.kernel
+def integrate_poses(poses: wp.array2d(dtype=wp.transform), twists: wp.array2d(dtype=wp.spatial_vector),
+                    row: int, step: int, dt: float):
+    c = wp.tid()
+    X = poses[row, c]
+    tw = twists[step, c]
+    p = wp.transform_get_translation(X) + dt * wp.spatial_top(tw)
+    q = wp.transform_get_rotation(X)
+    w = wp.spatial_bottom(tw)
+    # first-order quaternion update, smooth at zero angular velocity, then renormalised
+    dq = (wp.quat(w[0], w[1], w[2], 0.0) * q) * (0.5 * dt)
+    q2 = wp.normalize(wp.quat(q[0] + dq[0], q[1] + dq[1], q[2] + dq[2], q[3] + dq[3]))
+    poses[row + 1, c] = wp.transform(p, q2)
+
+
+@wp.kernel
+def state_health(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), out: wp.array(dtype=float)):
+    """out[0]: max particle speed, out[1]: count of non-finite particles."""
+    p = wp.tid()
+    s = wp.length(v[p])
+    xs = x[p][0] + x[p][1] + x[p][2]
+    if wp.isnan(s) or wp.isinf(s) or wp.isnan(xs) or wp.isinf(xs):
+        wp.atomic_add(out, 1, 1.0)
+    else:
+        wp.atomic_max(out, 0, s)
+
+
+@wp.kernel
+def points_sdf(points: wp.array(dtype=wp.vec3), xf: wp.transform, kind: int, a: wp.vec4,
+               vol: wp.array3d(dtype=float), vlo: wp.vec3, vinv: float, out: wp.array(dtype=float)):
+    p = wp.tid()
+    pl = wp.transform_point(wp.transform_inverse(xf), points[p])
+    out[p] = shape_sdf(kind, pl, a, vol, vlo, vinv)
+
+
+# ------------------------------------------------------------------------------ host helpers
+def wp_quat(q_wxyz) -> wp.quat:
+    w, x, y, z = (float(c) for c in q_wxyz)
+    return wp.quat(x, y, z, w)
+
+
+def wp_transform(pos, quat_wxyz) -> wp.transform:
+    return wp.transform(wp.vec3(*(float(c) for c in pos)), wp_quat(quat_wxyz))
+
+
+def shape_volume(shape, device) -> tuple[wp.array, wp.vec3, float]:
+    """The SDF grid of a mesh shape, or a 2^3 placeholder array for primitives (never read)."""
+    if shape.kind == "mesh":
+        return (wp.array(shape.volume, dtype=float, device=device), wp.vec3(*shape.volume_lo), 1.0 / shape.voxel)
+    return wp.zeros((2, 2, 2), dtype=float, device=device), wp.vec3(0.0, 0.0, 0.0), 1.0
+
+
+def shape_kind(shape) -> int:
+    from .shapes import KINDS
+
+    return KINDS[shape.kind]
+
+
+def eval_shape_sdf(shape, points: np.ndarray, frame_pos=(0, 0, 0), frame_quat=(1, 0, 0, 0),
+                   device="cpu") -> np.ndarray:
+    """Signed distance of world points to ``shape`` placed in a frame (pos, quat w-x-y-z)."""
+    from .init import ensure_warp
+
+    ensure_warp()
+    if len(points) == 0:
+        return np.zeros(0, np.float32)
+    vol, vlo, vinv = shape_volume(shape, device)
+    xf = wp.transform_multiply(wp_transform(frame_pos, frame_quat), wp_transform(shape.pos, shape.quat))
+    pts = wp.array(np.asarray(points, np.float32).reshape(-1, 3), dtype=wp.vec3, device=device)
+    out = wp.zeros(len(points), dtype=float, device=device)
+    wp.launch(points_sdf, dim=len(points), inputs=[pts, xf, shape_kind(shape), wp.vec4(*shape.params), vol, vlo, vinv, out],
+              device=device)
+    return out.numpy()

@@ -1,0 +1,454 @@
+"""The MLS-MPM simulator: stepping, rollouts, and the checkpointed backward pass."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import warp as wp
+
+from . import kernels as K
+from .diagnostics import SimulationDiverged, diagnose
+from .init import ensure_warp
+from .scene import Scene
+from .state import DeviceState, ParticleState
+
+
+@dataclass
+class StepResult:
+    """Per collider (scene order): wrench = (force N, torque N m) exerted by the material on it,
+    world frame, torque about the collider origin, averaged over the step; work [J] it did."""
+
+    wrench: np.ndarray
+    work: np.ndarray
+
+
+@dataclass
+class Rollout:
+    wrench: np.ndarray  # (T, n_colliders, 6)
+    work: np.ndarray  # (T, n_colliders)
+    poses: np.ndarray  # (T + 1, n_colliders, 7): position, quaternion w-x-y-z at action step ends
+    states: dict[int, ParticleState]  # recorded states after action step k
+    grad: bool = False
+    _tape: dict = field(default_factory=dict, repr=False)
+
+
+@dataclass
+class Gradients:
+    twists: np.ndarray  # (T, n_tools, 6) dL/d twist
+    initial_pose: dict[str, np.ndarray]  # collider -> (7,) dL/d (position, quaternion w-x-y-z)
+    material: dict[str, dict[str, float]]  # material -> {"E", "yield_stress", "viscosity"}
+    initial_state: dict[str, np.ndarray]  # dL/d initial x, v, C, F
+
+
+class _Grid:
+    """Scratch grid of one substep: momentum, mass, friction, one velocity stage per pass."""
+
+    def __init__(self, shape, n_stages: int, device, requires_grad: bool):
+        self.mv = wp.zeros(shape, dtype=wp.vec3, device=device, requires_grad=requires_grad)
+        self.m = wp.zeros(shape, dtype=float, device=device, requires_grad=requires_grad)
+        self.mu = wp.zeros(shape, dtype=float, device=device, requires_grad=requires_grad)
+        self.v = [wp.zeros(shape, dtype=wp.vec3, device=device, requires_grad=requires_grad)
+                  for _ in range(n_stages)]
+
+    def arrays(self):
+        return [self.mv, self.m, self.mu, *self.v]
+
+    def clear(self) -> None:
+        self.mv.zero_()
+        self.m.zero_()
+        self.mu.zero_()
+
+    def zero_grad(self) -> None:
+        for a in self.arrays():
+            if a.grad is not None:
+                a.grad.zero_()
+
+
+class _Accum:
+    def __init__(self, n: int, device):
+        self.impulse = wp.zeros(max(n, 1), dtype=wp.vec3, device=device)
+        self.ang = wp.zeros(max(n, 1), dtype=wp.vec3, device=device)
+        self.work = wp.zeros(max(n, 1), dtype=float, device=device)
+
+    def zero(self) -> None:
+        self.impulse.zero_()
+        self.ang.zero_()
+        self.work.zero_()
+
+
+class Simulator:
+    def __init__(self, scene: Scene, device: str = "cpu"):
+        ensure_warp()
+        self.scene = scene
+        self.cfg = cfg = scene.config
+        self.device = wp.get_device(device)
+        self.dx = cfg.dx
+        self.inv_dx = 1.0 / cfg.dx
+        self._softness = cfg.contact_softness * cfg.dx
+        self.lo = wp.vec3(*cfg.box_lo)
+        self.grid_shape = cfg.grid_shape
+        self.colliders = scene.colliders
+        self.collider_names = [c.name for c in self.colliders]
+        self.tool_names = [c.name for c in self.colliders if c.kinematic]
+        self._tool_cols = [i for i, c in enumerate(self.colliders) if c.kinematic]
+        self.n_col = len(self.colliders)
+        self.time = 0.0
+        self.steps_done = 0
+        self._build_particles()
+        self._build_shapes()
+        self._n_stages = len(self._shapes) + 2
+        self._grid = _Grid(self.grid_shape, self._n_stages, self.device, False)
+        self._states = [DeviceState(self.n, self.device), DeviceState(self.n, self.device)]
+        self._states[0].load(self._initial)
+        self._acc = _Accum(self.n_col, self.device)
+        self._health = wp.zeros(2, dtype=float, device=self.device)
+        rows = cfg.substeps + 1
+        self._poses = wp.zeros((rows, max(self.n_col, 1)), dtype=wp.transform, device=self.device)
+        self._twists = wp.zeros((1, max(self.n_col, 1)), dtype=wp.spatial_vector, device=self.device)
+        self._pose_host = np.array([list(c.pos) + list(c.quat) for c in self.colliders], np.float64).reshape(-1, 7)
+        self._write_pose_row(self._poses, 0, self._pose_host)
+
+    # ------------------------------------------------------------------------------ set-up
+    def _build_particles(self) -> None:
+        scene, cfg = self.scene, self.cfg
+        mats = scene.materials
+        self.material_names = [m.name for m in mats]
+        xs, vs, bid, mid = [], [], [], []
+        for bi, b in enumerate(scene.bodies):
+            xs.append(b.points)
+            vs.append(np.broadcast_to(np.asarray(b.velocity, np.float32), b.points.shape))
+            bid.append(np.full(len(b.points), bi, np.int32))
+            mid.append(np.full(len(b.points), self.material_names.index(b.material.name), np.int32))
+        x = np.concatenate(xs).astype(np.float32)
+        self.n = len(x)
+        self.body_id = np.concatenate(bid)
+        self.material_id = np.concatenate(mid)
+        self.body_names = tuple(b.name for b in scene.bodies)
+        # particle volume: the lattice spacing of its body (estimated from its density of points)
+        vol = np.zeros(self.n, np.float32)
+        for bi, b in enumerate(scene.bodies):
+            vol[self.body_id == bi] = b.particle_volume or _particle_volume(b.points, self.dx)
+        rho = np.array([mats[i].density for i in self.material_id], np.float32)
+        table = {
+            "model": np.array([K.MODEL_IDS[m.model] for m in mats], np.int32),
+            "mu": np.array([0.0 if m.model == "fluid" else m.mu for m in mats], np.float32),
+            "lam": np.array([m.E if m.model == "fluid" else m.lam for m in mats], np.float32),
+            "ys": np.array([m.yield_stress if math.isfinite(m.yield_stress) else 1e30 for m in mats], np.float32),
+            "alpha": np.array([m.dp_alpha for m in mats], np.float32),
+            "visc": np.array([m.viscosity for m in mats], np.float32),
+            "fric": np.array([m.friction for m in mats], np.float32),
+        }
+        d = self.device
+        self.p_mass = wp.array(rho * vol, dtype=float, device=d)
+        self.p_vol = wp.array(vol, dtype=float, device=d)
+        self.p_model = wp.array(table["model"][self.material_id], dtype=int, device=d)
+        grad_fields = ("mu", "lam", "ys", "visc")
+        self.p = {k: wp.array(table[k][self.material_id], dtype=float, device=d, requires_grad=k in grad_fields)
+                  for k in ("mu", "lam", "ys", "alpha", "visc", "fric")}
+        v = np.concatenate(vs).astype(np.float32)
+        eye = np.broadcast_to(np.eye(3, dtype=np.float32), (self.n, 3, 3)).copy()
+        self._initial = {"x": x, "v": v, "C": np.zeros((self.n, 3, 3), np.float32), "F": eye}
+        self.particle_mass = rho * vol
+
+    def _build_shapes(self) -> None:
+        self._shapes = []
+        for c_idx, c in enumerate(self.colliders):
+            for s in c.shapes:
+                vol, vlo, vinv = K.shape_volume(s, self.device)
+                self._shapes.append(dict(c=c_idx, xf=K.wp_transform(s.pos, s.quat), kind=K.shape_kind(s),
+                                         a=wp.vec4(*s.params), vol=vol, vlo=vlo, vinv=vinv,
+                                         friction=float(c.friction)))
+
+    def _write_pose_row(self, poses: wp.array, row: int, host: np.ndarray) -> None:
+        if self.n_col == 0:
+            return
+        arr = poses.numpy()
+        arr[row, : self.n_col] = _to_wp_pose(host)
+        poses.assign(arr)
+
+    # ------------------------------------------------------------------------- one substep
+    def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, row: int, step_row: int,
+                 acc: _Accum, clear: bool = True) -> None:
+        cfg, d = self.cfg, self.device
+        if clear:
+            grid.clear()
+        p = self.p
+        wp.launch(K.p2g, dim=self.n, device=d,
+                  inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
+                          p["visc"], p["fric"], self.lo, self.inv_dx, cfg.dt, grid.mv, grid.m, grid.mu])
+        damp = math.exp(-cfg.damping * cfg.dt)
+        wp.launch(K.grid_update, dim=self.grid_shape, device=d,
+                  inputs=[grid.mv, grid.m, wp.vec3(*cfg.gravity), cfg.dt, damp, grid.v[0]])
+        for k, s in enumerate(self._shapes):
+            wp.launch(K.collide, dim=self.grid_shape, device=d,
+                      inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, row,
+                              step_row, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
+                              s["friction"], self._softness, acc.impulse, acc.ang, acc.work])
+        wp.launch(K.walls, dim=self.grid_shape, device=d,
+                  inputs=[grid.v[-2], cfg.bound, cfg.wall_friction, grid.v[-1]])
+        wp.launch(K.g2p, dim=self.n, device=d,
+                  inputs=[src.x, src.F, grid.v[-1], self.p_model, p["mu"], p["lam"], p["ys"], p["alpha"], self.lo,
+                          self.inv_dx, cfg.dt],
+                  outputs=[dst.x, dst.v, dst.C, dst.F])
+        if self.n_col:
+            wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, row, step_row, cfg.dt])
+
+    # ------------------------------------------------------------------------ public API
+    def _twist_table(self, twists) -> np.ndarray:
+        tw = np.asarray(twists, dtype=np.float64)
+        if tw.ndim == 1 and len(self.tool_names) == 1 and tw.shape == (6,):
+            tw = tw[None]
+        if tw.shape != (len(self.tool_names), 6):
+            raise ValueError(f"twists: expected shape ({len(self.tool_names)}, 6) for tools {self.tool_names}, "
+                             f"got {tw.shape}")
+        if not np.all(np.isfinite(tw)):
+            bad = [self.tool_names[i] for i in np.where(~np.isfinite(tw).all(1))[0]]
+            raise ValueError(f"twists: non-finite twist for tool(s) {bad}")
+        full = np.zeros((max(self.n_col, 1), 6), np.float32)
+        full[self._tool_cols] = tw
+        return full
+
+    def step(self, twists=None) -> StepResult:
+        """Advance one action step, each tool moving with its twist (n_tools, 6)."""
+        if twists is None:
+            twists = np.zeros((len(self.tool_names), 6))
+        table = self._twist_table(twists)
+        self._twists.assign(table[None])
+        self._acc.zero()
+        S = self.cfg.substeps
+        for s in range(S):
+            self._substep(self._states[0], self._states[1], self._grid, self._poses, self._twists, s, 0, self._acc)
+            self._states.reverse()
+        self._finish_step(table)
+        poses = self._poses.numpy()
+        self._pose_host = _from_wp_pose(poses[S, : self.n_col])
+        poses[0] = poses[S]
+        self._poses.assign(poses)
+        return self._step_result(self._acc)
+
+    def _step_result(self, acc: _Accum) -> StepResult:
+        T = self.cfg.step_duration
+        imp = acc.impulse.numpy()[: self.n_col]
+        ang = acc.ang.numpy()[: self.n_col]
+        return StepResult(np.concatenate([imp, ang], 1).astype(np.float64) / T, acc.work.numpy()[: self.n_col].astype(np.float64))
+
+    def _finish_step(self, twist_table: np.ndarray, state: DeviceState | None = None) -> None:
+        state = state or self._states[0]
+        self._health.zero_()
+        wp.launch(K.state_health, dim=self.n, inputs=[state.x, state.v, self._health], device=self.device)
+        vmax, n_bad = self._health.numpy()
+        self.time += self.cfg.step_duration
+        self.steps_done += 1
+        if n_bad > 0 or vmax * self.cfg.dt > self.dx:
+            raise SimulationDiverged(self.steps_done - 1, self.time, diagnose(self, twist_table, vmax, int(n_bad)))
+
+    def state(self) -> ParticleState:
+        h = self._states[0].to_host()
+        return ParticleState(h["x"], h["v"], h["C"], h["F"], self.body_id, self.material_id, self.body_names)
+
+    def tool_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        i = self._collider_index(name)
+        return self._pose_host[i, :3].copy(), self._pose_host[i, 3:].copy()
+
+    def set_tool_pose(self, name: str, pos, quat) -> None:
+        """Place a tool (co-simulation: the plant owns the pose). Static obstacles never move."""
+        i = self._collider_index(name)
+        if not self.colliders[i].kinematic:
+            raise ValueError(f"collider {name!r} is a static obstacle and cannot be moved")
+        q = np.asarray(quat, np.float64)
+        if q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
+            raise ValueError(f"set_tool_pose({name!r}): quaternion {quat} is not a rotation")
+        p = np.asarray(pos, np.float64)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"set_tool_pose({name!r}): position {pos} is not a finite 3-vector")
+        self._pose_host[i] = np.concatenate([p, q / np.linalg.norm(q)])
+        self._write_pose_row(self._poses, 0, self._pose_host)
+
+    def _collider_index(self, name: str) -> int:
+        if name not in self.collider_names:
+            raise KeyError(f"no collider named {name!r}; colliders: {self.collider_names}")
+        return self.collider_names.index(name)
+
+    # ------------------------------------------------------------------------ rollouts
+    def rollout(self, twists, grad: bool = False, record=None, segment: int = 32, progress: bool = False) -> Rollout:
+        """Run T action steps with twists (T, n_tools, 6).
+
+        ``record``: action steps whose end state is returned (default: the last). With
+        ``grad=True`` the rollout keeps what :meth:`backward` needs: the particle state every
+        ``segment`` substeps (host memory) and the twist and pose histories; the backward pass
+        re-simulates one segment at a time, so memory does not grow with the substep count.
+        """
+        tw = np.asarray(twists, np.float64)
+        if tw.ndim != 3:
+            raise ValueError(f"rollout: twists must have shape (T, n_tools, 6), got {tw.shape}")
+        T, S = len(tw), self.cfg.substeps
+        record = sorted({T - 1} if record is None else {int(k) for k in record})
+        if record and (record[0] < 0 or record[-1] >= T):
+            raise ValueError(f"rollout: record steps must lie in [0, {T - 1}], got {record}")
+        table = np.stack([self._twist_table(t) for t in tw]) if T else np.zeros((0, max(self.n_col, 1), 6))
+        wrench = np.zeros((T, self.n_col, 6))
+        work = np.zeros((T, self.n_col))
+        poses_out = np.zeros((T + 1, self.n_col, 7))
+        poses_out[0] = self._pose_host
+        states: dict[int, ParticleState] = {}
+        bar = _progress(T, progress)
+        if not grad:
+            for k in range(T):
+                r = self.step(tw[k])
+                wrench[k], work[k], poses_out[k + 1] = r.wrench, r.work, self._pose_host
+                if k in record:
+                    states[k] = self.state()
+                bar.update(1)
+            bar.close()
+            return Rollout(wrench, work, poses_out, states)
+
+        d = self.device
+        N = T * S
+        twists_wp = wp.array(table, dtype=wp.spatial_vector, device=d, requires_grad=True)
+        poses_wp = wp.zeros((N + 1, max(self.n_col, 1)), dtype=wp.transform, device=d, requires_grad=True)
+        self._write_pose_row(poses_wp, 0, self._pose_host)
+        checkpoints = {0: self._states[0].to_host()}
+        initial_pose = self._pose_host.copy()
+        for k in range(T):
+            self._acc.zero()
+            for s in range(S):
+                g = k * S + s
+                self._substep(self._states[0], self._states[1], self._grid, poses_wp, twists_wp, g, k, self._acc)
+                self._states.reverse()
+                if (g + 1) % segment == 0 and g + 1 < N:
+                    checkpoints[g + 1] = self._states[0].to_host()
+            self._finish_step(table[k])
+            r = self._step_result(self._acc)
+            wrench[k], work[k] = r.wrench, r.work
+            self._pose_host = _from_wp_pose(poses_wp.numpy()[(k + 1) * S, : self.n_col])
+            poses_out[k + 1] = self._pose_host
+            if k in record:
+                states[k] = self.state()
+            bar.update(1)
+        bar.close()
+        self._write_pose_row(self._poses, 0, self._pose_host)
+        tape = dict(twists=twists_wp, poses=poses_wp, checkpoints=checkpoints, segment=segment, T=T,
+                    initial_pose=initial_pose, record=record)
+        return Rollout(wrench, work, poses_out, states, grad=True, _tape=tape)
+
+    def backward(self, rollout: Rollout, state_grads: dict[int, dict[str, np.ndarray]],
+                 twist_grads: np.ndarray | None = None, progress: bool = False) -> Gradients:
+        """Gradients of a loss L given dL/d(state after action step k) for recorded steps k.
+
+        ``state_grads[k]`` maps state fields ("x", "v", "C", "F") to dL/d field. Returns dL/d
+        twists, the tools' initial poses, the material parameters and the initial state.
+        """
+        if not rollout.grad:
+            raise ValueError("backward: the rollout was run without grad=True")
+        t = rollout._tape
+        for k in state_grads:
+            if k not in t["record"]:
+                raise ValueError(f"backward: a gradient for step {k} was given, but only steps {t['record']} were recorded")
+        d, S, L, T = self.device, self.cfg.substeps, t["segment"], t["T"]
+        N = T * S
+        injections = {(k + 1) * S: g for k, g in state_grads.items()}
+        twists_wp, poses_wp = t["twists"], t["poses"]
+        twists_wp.grad.zero_()
+        poses_wp.grad.zero_()
+        for a in self.p.values():
+            if a.grad is not None:
+                a.grad.zero_()
+        states = [DeviceState(self.n, d, requires_grad=True) for _ in range(min(L, N) + 1)]
+        grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
+        discard = _Accum(self.n_col, d)
+        carry = None
+        starts = list(range(0, N, L))
+        bar = _progress(len(starts), progress)
+        for s0 in reversed(starts):
+            s1 = min(s0 + L, N)
+            n = s1 - s0
+            states[0].load(t["checkpoints"][s0])
+            for st in states:
+                st.zero_grad()
+            for g in grids:
+                g.zero_grad()
+            tape = wp.Tape()
+            with tape:
+                for i in range(n):
+                    g = s0 + i
+                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, g, g // S, discard)
+            if carry is not None:
+                states[n].add_grads(carry)
+            for g_idx, grads in injections.items():
+                if s0 < g_idx <= s1:
+                    states[g_idx - s0].add_grads(grads)
+            tape.backward()
+            carry = states[0].grads_to_host()
+            # the tape is dropped, not reset: reset() would zero the accumulated parameter gradients
+            del tape
+            bar.update(1)
+        bar.close()
+        return self._gather_gradients(rollout, carry)
+
+    def _gather_gradients(self, rollout: Rollout, initial_state: dict) -> Gradients:
+        t = rollout._tape
+        tg = t["twists"].grad.numpy()[:, self._tool_cols, :].astype(np.float64)
+        pg = t["poses"].grad.numpy()[0]
+        initial_pose = {}
+        for i, c in enumerate(self.colliders):
+            p = pg[i]  # warp transform: position, quaternion x-y-z-w
+            initial_pose[c.name] = np.array([p[0], p[1], p[2], p[6], p[3], p[4], p[5]], np.float64)
+        mu_g, lam_g, ys_g, visc_g = (self.p[k].grad.numpy().astype(np.float64) for k in ("mu", "lam", "ys", "visc"))
+        material = {}
+        for mi, m in enumerate(self.scene.materials):
+            sel = self.material_id == mi
+            if m.model == "fluid":
+                dE = lam_g[sel].sum()
+            else:
+                dmu, dlam = 1.0 / (2.0 * (1.0 + m.nu)), m.nu / ((1.0 + m.nu) * (1.0 - 2.0 * m.nu))
+                dE = dmu * mu_g[sel].sum() + dlam * lam_g[sel].sum()
+            material[m.name] = {"E": float(dE), "yield_stress": float(ys_g[sel].sum()),
+                                "viscosity": float(visc_g[sel].sum())}
+        return Gradients(tg, initial_pose, material, initial_state)
+
+
+def _particle_volume(points: np.ndarray, dx: float) -> float:
+    """Volume per particle from the nearest-neighbour spacing of a lattice-filled body."""
+    from scipy.spatial import cKDTree
+
+    if len(points) < 2:
+        return (0.5 * dx) ** 3
+    sample = points[np.random.default_rng(0).choice(len(points), min(len(points), 2000), replace=False)]
+    dist, _ = cKDTree(points).query(sample, k=2)
+    spacing = float(np.median(dist[:, 1]))
+    return spacing ** 3
+
+
+def _to_wp_pose(host: np.ndarray) -> np.ndarray:
+    """(n, 7) position + quaternion w-x-y-z -> warp transform rows (position, quaternion x-y-z-w)."""
+    out = np.zeros((len(host), 7), np.float32)
+    out[:, :3] = host[:, :3]
+    out[:, 3:6] = host[:, 4:7]
+    out[:, 6] = host[:, 3]
+    return out
+
+
+def _from_wp_pose(rows: np.ndarray) -> np.ndarray:
+    rows = np.asarray(rows, np.float64).reshape(-1, 7)
+    out = np.zeros_like(rows)
+    out[:, :3] = rows[:, :3]
+    out[:, 3] = rows[:, 6]
+    out[:, 4:7] = rows[:, 3:6]
+    return out
+
+
+class _NoBar:
+    def update(self, n=1):
+        pass
+
+    def close(self):
+        pass
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="mpm", unit="step", leave=False)
