@@ -112,7 +112,7 @@ def make_item_task(stage: str, fn: Callable[[str, pathlib.Path], Mapping[str, st
 
     return task(
         run_item, name=stage, task_run_name=f"{stage}:{{item_id}}",
-        cache_policy=_KeyFromFlow(), persist_result=True, result_serializer=JSONSerializer(),
+        cache_policy=_KeyFromFlow(), persist_result=True, cache_result_in_memory=False, result_serializer=JSONSerializer(),
         result_storage=storage.resolve(), retries=0,  # a Path: local storage, no server-side block
     )
 
@@ -124,10 +124,15 @@ def _progress() -> Progress:
 
 def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path], Mapping[str, str]],
               code_paths: Iterable[str], root: str | pathlib.Path = prefect_env.ROOT,
-              storage: str | pathlib.Path = prefect_env.RESULTS_DIR, show_progress: bool = True
-              ) -> StageOutcome:
-    """Run the cached task over `items` in order (inside a flow); failures are collected, not raised."""
-    root, storage = pathlib.Path(root).resolve(), pathlib.Path(storage).resolve()
+              storage: str | pathlib.Path | None = None, show_progress: bool = True,
+              code_root: str | pathlib.Path = prefect_env.ROOT) -> StageOutcome:
+    """Run the cached task over `items` in order (inside a flow); failures are collected, not raised.
+
+    `root` is the workspace the artifacts live in (records hold paths relative to it), `storage`
+    the result storage (default: root/.prefect/results), `code_paths` are relative to `code_root`.
+    """
+    root = pathlib.Path(root).resolve()
+    storage = pathlib.Path(storage).resolve() if storage else root / ".prefect" / "results"
     logger = get_run_logger()
     outcome = StageOutcome(stage)
     seen = set()
@@ -135,7 +140,7 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
         if not _ID.match(item.id) or item.id in seen:
             raise ValueError(f"{stage}: item id {item.id!r} is not a unique name of letters, digits, '_', '.', '-'")
         seen.add(item.id)
-    version = code_version(code_paths, root)
+    version = code_version(code_paths, code_root)
     runner = make_item_task(stage, fn, root, storage)
     store = ResultStore(result_storage=LocalFileSystem(basepath=str(storage)), serializer=JSONSerializer())
     with _progress() if show_progress else _NoProgress() as bar:
@@ -150,13 +155,15 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
                 logger.error(f"{stage}:{item.id}: {exc}")
                 bar.advance(bar_task)
                 continue
-            refresh = False
+            # reuse only a record on disk whose artifacts check out; anything else runs afresh
+            # (refresh also keeps Prefect from answering with a record it holds in memory)
+            refresh = True
             if store.exists(key):
                 problem = _check_record(store.read(key).result, root)
+                refresh = problem is not None
                 if problem:
                     outcome.recomputed[item.id] = problem
                     logger.warning(f"{stage}:{item.id}: {problem}; recomputing")
-                    refresh = True
             call = runner.with_options(refresh_cache=True) if refresh else runner
             state = call(item.id, str(item.out_dir.resolve()), key, return_state=True)
             if state.is_completed():

@@ -30,7 +30,6 @@ def configure() -> None:
     PREFECT_DIR.mkdir(exist_ok=True)
     os.environ["PREFECT_HOME"] = str(PREFECT_DIR)
     os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(RESULTS_DIR))
-    os.environ.setdefault("PREFECT_RESULTS_PERSIST_BY_DEFAULT", "true")
     if "PREFECT_API_URL" not in os.environ and DASHBOARD_FILE.is_file():
         try:
             url = json.loads(DASHBOARD_FILE.read_text())["api_url"]

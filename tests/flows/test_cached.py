@@ -59,7 +59,7 @@ def run(root, items):
     @flow(name="hash-stage")
     def hash_flow():
         return map_items("hash", items, stage, code_paths=["stagecode"], root=root,
-                         storage=root / ".prefect" / "results", show_progress=False)
+                         code_root=root, show_progress=False)
 
     return hash_flow(), stage.calls
 
@@ -124,3 +124,15 @@ def test_failing_item_does_not_stop_the_batch(workspace):
     missing = [Item(id="d", params={}, out_dir=workspace / "out" / "d", inputs=(workspace / "inputs" / "d.txt",))]
     outcome, calls = run(workspace, missing + items[1:])
     assert calls == [] and "no such file" in outcome.failed["d"] and outcome.cached == ["b", "c"]
+
+
+def test_another_workspace_never_reuses_these_records(workspace, tmp_path):
+    """Same keys, other checkout, same process: its records live in its own storage only."""
+    run(workspace, make_items(workspace))
+    other = tmp_path / "clone"
+    import shutil
+    shutil.copytree(workspace / "stagecode", other / "stagecode")
+    shutil.copytree(workspace / "inputs", other / "inputs")
+    outcome, calls = run(other, make_items(other))
+    assert calls == ["a", "b", "c"] and outcome.cached == []
+    assert all(pathlib.Path(r["digest"]).is_relative_to(other) for r in outcome.results.values())

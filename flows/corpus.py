@@ -1,0 +1,58 @@
+"""Stage `corpus`: render every demonstration video of the corpus with its ground truth.
+
+Maps the cached per-video task over psag.corpus.list_videos(cfg); each task writes
+data/corpus/<video>/ (video.mp4, gt.zarr, meta.json, ...). Once all videos of the corpus are
+done, the manifest (data/corpus/manifest.parquet) and the metrics (reports/metrics/corpus.json)
+are rewritten. A failing video is reported at the end and fails the flow (non-zero exit), after
+every other video was done.
+"""
+from __future__ import annotations
+
+import functools
+import pathlib
+from typing import Sequence
+
+from . import prefect_env  # noqa: F401  (before prefect)
+from prefect import flow, get_run_logger
+
+from psag.config import load_config
+from psag.contracts import write_json
+
+from .cached import Item, StageFailed, StageOutcome, map_items
+from .stage_io import data_dir, metrics_path, select_items, workspace
+
+STAGE = "corpus"
+# the code whose change re-renders: the corpus package, the engine it simulates with, the contracts
+CODE_PATHS = ("psag/corpus", "psag/sim", "psag/contracts")
+
+
+def _render(cfg, video_id: str, out_dir: pathlib.Path) -> dict[str, str]:
+    import psag.corpus as corpus
+    return corpus.run_video(cfg, video_id, out_dir)
+
+
+@flow(name="corpus", persist_result=False)
+def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
+               params_path: str = "params.yaml", root: str | None = None) -> StageOutcome:
+    import psag.corpus as corpus
+
+    logger = get_run_logger()
+    base = workspace(root)
+    out_dir = data_dir(base, STAGE)
+    cfg = load_config(STAGE, corpus.CorpusConfig, params_path, profile)
+    every = list(corpus.list_videos(cfg))
+    chosen = select_items(STAGE, every, videos)
+    extra_inputs = getattr(corpus, "video_inputs", None)  # optional: files a video reads (user scenes)
+    items = [Item(id=v, params=corpus.video_params(cfg, v), out_dir=out_dir / v,
+                  inputs=tuple(pathlib.Path(p) for p in (extra_inputs(cfg, v) if extra_inputs else ())))
+             for v in chosen]
+    outcome = map_items(STAGE, items, functools.partial(_render, cfg), CODE_PATHS, root=base)
+    if chosen == every and outcome.results:
+        write_json(metrics_path(base, STAGE), corpus.summarize(cfg, outcome.results))
+        corpus.write_manifest(outcome.results, out_dir / "manifest.parquet")
+        logger.info(f"wrote the manifest and metrics of {len(outcome.results)} videos")
+    elif chosen != every:
+        logger.info("a subset of the videos ran: manifest and metrics are left as they were")
+    if outcome.failed:
+        raise StageFailed(STAGE, outcome.failed)
+    return outcome
