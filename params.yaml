@@ -10,8 +10,8 @@ robot:
   control_dt: 0.002        # hybrid controller and Drake <-> MPM exchange period [s]
   mpm_dt_max: 0.0005       # MPM substeps per exchange = ceil(control_dt / min(this, CFL))
   k1: 1.0                  # equation 2: p_cmd = k1 p_sim + k2 (f_measured - f_sim)
-  k2: [0.0, 0.0, 0.002]    # compliance per world axis [m/N]
-  force_filter_tau: 0.01   # low-pass of the measured force [s]
+  k2: [0.0, 0.0, 0.003]    # compliance per world axis [m/N]
+  force_filter_tau: 0.02   # low-pass of the measured force [s]
   max_force_offset: 0.03   # bound on k2 (f - f_sim) per axis [m]
   force_limit: 60.0        # |f| that stops the arm (backs off and holds) [N]
   kp: 900.0                # joint PD(+I) of the inverse-dynamics controller

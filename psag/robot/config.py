@@ -15,9 +15,9 @@ class RobotConfig:
     mpm_dt_max: float = 5e-4
     # Equation 2: p_cmd = k1 * p_sim + k2 * (f_measured - f_sim); k2 per world axis [m/N].
     k1: float = 1.0
-    k2: tuple[float, float, float] = (0.0, 0.0, 2e-3)
+    k2: tuple[float, float, float] = (0.0, 0.0, 3e-3)
     # First-order low-pass on the measured force before it enters equation 2 [s].
-    force_filter_tau: float = 0.01
+    force_filter_tau: float = 0.02
     # Largest admissible commanded offset k2*(f - f_sim) per axis [m]; bounds a wild sensor.
     max_force_offset: float = 0.03
     # Norm of the measured contact force that stops the arm (hold in place) and is reported [N].

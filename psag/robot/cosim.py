@@ -42,19 +42,16 @@ class MpmCoupling:
         return sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=self.dt, substeps=self.substeps,
                              damping=self.damping, wall_friction=self.wall_friction)
 
-    def colliders(self, station, q=None):
-        """MPM colliders of the tools (placed at their bodies' poses for positions q) and fixtures."""
+    def colliders(self, scenario, tool_poses: dict):
+        """MPM colliders of the tools, placed at tool_poses[name] = (pos, quat w-x-y-z), and of
+        the fixtures named in `fixtures` (needs no Drake: the MPM side can run alone, e.g. on GPU)."""
         import psag.sim as sim
-        plant, scenario = station.plant, station.scenario
-        ctx = plant.CreateDefaultContext()
-        plant.SetPositions(ctx, station.default_q() if q is None else q)
         out = []
         for name in self.tools:
-            arm = station.arm_of_tool(name)
-            X = plant.EvalBodyPoseInWorld(ctx, arm.tool_body)
-            out.append(sim.Collider(name, tuple(s.to_sim() for s in arm.tool.shapes), tuple(X.translation()),
-                                    tuple(X.rotation().ToQuaternion().wxyz()), friction=arm.tool.friction,
-                                    kinematic=True))
+            tool = scenario.tool(name)
+            pos, quat = tool_poses[name]
+            out.append(sim.Collider(name, tuple(s.to_sim() for s in tool.shapes), tuple(np.asarray(pos, float)),
+                                    tuple(np.asarray(quat, float)), friction=tool.friction, kinematic=True))
         fx = {f.name: f for f in scenario.fixtures}
         for name in self.fixtures:
             if name not in fx:
@@ -65,15 +62,27 @@ class MpmCoupling:
                                     cavity=f.cavity.to_sim() if f.cavity else None))
         return out
 
-    def make_simulator(self, station, cfg: RobotConfig):
+    def make_simulator(self, scenario, cfg: RobotConfig, tool_poses: dict):
         import psag.sim as sim
-        scene = sim.Scene(self.sim_config(cfg), bodies=list(self.bodies), colliders=self.colliders(station))
+        scene = sim.Scene(self.sim_config(cfg), bodies=list(self.bodies), colliders=self.colliders(scenario, tool_poses))
         return sim.Simulator(scene, device=self.device)
+
+    @staticmethod
+    def station_tool_poses(station, tools) -> dict:
+        """Tool frame poses at the station's start configuration."""
+        plant = station.plant
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, station.default_q())
+        out = {}
+        for name in tools:
+            X = plant.EvalBodyPoseInWorld(ctx, station.arm_of_tool(name).tool_body)
+            out[name] = (X.translation(), X.rotation().ToQuaternion().wxyz())
+        return out
 
     def add_to(self, builder, station):
         """Add the MPM world system to the diagram and wire it to the plant; returns the system."""
-        world = builder.AddSystem(make_mpm_world(station, self.make_simulator(station, station.cfg), self.tools,
-                                                 station.cfg.control_dt))
+        simulator = self.make_simulator(station.scenario, station.cfg, self.station_tool_poses(station, self.tools))
+        world = builder.AddSystem(make_mpm_world(station, simulator, self.tools, station.cfg.control_dt))
         world.set_name("mpm_world")
         plant = station.plant
         builder.Connect(plant.get_body_poses_output_port(), world.GetInputPort("body_poses"))

@@ -87,27 +87,30 @@ class PressStroke:
         return MpmCoupling([self.block(E)], lo, hi, self.res, tools=[TOOL], damping=self.damping)
 
 
-def twin_plan(ps: PressStroke, station, cfg: RobotConfig, quat, smooth: float = 0.03,
-              progress: bool = False) -> tuple[ToolPlan, dict]:
+def twin_plan(ps: PressStroke, scenario, cfg: RobotConfig, quat, smooth: float = 0.03,
+              progress: bool = False, device: str = "cpu") -> tuple[ToolPlan, dict]:
     """Run the pin along the path in the MPM engine alone; the plan is (path, engine force).
 
     The force is smoothed by a centred moving average of `smooth` seconds (MPM contact forces
     flicker as the pin crosses grid cells). Returns the plan and the raw engine record.
     """
     from tqdm import tqdm
+    import time
     coupling = ps.coupling()
-    sim_ = coupling.make_simulator(station, cfg)
+    coupling.device = device
     dt = cfg.control_dt
     n = int(round(ps.duration / dt))
     t = np.arange(n + 1) * dt
     pos, quats = ps.path(t, quat)
-    sim_.set_tool_pose(TOOL, pos[0], quats[0])
+    sim_ = coupling.make_simulator(scenario, cfg, {TOOL: (pos[0], quats[0])})
+    t0 = time.perf_counter()
     force = np.zeros((n + 1, 3))
     wrench = np.zeros((n, 6))
     for k in tqdm(range(n), desc="twin plan (MPM)", disable=not progress, leave=False):
         v = (pos[k + 1] - pos[k]) / dt
         r = sim_.step(np.concatenate([v, np.zeros(3)])[None])
         wrench[k] = r.wrench[sim_.collider_names.index(TOOL)]
+    wall = time.perf_counter() - t0
     # The wrench of step k belongs to the motion over [t_k, t_k+1]: sample it at the step's end.
     force[1:] = wrench[:, :3]
     w = max(1, int(round(smooth / dt)))
@@ -115,7 +118,8 @@ def twin_plan(ps: PressStroke, station, cfg: RobotConfig, quat, smooth: float = 
     smoothed = np.stack([np.convolve(np.pad(force[:, i], (w // 2, w - 1 - w // 2), mode="edge"), kernel, "valid")
                          for i in range(3)], 1)
     plan = ToolPlan(TOOL, t, pos, quats, smoothed)
-    return plan, {"t": t, "force_raw": force, "wrench": wrench, "substeps": coupling.substeps}
+    return plan, {"t": t, "force_raw": force, "wrench": wrench, "substeps": coupling.substeps,
+                  "wall_s": wall, "n_particles": int(sim_.n)}
 
 
 def execute(ps: PressStroke, station_scenario, cfg: RobotConfig, plan: ToolPlan, E: float | None = None,

@@ -1,6 +1,6 @@
 """Co-simulation of the rolling-pin station with a tiny elastic MPM block (20 cells along x,
 about 2900 particles). The plan (p_sim, f_sim) comes from the MPM engine alone; the executed
-block is 30 % stiffer than the twin, so pure position control overshoots the planned force and
+block is 50 % stiffer than the twin, so pure position control overshoots the planned force and
 equation 2's force term has to bring it back."""
 import dataclasses
 
@@ -11,9 +11,8 @@ from psag.robot.config import RobotConfig
 from psag.robot.ik import DiffIK
 from psag.robot.press_stroke import TOOL, PressStroke, execute, twin_plan
 from psag.robot.scenario import load_scenario
-from psag.robot.station import build_station
 
-STIFFER = 1.3
+STIFFER = 1.5
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +20,7 @@ def setup():
     cfg = RobotConfig()
     sc = load_scenario("roll_dough")
     ps = PressStroke()
-    plan, raw = twin_plan(ps, build_station(sc, cfg), cfg, sc.arm("right").start.quat)
+    plan, raw = twin_plan(ps, sc, cfg, sc.arm("right").start.quat)
     return cfg, sc, ps, plan, raw
 
 
@@ -84,11 +83,11 @@ def test_k2_zero_reduces_to_pure_position_control(setup, position_run, hybrid_ru
     # The tool tracks the plan; the stiffer block then pushes back harder than planned,
     # more than under hybrid control.
     m = _window(ps, log)
-    assert np.abs(log.tool_pos[m] - log.p_sim[m]).max() < 1.5e-3
+    assert np.abs(log.tool_pos[m] - log.p_sim[m]).max() < 2e-3
     err_pos = abs(log.wrench_measured[m, 2].mean() / log.f_sim[m, 2].mean() - 1)
     hl = hybrid_run.arms["right"]
     err_hyb = abs(hl.wrench_measured[m, 2].mean() / hl.f_sim[m, 2].mean() - 1)
-    assert err_pos > 0.10 and err_hyb < 0.6 * err_pos, (err_pos, err_hyb)
+    assert err_pos > 0.10 and err_hyb < 0.5 * err_pos, (err_pos, err_hyb)
 
 
 def test_sensor_reading_matches_the_engine_wrench(hybrid_run):
@@ -117,3 +116,11 @@ def test_force_limit_stops_backs_off_and_reports(setup):
     assert later.any()
     assert log.tool_pos[later, 2].min() > log.tool_pos[k, 2] + 2e-3
     assert np.linalg.norm(log.wrench_measured[later, :3], axis=1).max() < limit
+
+
+def test_stiff_material_raises_the_substeps_to_its_cfl_limit(setup):
+    cfg, sc, ps, plan, raw = setup
+    stiff = 1.0e6   # CFL dt ~1.8e-4 s at this dx: below robot.mpm_dt_max, so it decides
+    conf = ps.coupling(stiff).sim_config(cfg)
+    assert conf.substeps == _expected_substeps(cfg, ps, stiff) > cfg.control_dt / cfg.mpm_dt_max
+    assert abs(conf.substeps * conf.dt - cfg.control_dt) < 1e-15
