@@ -26,15 +26,15 @@ def server_alive(api_url: str, timeout: float = 0.5) -> bool:
         return False
 
 
-def configure() -> None:
+def configure(dashboard_file: pathlib.Path = DASHBOARD_FILE) -> None:
     PREFECT_DIR.mkdir(exist_ok=True)
     os.environ["PREFECT_HOME"] = str(PREFECT_DIR)
     os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(RESULTS_DIR))
-    if "PREFECT_API_URL" not in os.environ and DASHBOARD_FILE.is_file():
+    if "PREFECT_API_URL" not in os.environ and dashboard_file.is_file():
         try:
-            url = json.loads(DASHBOARD_FILE.read_text())["api_url"]
-        except (ValueError, KeyError):
-            return
+            url = json.loads(dashboard_file.read_text())["api_url"]
+        except (ValueError, KeyError, TypeError):
+            return  # a damaged file: run with a temporary server as if there were none
         if server_alive(url):
             os.environ["PREFECT_API_URL"] = url
 

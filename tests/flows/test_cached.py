@@ -13,6 +13,9 @@ from prefect import flow
 
 from flows.cached import Item, map_items
 
+pytestmark = pytest.mark.usefixtures("prefect_server")
+
+
 
 def expected_digest(params, input_bytes):
     return hashlib.sha256(json.dumps(params, sort_keys=True).encode() + input_bytes).hexdigest()

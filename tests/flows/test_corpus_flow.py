@@ -13,6 +13,9 @@ from psag import cli
 
 import fake_corpus
 
+pytestmark = pytest.mark.usefixtures("prefect_server")
+
+
 PARAMS = """
     profile: default
     corpus:

@@ -1,0 +1,35 @@
+"""dvc.yaml and the flows agree: what changes a video's cache key is what DVC tracks for the stage."""
+import pathlib
+
+import yaml
+
+from flows import corpus
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def stage(name):
+    return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"][name]
+
+
+def test_corpus_stage_tracks_the_code_the_cache_key_hashes():
+    spec = stage("corpus")
+    assert set(corpus.CODE_PATHS) <= set(spec["deps"]) and "flows" in spec["deps"]
+    assert spec["cmd"].split()[1:4] == ["run", "corpus", "--profile"]
+
+
+def test_corpus_stage_tracks_its_section_and_every_profile_entry():
+    spec = stage("corpus")
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    expected = {"profile", "corpus"} | {f"profiles.{p}.corpus" for p in params["profiles"]}
+    assert expected <= set(spec["params"])
+
+
+def test_per_video_outputs_persist_and_metrics_are_in_git():
+    spec = stage("corpus")
+    outs = {k: v for o in spec["outs"] for k, v in o.items()}
+    assert outs["data/corpus"]["persist"] is True
+    metrics = {k: v for m in spec["metrics"] for k, v in m.items()}
+    assert metrics["reports/metrics/corpus.json"]["cache"] is False
+    plots = {k: v for p in spec["plots"] for k, v in p.items()}
+    assert all(v["persist"] and v["cache"] is False for v in plots.values())
