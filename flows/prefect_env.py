@@ -30,6 +30,7 @@ def configure(dashboard_file: pathlib.Path = DASHBOARD_FILE) -> None:
     PREFECT_DIR.mkdir(exist_ok=True)
     os.environ["PREFECT_HOME"] = str(PREFECT_DIR)
     os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(RESULTS_DIR))
+    os.environ.setdefault("PREFECT_SERVER_ANALYTICS_ENABLED", "false")  # no network here
     if "PREFECT_API_URL" not in os.environ and dashboard_file.is_file():
         try:
             url = json.loads(dashboard_file.read_text())["api_url"]

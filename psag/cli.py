@@ -14,6 +14,7 @@ import argparse
 import json
 import os
 import pathlib
+import signal
 import subprocess
 import sys
 
@@ -99,9 +100,20 @@ def cmd_dashboard(args) -> int:
     exe = pathlib.Path(sys.executable).with_name("prefect")
     env = dict(os.environ)
     env.pop("PREFECT_API_URL", None)
+
+    def stop(_signum, _frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)  # stop the server on `kill` as on Ctrl-C
+    server = subprocess.Popen([str(exe), "server", "start", "--host", args.host, "--port", str(args.port)], env=env)
     try:
-        return subprocess.call([str(exe), "server", "start", "--host", args.host, "--port", str(args.port)], env=env)
+        return server.wait()
     except KeyboardInterrupt:
+        server.terminate()
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.kill()
         return 0
     finally:
         prefect_env.DASHBOARD_FILE.unlink(missing_ok=True)
