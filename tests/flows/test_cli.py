@@ -1,0 +1,25 @@
+"""The psag command line: help lists the commands; stages lists the pipeline in order."""
+import subprocess
+import sys
+
+from psag import cli
+
+
+def test_help_lists_the_commands():
+    out = subprocess.run([sys.executable, "-m", "psag.cli", "--help"], capture_output=True, text=True)
+    assert out.returncode == 0
+    for command in ("run", "batch", "dashboard", "stages"):
+        assert command in out.stdout
+
+
+def test_stages_lists_the_pipeline_in_order(capsys):
+    assert cli.main(["stages"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    names = [line.split()[0] for line in lines]
+    assert names == ["corpus", "perceive", "depth", "graph", "ground", "transfer", "execute", "evaluate", "report"]
+    assert lines[0].endswith("ready")
+
+
+def test_usage_errors_exit_2(capsys):
+    assert cli.main(["run", "perceive"]) == 2
+    assert "does not exist yet" in capsys.readouterr().err
