@@ -67,7 +67,9 @@ def make_hybrid_controller(scenario, arm: str, plan: ToolPlan, cfg: RobotConfig,
             # state: q_d(7) v_d(7) f_filt(3) p_cmd(3) stopped(1) stop_time(1) stop_force(3) p_hold(3) quat_hold(4)
             x0 = np.concatenate([q0a, np.zeros(7), plan.force[0], p0, [0.0, np.nan], [np.nan] * 3, p0, plan.quat[0]])
             self.xd = self.DeclareDiscreteState(BasicVector(x0))
-            self.DeclarePeriodicDiscreteUpdateEvent(cfg.control_dt, 0.0, self._update)
+            # First update after one period: the weld's reaction force (the sensor) exists only
+            # once the plant has taken a step; before that the arm holds q0.
+            self.DeclarePeriodicDiscreteUpdateEvent(cfg.control_dt, cfg.control_dt, self._update)
             ticket = {self.xd_ticket()}
             self.DeclareVectorOutputPort("desired_state", 14, lambda c, o: o.SetFromVector(self._x(c)[0:14]), ticket)
             self.DeclareVectorOutputPort("filtered_force", 3, lambda c, o: o.SetFromVector(self._x(c)[14:17]), ticket)

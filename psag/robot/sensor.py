@@ -5,6 +5,8 @@ The weld's reaction is the spatial force the flange exerts on the tool. The tool
 gives the wrench the environment (the material) exerts on the tool, which is what the sensor
 reports after the usual gravity and inertia compensation. Reported in the world frame, at the
 tool frame's origin (the point the MPM engine reports its wrench about): [force, torque].
+A discrete plant reports the weld's reaction once it has taken a step: at t = 0 the reading is
+only the uncompensated tool weight (the hybrid controller's first update comes one period later).
 """
 from __future__ import annotations
 

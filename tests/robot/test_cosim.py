@@ -71,12 +71,13 @@ def test_k2_zero_reduces_to_pure_position_control(setup, position_run, hybrid_ru
     cfg, sc, ps, plan, _ = setup
     log = position_run.arms["right"]
     # The commanded position is the plan itself (z exactly; x within one control period of lag).
-    np.testing.assert_array_equal(log.p_cmd[1:, 1:], np.array([plan.at(t - cfg.control_dt)[0] for t in log.t[1:]])[:, 1:])
+    # (The controller's first update is at t = control_dt; a log sample shows the updates before it.)
+    np.testing.assert_array_equal(log.p_cmd[2:, 1:], np.array([plan.at(t - cfg.control_dt)[0] for t in log.t[2:]])[:, 1:])
     # Reference: differential IK of the plan alone, no force anywhere, gives the same joint targets.
     d = DiffIK(sc, "right", cfg)
     q = np.array(sc.arm("right").q0)
-    ref = [q]
-    for k in range(len(log.t) - 1):
+    ref = [q, q]
+    for k in range(1, len(log.t) - 1):
         q, _, _ = d.step(q, plan.at(k * cfg.control_dt)[:2])
         ref.append(q)
     np.testing.assert_allclose(log.q_desired, np.array(ref), atol=1e-9)
@@ -109,7 +110,9 @@ def test_force_limit_stops_backs_off_and_reports(setup):
     log = r.arms["right"]
     assert rep.stopped and np.linalg.norm(rep.force) > limit and "force limit" in rep.message()
     k = np.searchsorted(log.t, rep.time)
+    assert rep.time > 0.1  # the pin meets the block about 0.1 s into the descent
     assert np.all(log.stopped[k + 1:]) and not np.any(log.stopped[:k - 1])
+    assert np.linalg.norm(log.wrench_measured[1:k - 1, :3], axis=1).max() <= limit
     # Before the stop the force grew through the limit; afterwards the arm backs off: the tool
     # rises and the contact force falls below the limit and stays there.
     later = log.t > rep.time + 0.1
