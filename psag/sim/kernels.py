@@ -255,7 +255,7 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
             twists: wp.array2d(dtype=wp.spatial_vector), pose_row: int, step: int, c: int,
             shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
-            vinv: float, friction: float, softness: float,
+            vinv: float, friction: float, softness: float, stick_depth: float,
             impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3), work: wp.array(dtype=float)):
     i, j, k = wp.tid()
     v = v_in[i, j, k]
@@ -281,7 +281,13 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             r = xw - wp.transform_get_translation(X)
             vc = wp.spatial_top(tw) + wp.cross(wp.spatial_bottom(tw), r)
             mu = wp.sqrt(friction * grid_mu[i, j, k] / m)
-            vnew = v + influence * (vc + coulomb(v - vc, n, mu) - v)
+            vrel = coulomb(v - vc, n, mu)
+            # deep inside the solid the nearest face is no guide (thin walls, concave corners):
+            # such nodes move with the collider, so material cannot creep through it
+            # (ramped in over one more stick_depth, so the response stays continuous in the pose)
+            if stick_depth > 0.0:
+                vrel = vrel * (1.0 - wp.clamp((-phi - stick_depth) / stick_depth, 0.0, 1.0))
+            vnew = v + influence * (vc + vrel - v)
             dp = m * (vnew - v)
             # reaction on the collider, and the work its contact does on the material
             wp.atomic_add(impulse, c, -dp)
@@ -289,6 +295,41 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             wp.atomic_add(work, c, wp.dot(dp, vc))
             v = vnew
     v_out[i, j, k] = v
+
+
+@wp.kernel
+def push_out(x_in: wp.array(dtype=wp.vec3), v_in: wp.array(dtype=wp.vec3), poses: wp.array2d(dtype=wp.transform),
+             twists: wp.array2d(dtype=wp.spatial_vector), pose_row: int, step: int, c: int, dt: float,
+             shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
+             vinv: float, h: float, x_out: wp.array(dtype=wp.vec3), v_out: wp.array(dtype=wp.vec3)):
+    """Particles that ended a substep inside a collider go back to its surface.
+
+    The grid alone cannot hold material out of a solid thinner than about two cells (a knife
+    blade, a slicer wheel): this is what makes such a tool part the material."""
+    p = wp.tid()
+    x = x_in[p]
+    v = v_in[p]
+    # the collider's pose at the end of the substep
+    X0 = poses[pose_row, c]
+    tw = twists[step, c]
+    w = wp.spatial_bottom(tw)
+    dq = (wp.quat(w[0], w[1], w[2], 0.0) * wp.transform_get_rotation(X0)) * (0.5 * dt)
+    q0 = wp.transform_get_rotation(X0)
+    q1 = wp.normalize(wp.quat(q0[0] + dq[0], q0[1] + dq[1], q0[2] + dq[2], q0[3] + dq[3]))
+    X = wp.transform(wp.transform_get_translation(X0) + dt * wp.spatial_top(tw), q1)
+    Xs = wp.transform_multiply(X, shape_xf)
+    pl = wp.transform_point(wp.transform_inverse(Xs), x)
+    phi = shape_sdf(kind, pl, a, vol, vlo, vinv)
+    if phi < 0.0:
+        n = wp.transform_vector(Xs, shape_normal(kind, pl, a, vol, vlo, vinv, h))
+        x = x - phi * n
+        vc = wp.spatial_top(tw) + wp.cross(w, x - wp.transform_get_translation(X))
+        vrel = v - vc
+        vn = wp.dot(vrel, n)
+        if vn < 0.0:
+            v = vc + (vrel - vn * n)
+    x_out[p] = x
+    v_out[p] = v
 
 
 @wp.kernel

@@ -39,8 +39,13 @@ def signed_distance(sim, collider: str, points) -> np.ndarray:
     return np.min([eval_shape_sdf(s, pts, pos, quat) for s in sim.colliders[i].shapes], axis=0)
 
 
-def fraction_inside(sim, collider: str, body: str, state: ParticleState | None = None) -> float:
-    """Mass fraction of a body inside a container's cavity."""
+def fraction_inside(sim, collider: str, body: str, state: ParticleState | None = None,
+                    margin: float | None = None) -> float:
+    """Mass fraction of a body inside a container's cavity.
+
+    Particles within ``margin`` (default a quarter cell) outside the cavity still count: the
+    contact holds material at the cavity's surface, not strictly inside it.
+    """
     i = sim._collider_index(collider)
     c = sim.colliders[i]
     if c.cavity is None:
@@ -50,7 +55,8 @@ def fraction_inside(sim, collider: str, body: str, state: ParticleState | None =
     pos, quat = sim.tool_pose(collider) if c.kinematic else (c.pos, c.quat)
     d = eval_shape_sdf(c.cavity, state.x[sel], pos, quat)
     m = sim.particle_mass[sel]
-    return float(m[d < 0].sum() / m.sum())
+    margin = 0.25 * sim.dx if margin is None else margin
+    return float(m[d < margin].sum() / m.sum())
 
 
 def height_map(state: ParticleState, body: str, lo, hi, cell: float) -> np.ndarray:

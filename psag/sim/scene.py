@@ -31,6 +31,8 @@ class SimConfig:
     # thickness (in cells) of the layer outside a collider over which its contact fades out;
     # 0 is hard contact, whose response does not depend smoothly on the collider pose
     contact_softness: float = 0.2
+    # depth (in cells) inside a collider beyond which grid nodes move with it rigidly
+    stick_depth: float = 0.5
 
     def __post_init__(self) -> None:
         lo, hi = np.asarray(self.box_lo, float), np.asarray(self.box_hi, float)
@@ -64,6 +66,7 @@ class Collider:
     ``kinematic=True``: a tool driven by one twist per action step (knife, rolling pin, slicer,
     pouring carton, cup). ``kinematic=False``: a static obstacle (table top, board, avocado pit).
     ``cavity``: a shape (collider frame) whose inside counts as inside this container.
+    Shells (cup, tray) need walls at least 1.5 grid cells thick, or material leaks through them.
     """
 
     name: str
@@ -73,6 +76,9 @@ class Collider:
     friction: float = 0.5
     kinematic: bool = True
     cavity: Shape | None = None
+    # return particles that end a substep inside the collider to its surface: needed for solids
+    # thinner than about two cells (blades, wheels); it makes losses only piecewise smooth
+    push_out: bool = True
 
     def __post_init__(self) -> None:
         shapes = tuple(self.shapes) if not isinstance(self.shapes, Shape) else (self.shapes,)

@@ -86,6 +86,7 @@ class Simulator:
         self.dx = cfg.dx
         self.inv_dx = 1.0 / cfg.dx
         self._softness = cfg.contact_softness * cfg.dx
+        self._stick_depth = cfg.stick_depth * cfg.dx
         self.lo = wp.vec3(*cfg.box_lo)
         self.grid_shape = cfg.grid_shape
         self.colliders = scene.colliders
@@ -156,9 +157,14 @@ class Simulator:
         for c_idx, c in enumerate(self.colliders):
             for s in c.shapes:
                 vol, vlo, vinv = K.shape_volume(s, self.device)
+                if s.kind in ("cup", "tray") and s.params[{"cup": 2, "tray": 3}[s.kind]] < 1.5 * self.dx:
+                    wall = s.params[{"cup": 2, "tray": 3}[s.kind]]
+                    raise ValueError(f"collider {c.name!r}: {s.kind} wall {wall:.4f} m is thinner than 1.5 grid cells "
+                                     f"({1.5 * self.dx:.4f} m); material would leak through it: thicken it or refine the grid")
                 self._shapes.append(dict(c=c_idx, xf=K.wp_transform(s.pos, s.quat), kind=K.shape_kind(s),
                                          a=wp.vec4(*s.params), vol=vol, vlo=vlo, vinv=vinv,
-                                         friction=float(c.friction)))
+                                         friction=float(c.friction), push_out=bool(c.push_out)))
+        self._pushers = [s for s in self._shapes if s["push_out"]]
 
     def _write_pose_row(self, poses: wp.array, row: int, host: np.ndarray) -> None:
         if self.n_col == 0:
@@ -184,13 +190,23 @@ class Simulator:
             wp.launch(K.collide, dim=self.grid_shape, device=d,
                       inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, row,
                               step_row, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
-                              s["friction"], self._softness, acc.impulse, acc.ang, acc.work])
+                              s["friction"], self._softness, self._stick_depth, acc.impulse, acc.ang, acc.work])
         wp.launch(K.walls, dim=self.grid_shape, device=d,
                   inputs=[grid.v[-2], cfg.bound, cfg.wall_friction, grid.v[-1]])
+        # g2p, then one push-out pass per shape; intermediate (x, v) pairs keep the tape exact
+        n_sh = len(self._pushers)
+        xv = dst.stage(0) if n_sh else (dst.x, dst.v)
         wp.launch(K.g2p, dim=self.n, device=d,
                   inputs=[src.x, src.F, grid.v[-1], self.p_model, p["mu"], p["lam"], p["ys"], p["alpha"], self.lo,
                           self.inv_dx, cfg.dt],
-                  outputs=[dst.x, dst.v, dst.C, dst.F])
+                  outputs=[xv[0], xv[1], dst.C, dst.F])
+        for k, sh in enumerate(self._pushers):
+            out = dst.stage(k + 1) if k + 1 < n_sh else (dst.x, dst.v)
+            wp.launch(K.push_out, dim=self.n, device=d,
+                      inputs=[xv[0], xv[1], poses, twists, row, step_row, sh["c"], cfg.dt, sh["xf"], sh["kind"], sh["a"],
+                              sh["vol"], sh["vlo"], sh["vinv"], 0.05 * self.dx],
+                      outputs=[out[0], out[1]])
+            xv = out
         if self.n_col:
             wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, row, step_row, cfg.dt])
 

@@ -37,6 +37,19 @@ class DeviceState:
         self.C = wp.zeros(n, dtype=wp.mat33, device=device, requires_grad=requires_grad)
         self.F = wp.zeros(n, dtype=wp.mat33, device=device, requires_grad=requires_grad)
 
+        # positions and velocities between the collider push-out passes of a substep
+        self.stages = []
+        self._requires_grad = requires_grad
+        self._device = device
+
+    def stage(self, k: int):
+        """The k-th intermediate (x, v) pair, allocated on first use."""
+        while len(self.stages) <= k:
+            n = self.x.shape[0]
+            self.stages.append((wp.zeros(n, dtype=wp.vec3, device=self._device, requires_grad=self._requires_grad),
+                                wp.zeros(n, dtype=wp.vec3, device=self._device, requires_grad=self._requires_grad)))
+        return self.stages[k]
+
     def arrays(self):
         return [getattr(self, f) for f in self.FIELDS]
 
@@ -52,7 +65,7 @@ class DeviceState:
         return {f: getattr(self, f).numpy().copy() for f in self.FIELDS}
 
     def zero_grad(self) -> None:
-        for a in self.arrays():
+        for a in self.arrays() + [b for pair in self.stages for b in pair]:
             if a.grad is not None:
                 a.grad.zero_()
 

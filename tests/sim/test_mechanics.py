@@ -1,0 +1,143 @@
+"""Mechanics against analytic expectations: elasticity, contact force, liquid, plasticity, sand."""
+import numpy as np
+
+import psag.sim as sim
+from psag.sim import observables as obs
+from tests.sim.conftest import block, top_height
+
+
+def test_elastic_column_under_its_own_weight_shortens_as_E_predicts(small_box):
+    # uniaxial stress sigma(z) = rho g (H - z) with nu = 0: u(z) = rho g / E (H z - z^2 / 2)
+    cfg = sim.SimConfig(**small_box, dt=4e-4, substeps=25, damping=30.0, wall_friction=0.0)
+    E, rho, H = 1.5e4, 1000.0, 0.12
+    mat = sim.Material("column", "elastic", density=rho, E=E, nu=0.0)
+    floor = cfg.box_lo[2] + cfg.bound * cfg.dx
+    b = block("column", mat, (0.02, 0.02, H / 2), (0.1, 0.1, floor + H / 2), cfg.dx)
+    s = sim.Simulator(sim.Scene(cfg, [b]))
+    z_rel = b.points[:, 2] - floor
+    lower = (z_rel > 0.2 * H) & (z_rel < 0.3 * H)
+    upper = (z_rel > 0.7 * H) & (z_rel < 0.8 * H)
+    gap0 = b.points[upper, 2].mean() - b.points[lower, 2].mean()
+    for _ in range(40):
+        s.step()
+    x = s.state().x
+    shortening = gap0 - (x[upper, 2].mean() - x[lower, 2].mean())
+    u = lambda z: rho * 9.81 / E * (H * z - z * z / 2)
+    expected = u(z_rel[upper].mean()) - u(z_rel[lower].mean())
+    assert abs(shortening - expected) < 0.10 * expected, (shortening, expected)
+
+
+def test_block_resting_on_a_still_plate_loads_it_with_its_weight(small_box):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, damping=20.0)
+    b = block("block", sim.material("jelly"), (0.02, 0.02, 0.02), (0.1, 0.1, 0.105), cfg.dx)
+    plate = sim.Collider("plate", [sim.Shape.box((0.05, 0.05, 0.01))], pos=(0.1, 0.1, 0.07), friction=0.5)
+    s = sim.Simulator(sim.Scene(cfg, [b], [plate]))
+    fz = [s.step(np.zeros((1, 6))).wrench[0, 2] for _ in range(90)]
+    weight = b.mass * 9.81
+    # the material pushes the plate down (-z) with its weight once it has settled
+    assert abs(-np.mean(fz[-20:]) - weight) < 0.05 * weight, (np.mean(fz[-20:]), weight)
+
+
+def test_liquid_at_rest_in_a_cup_keeps_its_volume_and_stays_in(small_box):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25)
+    floor = cfg.box_lo[2] + cfg.bound * cfg.dx
+    # walls two cells thick: the grid resolves what is inside the wall and what is not
+    cup = sim.Collider("cup", [sim.Shape.cup(0.055, 0.045, 0.02)], pos=(0.1, 0.1, floor + 0.045), kinematic=False,
+                       cavity=sim.Shape.cylinder(0.035, 0.045, pos=(0.0, 0.0, 0.02)))
+    water = sim.ParticleBody.fill("water", sim.material("water"), [sim.Shape.cylinder(0.03, 0.025)],
+                                  pos=(0.1, 0.1, floor + 0.056), spacing=cfg.dx / 2)
+    s = sim.Simulator(sim.Scene(cfg, [water], [cup]))
+    volume0 = water.particle_volume * len(water.points)
+    for _ in range(60):
+        s.step()
+    st = s.state()
+    J = np.linalg.det(st.F)
+    volume = float((water.particle_volume * J).sum())
+    assert abs(volume - volume0) < 0.02 * volume0
+    assert obs.fraction_inside(s, "cup", "water") > 0.995
+    assert np.abs(st.v).max() < 0.2  # at rest, up to the pressure waves of settling
+
+
+def test_knife_pushed_through_dough_leaves_two_pieces(small_box):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25)
+    floor = cfg.box_lo[2] + cfg.bound * cfg.dx
+    dough = block("dough", sim.material("dough"), (0.04, 0.02, 0.015), (0.1, 0.1, floor + 0.015), cfg.dx)
+    # a blade one cell thick with a 90-degree edge below it
+    c, s8 = np.cos(np.pi / 8), np.sin(np.pi / 8)
+    knife = sim.Collider("knife", [sim.Shape.box((0.005, 0.04, 0.03)),
+                                   sim.Shape.box((0.0035, 0.04, 0.0035), pos=(0, 0, -0.03), quat=(c, 0, s8, 0))],
+                         pos=(0.1, 0.1, floor + 0.068), friction=0.2)
+    s = sim.Simulator(sim.Scene(cfg, [dough], [knife]))
+    _, n_before = obs.components(s.state(), "dough", radius=0.75 * cfg.dx)
+    assert n_before == 1
+    down = np.array([[0.0, 0.0, -0.2, 0.0, 0.0, 0.0]])
+    peak = 0.0
+    for _ in range(int(0.07 / (0.2 * cfg.step_duration))):
+        peak = max(peak, s.step(down).wrench[0, 2])
+    labels, n = obs.components(s.state(), "dough", radius=0.75 * cfg.dx)
+    assert n == 2
+    x = s.state().x[s.state().of("dough")]
+    # one piece on each side of the blade, and the dough resisted the cut (pushes the knife up)
+    assert set(np.sign(x[labels == 0, 0] - 0.1)) != set(np.sign(x[labels == 1, 0] - 0.1))
+    assert peak > 0.0
+
+
+def _press_and_release(small_box, yield_stress):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, damping=20.0)
+    floor = cfg.box_lo[2] + cfg.bound * cfg.dx
+    mat = sim.Material("clay", "von_mises", density=1200.0, E=3e4, nu=0.3, yield_stress=yield_stress)
+    b = block("clay", mat, (0.03, 0.03, 0.02), (0.1, 0.1, floor + 0.02), cfg.dx)
+    h0 = floor + 0.04
+    plate = sim.Collider("plate", [sim.Shape.box((0.06, 0.06, 0.02))], pos=(0.1, 0.1, h0 + 0.02 + 0.002), friction=0.0)
+    s = sim.Simulator(sim.Scene(cfg, [b], [plate]))
+    for _ in range(10):
+        s.step(np.zeros(6))
+    before = top_height(s.state(), "clay")
+    speed = 0.05
+    n_press = int(0.012 / (speed * cfg.step_duration))  # 12 mm of 40: 30 % nominal strain
+    for _ in range(n_press):
+        s.step([0, 0, -speed, 0, 0, 0])
+    for _ in range(n_press):
+        s.step([0, 0, speed, 0, 0, 0])
+    s.step([0, 0, 0.5, 0, 0, 0])  # clear the plate away
+    for _ in range(40):
+        s.step(np.zeros(6))
+    return before - floor, top_height(s.state(), "clay") - floor
+
+
+def test_von_mises_block_keeps_a_permanent_set_past_yield(small_box):
+    before, after = _press_and_release(small_box, yield_stress=300.0)
+    assert after < 0.85 * before
+
+
+def test_von_mises_block_springs_back_below_yield(small_box):
+    before, after = _press_and_release(small_box, yield_stress=1e6)
+    assert abs(after - before) < 0.05 * before
+
+
+def test_sand_column_settles_near_its_friction_angle(small_box):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, wall_friction=0.8)
+    floor = cfg.box_lo[2] + cfg.bound * cfg.dx
+    sand = sim.material("play_sand", friction_angle=35.0)
+    b = sim.ParticleBody.fill("sand", sand, [sim.Shape.cylinder(0.025, 0.04)], pos=(0.1, 0.1, floor + 0.04),
+                              spacing=cfg.dx / 2)
+    s = sim.Simulator(sim.Scene(cfg, [b]))
+    for _ in range(80):
+        s.step()
+    x = s.state().x
+    assert np.abs(s.state().v).max() < 0.05  # settled
+    r = np.hypot(x[:, 0] - 0.1, x[:, 1] - 0.1)
+    h = x[:, 2] - floor
+    # slope of the pile flank: the top surface height against radius, between the crest and the toe
+    edges = np.linspace(0.0, np.quantile(r, 0.98), 12)
+    rc, hc = [], []
+    for a, c in zip(edges[:-1], edges[1:]):
+        sel = (r >= a) & (r < c)
+        if sel.sum() > 5:
+            rc.append(0.5 * (a + c))
+            hc.append(np.quantile(h[sel], 0.9))
+    rc, hc = np.array(rc), np.array(hc)
+    flank = (hc < 0.8 * hc.max()) & (hc > 0.15 * hc.max())
+    slope = -np.polyfit(rc[flank], hc[flank], 1)[0]
+    angle = np.degrees(np.arctan(slope))
+    assert 20.0 < angle < 45.0, angle
