@@ -42,29 +42,36 @@ class MpmCoupling:
         return sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=self.dt, substeps=self.substeps,
                              damping=self.damping, wall_friction=self.wall_friction)
 
+    def min_wall(self) -> float:
+        import psag.sim as sim
+        return 1.5 * 1.01 * sim.SimConfig(self.box_lo, self.box_hi, self.res).dx
+
     def colliders(self, scenario, tool_poses: dict):
         """MPM colliders of the tools, placed at tool_poses[name] = (pos, quat w-x-y-z), and of
         the fixtures named in `fixtures` (needs no Drake: the MPM side can run alone, e.g. on GPU)."""
         import psag.sim as sim
+        w = self.min_wall()
         out = []
         for name in self.tools:
             tool = scenario.tool(name)
             pos, quat = tool_poses[name]
-            out.append(sim.Collider(name, tuple(s.to_sim() for s in tool.shapes), tuple(np.asarray(pos, float)),
+            out.append(sim.Collider(name, tuple(s.to_sim(w) for s in tool.shapes), tuple(np.asarray(pos, float)),
                                     tuple(np.asarray(quat, float)), friction=tool.friction, kinematic=True))
         fx = {f.name: f for f in scenario.fixtures}
         for name in self.fixtures:
             if name not in fx:
                 raise KeyError(f"MPM world: no fixture {name!r} in scenario {scenario.name} (fixtures: {sorted(fx)})")
             f = fx[name]
-            out.append(sim.Collider(name, tuple(s.to_sim() for s in f.shapes), f.pose.pos, f.pose.quat,
+            out.append(sim.Collider(name, tuple(s.to_sim(w) for s in f.shapes), f.pose.pos, f.pose.quat,
                                     friction=f.friction, kinematic=False,
                                     cavity=f.cavity.to_sim() if f.cavity else None))
         return out
 
     def make_simulator(self, scenario, cfg: RobotConfig, tool_poses: dict):
         import psag.sim as sim
-        scene = sim.Scene(self.sim_config(cfg), bodies=list(self.bodies), colliders=self.colliders(scenario, tool_poses))
+        colliders = self.colliders(scenario, tool_poses)
+        self.carved_bodies = carve(self.bodies, colliders)
+        scene = sim.Scene(self.sim_config(cfg), bodies=self.carved_bodies, colliders=colliders)
         return sim.Simulator(scene, device=self.device)
 
     @staticmethod
@@ -158,3 +165,71 @@ def make_mpm_world(station, simulator, tools: list[str], period: float):
             output.set_value(out)
 
     return MpmWorld()
+
+
+def scenario_coupling(scenario, res: int = 24, margin: float = 0.04, device: str = "cpu") -> MpmCoupling:
+    """The MPM world of a scenario's deformable objects (material presets of psag.sim): a box
+    around them whose floor is the table top (z = 0), every held tool, and the fixtures inside
+    the box other than the table. Material inside a tool or fixture at the start is carved away."""
+    import psag.sim as sim
+    if not scenario.objects:
+        raise ValueError(f"scenario {scenario.name}: no deformable objects for an MPM world")
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for ob in scenario.objects:
+        for s in ob.shapes:
+            a, b = s.to_sim().bounds()
+            R = _rotation(ob.pose.quat)
+            corners = np.array([[x, y, z] for x in (a[0], b[0]) for y in (a[1], b[1]) for z in (a[2], b[2])])
+            w = corners @ R.T + np.asarray(ob.pose.pos)
+            lo, hi = np.minimum(lo, w.min(0)), np.maximum(hi, w.max(0))
+    bound = 3  # psag.sim's wall layer, in cells, at each side of the box
+    interior = res - 2 * bound
+    # The longest side fixes dx: x/y span the objects plus margins, z runs from the table top
+    # (the box floor) to the objects' top plus a margin; walls are added outside both.
+    span = np.array([hi[0] - lo[0] + 2 * margin, hi[1] - lo[1] + 2 * margin, hi[2] + margin])
+    dx = span.max() / interior
+    c = 0.5 * (lo + hi)
+    lo = np.array([c[0] - span[0] / 2 - bound * dx, c[1] - span[1] / 2 - bound * dx, -bound * dx])
+    hi = np.array([c[0] + span[0] / 2 + bound * dx, c[1] + span[1] / 2 + bound * dx, span[2] + bound * dx])
+    box_lo, box_hi = tuple(lo), tuple(hi)
+    tools = [a.holds for a in scenario.arms if a.holds]
+    fixtures = [f.name for f in scenario.fixtures if f.name != "table" and _intersects(f, lo, hi)]
+    bodies = []
+    for ob in scenario.objects:
+        mat = sim.material(ob.material)
+        bodies.append(sim.ParticleBody.fill(ob.name, mat, tuple(s.to_sim() for s in ob.shapes), pos=ob.pose.pos,
+                                            quat=ob.pose.quat, spacing=dx / 2))
+    return MpmCoupling(bodies, box_lo, box_hi, res, tools=tools, fixtures=fixtures, device=device)
+
+
+def carve(bodies, colliders):
+    """Drop the particles that start inside a collider (a pit inside an avocado, a cup wall)."""
+    import psag.sim as sim
+    out = []
+    for b in bodies:
+        keep = np.ones(len(b.points), bool)
+        for c in colliders:
+            R = _rotation(c.quat)
+            local = (b.points - np.asarray(c.pos)) @ R
+            for s in c.shapes:
+                keep &= s.sdf(local) >= 0.0
+        if not keep.any():
+            raise ValueError(f"MPM world: every particle of {b.name!r} lies inside a collider")
+        out.append(sim.ParticleBody(b.name, b.material, b.points[keep], b.velocity, b.particle_volume))
+    return out
+
+
+def _rotation(quat) -> np.ndarray:
+    from psag.robot.geometry import rotation_from_wxyz
+    return rotation_from_wxyz(quat).as_matrix()
+
+
+def _intersects(fixture, lo, hi) -> bool:
+    R = _rotation(fixture.pose.quat)
+    for s in fixture.shapes:
+        a, b = s.to_sim().bounds()
+        c = R @ (0.5 * (a + b)) + np.asarray(fixture.pose.pos)
+        r = 0.5 * np.linalg.norm(b - a)
+        if np.all(c + r > lo) and np.all(c - r < hi):
+            return True
+    return False

@@ -105,11 +105,14 @@ class ShapeSpec:
         h = self.dim("half_height") + (r if self.kind == "capsule" else 0.0)
         return np.array([r, r, h])
 
-    def to_sim(self):
-        """The psag.sim.Shape of this spec."""
+    def to_sim(self, min_wall: float = 0.0):
+        """The psag.sim.Shape of this spec. Cup and tray walls thinner than `min_wall` are
+        thickened inward to it (the engine refuses walls under 1.5 cells: material leaks)."""
         import psag.sim as sim
         kw = dict(pos=self.pose.pos, quat=self.pose.quat)
         d = dict(self.dims)
+        if "wall" in d:
+            d["wall"] = max(d["wall"], min_wall)
         if self.kind == "box":
             return sim.Shape.box(d["half_extents"], **kw)
         if self.kind == "sphere":

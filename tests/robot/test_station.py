@@ -80,3 +80,33 @@ def test_meshcat_recording_is_a_self_contained_page(tmp_path):
     # Self-contained: no external scripts; it carries the scene and the recorded animation.
     assert "<script src=" not in text
     assert text.count("set_object") >= 10 and "set_animation" in text
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_every_scenario_cosimulates_with_its_mpm_objects(name):
+    # Coarse MPM world of the task's objects (24 cells): the coupled run stays finite, the arms
+    # hold their start, and each sensor reads what the engine applies to its tool.
+    from psag.robot.cosim import scenario_coupling
+    r = run_rollout(load_scenario(name), RobotConfig(), 0.3, mpm=scenario_coupling(load_scenario(name)),
+                    progress=False)
+    assert r.mpm_substeps >= 1
+    for log in r.arms.values():
+        assert np.all(np.isfinite(log.q)) and np.abs(log.q - log.q[0]).max() < 0.05
+        if log.wrench_engine is not None:
+            late = log.t > 0.05
+            assert np.all(np.isfinite(log.wrench_engine))
+            assert np.abs(log.wrench_measured[late] - log.wrench_engine[late]).max() < 1e-3
+
+
+def test_avocado_holder_carries_the_avocado_weight():
+    # Ground truth: at rest, the holder carries the whole weight of the material in it, m g,
+    # with m from the particles' volume and density; the sensor must read it.
+    from psag.robot.cosim import scenario_coupling
+    sc = load_scenario("cut_avocado")
+    c = scenario_coupling(sc)
+    r = run_rollout(sc, RobotConfig(), 0.5, mpm=c, progress=False)
+    weight = sum(b.mass for b in c.carved_bodies) * 9.81
+    log = r.arms["left"]
+    late = log.t > 0.35
+    np.testing.assert_allclose(log.wrench_measured[late, 2].mean(), -weight, rtol=0.03)
+    assert np.abs(log.wrench_measured[late, :2]).max() < 0.03 * weight

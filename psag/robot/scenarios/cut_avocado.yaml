@@ -22,7 +22,7 @@ tools:
     mount: {pos: [0.0, 0.0, 0.055], rpy_deg: [0, 90, 0]}
     shapes:
       - {type: cup, radius: 0.045, half_height: 0.03, wall: 0.004}
-      - {type: sphere, radius: 0.016, pos: [0.0, 0.0, 0.0]}
+      - {type: sphere, radius: 0.016, pos: [0.0, 0.0, 0.01]}  # the pit, at the avocado's centre
   knife:
     mass: 0.18
     mount: {pos: [0.0, 0.0, 0.10]}
@@ -39,5 +39,5 @@ fixtures:
 objects:
   avocado:
     material: avocado_flesh
-    pose: {pos: [0.5, 0.02, 0.125]}
+    pose: {pos: [0.5, 0.02, 0.13]}   # resting on the holder's bottom
     shapes: [{type: sphere, radius: 0.036}]
