@@ -3,7 +3,19 @@
 # of load_config or the environment variable PSAG_PROFILE overrides this choice.
 profile: default
 
-corpus: {}
+corpus:
+  # one entry per demonstration video: a scene spec (psag/corpus/scenes/<name>.yaml or a path),
+  # the clip length and the seed of its geometry, appearance and camera wobble
+  videos:
+    cutting_avocado: {scene: cutting_avocado, seconds: 3.0, seed: 0}
+    cutting_vegetable: {scene: cutting_vegetable, seconds: 3.0, seed: 0}
+    pouring_liquid: {scene: pouring_liquid, seconds: 3.0, seed: 0}
+    rolling_dough: {scene: rolling_dough, seconds: 3.0, seed: 0}
+    slicing_pizza: {scene: slicing_pizza, seconds: 3.0, seed: 0}
+  render: {width: 320, height: 240, fps: 20.0, hfov_deg: 58.0, shake_m: 0.004, shake_deg: 0.6,
+           contact_sheet_frames: 4}
+  sim: {res: 48, particles: 12000, dt: 0.0005, steps_per_frame: 1, device: cpu}  # dt: upper bound (CFL may lower it)
+  gt: {contact_threshold_m: 0.004, link_cells: 1.8, piece_min_fraction: 0.04, surface_samples: 2000}
 
 robot:
   plant_dt: 0.001          # Drake discrete step [s]
@@ -27,7 +39,16 @@ robot:
 
 profiles:
   ci:
-    corpus: {}
+    corpus:
+      videos:
+        cutting_avocado: {seconds: 1.5}
+        cutting_vegetable: {seconds: 1.5}
+        pouring_liquid: {seconds: 2.0}
+        rolling_dough: {seconds: 1.5}
+        slicing_pizza: {seconds: 1.5}
+      render: {width: 96, height: 72, fps: 10.0, contact_sheet_frames: 3}
+      sim: {res: 32, particles: 2500, dt: 0.001}
+      gt: {surface_samples: 600}
   default:
     corpus: {}
   paper:

@@ -1,0 +1,114 @@
+"""The corpus stage's interface to the spine: list, cache key, run one video, summarize, manifest."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+import time
+
+import pyarrow as pa
+
+from psag.config import to_plain
+from psag.contracts import TableContract
+from psag.corpus.config import CorpusConfig
+from psag.corpus.contact_sheet import contact_sheet, write_png
+from psag.corpus.errors import CorpusError
+from psag.corpus.scene import load_spec, resolve_spec_path
+
+MANIFEST = TableContract(
+    name="corpus_manifest", version=1,
+    fields=tuple(pa.field(n, t, nullable=nl) for n, t, nl in (
+        ("video", pa.string(), False), ("task", pa.string(), False), ("scene", pa.string(), False),
+        ("frames", pa.int32(), False), ("fps", pa.float64(), False), ("width", pa.int32(), False),
+        ("height", pa.int32(), False), ("success", pa.bool_(), True), ("dir", pa.string(), False),
+        ("video_path", pa.string(), False), ("gt_path", pa.string(), False), ("meta_path", pa.string(), False))),
+)
+
+
+def list_videos(cfg: CorpusConfig) -> list[str]:
+    return sorted(cfg.videos)
+
+
+def _video(cfg: CorpusConfig, video_id: str):
+    if video_id not in cfg.videos:
+        raise CorpusError(f"video {video_id!r}: not in corpus.videos (have {sorted(cfg.videos)})")
+    return cfg.videos[video_id]
+
+
+def video_params(cfg: CorpusConfig, video_id: str) -> dict:
+    """What this video depends on: its entry, the shared render/sim/gt settings, its spec's hash."""
+    v = _video(cfg, video_id)
+    spec = load_spec(v.scene, video_id)
+    return {"video": to_plain(v), "render": to_plain(cfg.render), "sim": to_plain(cfg.sim),
+            "gt": to_plain(cfg.gt), "scene_digest": spec.digest}
+
+
+def video_inputs(cfg: CorpusConfig, video_id: str) -> list[str]:
+    """Files a video reads besides the code: its scene spec."""
+    return [str(resolve_spec_path(_video(cfg, video_id).scene))]
+
+
+def _reports_dir(out_dir: pathlib.Path) -> pathlib.Path | None:
+    """<root>/reports/corpus for an out_dir laid out as <root>/data/corpus/<video>."""
+    if out_dir.parent.name == "corpus" and out_dir.parent.parent.name == "data":
+        return out_dir.parent.parent.parent / "reports" / "corpus"
+    return None
+
+
+def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress: bool = True) -> dict[str, str]:
+    """Simulate, render and write one demonstration with its ground truth; returns artifact paths."""
+    from psag.corpus import io
+    from psag.corpus.demo import simulate_and_render
+    from psag.corpus.world import build_world
+
+    out_dir = pathlib.Path(out_dir)
+    v = _video(cfg, video_id)
+    spec = load_spec(v.scene, video_id)
+    t0 = time.perf_counter()
+    world = build_world(spec, cfg, v.seed, video_id)
+    rec = simulate_and_render(world, cfg, v.seconds, v.seed, video_id, progress)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t1 = time.perf_counter()
+    paths = {"gt": str(out_dir / "gt.zarr")}
+    io.write_gt(out_dir / "gt.zarr", rec, cfg.render.fps)
+    paths.update(io.write_tables(out_dir, rec))
+    io.write_video(out_dir / "video.mp4", rec.rgb, cfg.render.fps)
+    paths["video"] = str(out_dir / "video.mp4")
+    sheet = contact_sheet(rec.rgb, rec.instance, rec.depth, rec.labels, cfg.render.contact_sheet_frames,
+                          f"{video_id} ({spec.task})")
+    write_png(out_dir / "contact_sheet.png", sheet)
+    paths["contact_sheet"] = str(out_dir / "contact_sheet.png")
+    reports = _reports_dir(out_dir)
+    if reports is not None:
+        write_png(reports / f"{video_id}.png", sheet)
+        paths["report_sheet"] = str(reports / f"{video_id}.png")
+    timings = {"simulate": rec.sim_seconds, "render": rec.render_seconds, "ground_truth": rec.gt_seconds,
+               "write": time.perf_counter() - t1, "total": time.perf_counter() - t0}
+    io.write_meta(out_dir / "meta.json", rec, video_id, video_params(cfg, video_id), timings)
+    paths["meta"] = str(out_dir / "meta.json")
+    return paths
+
+
+def summarize(cfg: CorpusConfig, results: dict[str, dict]) -> dict:
+    """Per video: the task's success check and the time it took, from each meta.json."""
+    out = {}
+    for video, paths in sorted(results.items()):
+        meta = json.loads(pathlib.Path(paths["meta"]).read_text())
+        s = meta["success"]
+        out[video] = {"task": meta["task"], "success": bool(s.get("success")),
+                      **{k: v for k, v in s.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
+                      "render_seconds": round(meta["timings_s"]["total"], 2), "frames": meta["frames"],
+                      "particles": meta["particles"]}
+    out["all_succeeded"] = all(v["success"] for v in out.values() if isinstance(v, dict))
+    return out
+
+
+def write_manifest(results: dict[str, dict], path) -> None:
+    rows = []
+    for video, paths in sorted(results.items()):
+        meta = json.loads(pathlib.Path(paths["meta"]).read_text())
+        rows.append(dict(video=video, task=meta["task"], scene=meta["scene"], frames=meta["frames"], fps=meta["fps"],
+                         width=meta["width"], height=meta["height"], success=meta["success"].get("success"),
+                         dir=str(pathlib.Path(paths["meta"]).parent), video_path=paths["video"],
+                         gt_path=paths["gt"], meta_path=paths["meta"]))
+    MANIFEST.write(rows, path)
