@@ -442,11 +442,13 @@ def shape_kind(shape) -> int:
 
 
 def eval_shape_sdf(shape, points: np.ndarray, frame_pos=(0, 0, 0), frame_quat=(1, 0, 0, 0),
-                   device="cpu") -> np.ndarray:
+                   device=None) -> np.ndarray:
     """Signed distance of world points to ``shape`` placed in a frame (pos, quat w-x-y-z)."""
     from .init import ensure_warp
 
     ensure_warp()
+    if device is None:  # a CUDA-only warp build (no CPU compiler) evaluates on the GPU
+        device = "cpu" if wp.is_cpu_available() else wp.get_preferred_device()
     if len(points) == 0:
         return np.zeros(0, np.float32)
     vol, vlo, vinv = shape_volume(shape, device)
