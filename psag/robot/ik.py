@@ -103,8 +103,7 @@ class PoseIK:
                                      X_WT.translation() - tol_p / np.sqrt(3), X_WT.translation() + tol_p / np.sqrt(3))
             ik.AddOrientationConstraint(plant.world_frame(), X_WT.rotation(), tool_frame,
                                         _identity_rotation(), tol_a)
-            if self.cfg.ik_min_distance > 0:
-                ik.AddMinimumDistanceLowerBoundConstraint(self.cfg.ik_min_distance, 0.05)
+            ik.AddMinimumDistanceLowerBoundConstraint(self.cfg.ik_min_distance, 0.05)
             q_guess = q_current.copy()
             q_guess[idx] = seed
             prog.AddQuadraticErrorCost(np.eye(len(idx)) * 1e-2, q_current[idx], qv[idx])
@@ -137,7 +136,8 @@ class PoseIK:
             why.append(f"target is {reach:.3f} m from the shoulder, beyond the Panda's reach of {PANDA_REACH} m")
         if s.min_distance < self.cfg.ik_min_distance - 1e-4:
             why.append(f"best solution violates the {self.cfg.ik_min_distance} m clearance (distance {s.min_distance:.4f} m)")
-        why = "; ".join(why) or "no configuration within the joint limits satisfies position and orientation"
+        why = "; ".join(why) or (f"no configuration within the joint limits that keeps the {self.cfg.ik_min_distance} m "
+                                 "clearance between the arms (tools included) reaches it")
         p = np.round(X_WT.translation(), 4).tolist()
         return (f"arm {arm!r}: tool pose at {p} is unreachable: {why} "
                 f"(best residual {s.position_error * 1e3:.1f} mm, {s.angle_error_deg:.1f} deg)")

@@ -39,11 +39,12 @@ def test_unreachable_pose_is_reported(avocado_ik):
         avocado_ik.solve("right", ([1.6, -0.3, 0.3], [0, 1, 0, 0]))
 
 
-def test_pose_inside_the_other_arm_is_refused(avocado_ik):
+def test_pose_inside_the_other_arm_is_refused():
     # The left arm's holder sits at (0.5, 0.02, 0.12): putting the knife there collides.
-    ik = avocado_ik
+    import dataclasses
+    ik = PoseIK(load_scenario("cut_avocado"), dataclasses.replace(RobotConfig(), ik_restarts=2))
     X_holder = ik.tool_pose(ik.station.default_q(), "left")
-    with pytest.raises(UnreachablePose):
+    with pytest.raises(UnreachablePose, match="clearance between the arms"):
         ik.solve("right", (X_holder.translation(), [0, 1, 0, 0]))
 
 
