@@ -26,6 +26,9 @@ class ToolPlan:
             raise ValueError(f"plan of {self.tool}: times must be increasing, got {T} samples")
         if not np.all(np.isfinite(self.pos)) or not np.all(np.isfinite(self.force)):
             raise ValueError(f"plan of {self.tool}: non-finite position or force")
+        bad = np.where(np.abs(np.linalg.norm(self.quat, axis=1) - 1.0) > 1e-3)[0]
+        if len(bad):
+            raise ValueError(f"plan of {self.tool}: quaternion at sample {bad[0]} is not unit norm (w, x, y, z)")
 
     @staticmethod
     def hold(tool: str, pos, quat, force=(0.0, 0.0, 0.0), duration: float = 1.0) -> "ToolPlan":

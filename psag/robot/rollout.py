@@ -6,6 +6,7 @@ recording (self-contained HTML).
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -151,6 +152,9 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
         html_path = str(write_text(meshcat_html, meshcat.StaticHtml()))
     result = _collect(scenario, cfg, diagram, context, h, duration, wall)
     result.meshcat_html = html_path
+    for rep in result.stops.values():
+        if rep.stopped:
+            logging.getLogger(__name__).warning("%s: %s", scenario.name, rep.message())
     if mpm is not None:
         result.mpm_substeps = mpm.substeps
     return result

@@ -39,3 +39,11 @@ def test_plan_interpolates_position_force_and_orientation():
     np.testing.assert_allclose(f, [0, 0, 2.5])
     np.testing.assert_allclose(q, [np.cos(np.pi / 16), 0, 0, np.sin(np.pi / 16)], atol=1e-12)
     np.testing.assert_allclose(plan.at(5.0)[0], [1, 2, 3])
+
+
+def test_plan_refuses_bad_input_naming_it():
+    import pytest
+    with pytest.raises(ValueError, match="quaternion at sample 1 is not unit norm"):
+        ToolPlan("knife", np.array([0.0, 1.0]), np.zeros((2, 3)), np.array([[1, 0, 0, 0], [2, 0, 0, 0.0]]), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="times must be increasing"):
+        ToolPlan("knife", np.array([0.0, 0.0]), np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)), np.zeros((2, 3)))
