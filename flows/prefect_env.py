@@ -31,6 +31,8 @@ def configure(dashboard_file: pathlib.Path = DASHBOARD_FILE) -> None:
     os.environ["PREFECT_HOME"] = str(PREFECT_DIR)
     os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(RESULTS_DIR))
     os.environ.setdefault("PREFECT_SERVER_ANALYTICS_ENABLED", "false")  # no network here
+    # the temporary server needs ~8 s on an idle 2-core machine, far longer under load (default: 20 s)
+    os.environ.setdefault("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "180")
     if "PREFECT_API_URL" not in os.environ and dashboard_file.is_file():
         try:
             url = json.loads(dashboard_file.read_text())["api_url"]
