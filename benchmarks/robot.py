@@ -112,8 +112,13 @@ def main(argv=None) -> dict:
         res["cosim_overhead"] = res["cosim"]["wall_s"] / (res["mpm"]["wall_s"] + ps.duration / drake_rtf)
     tag = "" if not args.mpm_only else f"_mpm_{args.device.replace(':', '')}"
     os.makedirs(args.out, exist_ok=True)
-    from psag.contracts import write_json, write_text
-    write_json(os.path.join(args.out, f"robot{tag}.json"), res)
+    try:
+        from psag.contracts import write_text
+    except ImportError:  # the GPU image lacks zarr/pyarrow: plain writes there
+        def write_text(path, text):
+            with open(path, "w") as f:
+                f.write(text)
+    write_text(os.path.join(args.out, f"robot{tag}.json"), json.dumps(res, indent=2))
     if not args.mpm_only:
         write_text(os.path.join(args.out, "robot.md"), markdown(res))
     print(json.dumps(res, indent=2))
