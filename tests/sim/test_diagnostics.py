@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import psag.sim as sim
-from tests.sim.conftest import block
+from tests.sim.builders import block
 
 
 def test_too_large_time_step_for_the_stiffness_is_reported(small_box):

@@ -3,7 +3,7 @@ import numpy as np
 
 import psag.sim as sim
 from psag.sim import observables as obs
-from tests.sim.conftest import block, top_height
+from tests.sim.builders import block, top_height
 
 
 def test_elastic_column_under_its_own_weight_shortens_as_E_predicts(small_box):

@@ -4,7 +4,7 @@ import pytest
 
 import psag.sim as sim
 from psag.sim import observables as obs
-from tests.sim.conftest import block
+from tests.sim.builders import block
 
 
 def test_primitive_distances_match_closed_forms():

@@ -2,7 +2,7 @@
 import numpy as np
 
 import psag.sim as sim
-from tests.sim.conftest import block
+from tests.sim.builders import block
 
 
 def test_free_fall_matches_gt2_over_2(small_box):
