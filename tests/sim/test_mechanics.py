@@ -30,12 +30,17 @@ def test_elastic_column_under_its_own_weight_shortens_as_E_predicts(small_box):
 def test_block_resting_on_a_still_plate_loads_it_with_its_weight(small_box):
     cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, damping=20.0)
     b = block("block", sim.material("jelly"), (0.02, 0.02, 0.02), (0.1, 0.1, 0.105), cfg.dx)
-    plate = sim.Collider("plate", [sim.Shape.box((0.05, 0.05, 0.01))], pos=(0.1, 0.1, 0.07), friction=0.5)
+    # the plate's origin sits 3 cm to -x of the block, so the weight also twists it about +y
+    plate = sim.Collider("plate", [sim.Shape.box((0.06, 0.05, 0.01), pos=(0.03, 0.0, 0.0))], pos=(0.07, 0.1, 0.07),
+                         friction=0.5)
     s = sim.Simulator(sim.Scene(cfg, [b], [plate]))
-    fz = [s.step(np.zeros((1, 6))).wrench[0, 2] for _ in range(90)]
+    wrench = np.array([s.step(np.zeros((1, 6))).wrench[0] for _ in range(90)])[-20:].mean(0)
     weight = b.mass * 9.81
     # the material pushes the plate down (-z) with its weight once it has settled
-    assert abs(-np.mean(fz[-20:]) - weight) < 0.05 * weight, (np.mean(fz[-20:]), weight)
+    assert abs(-wrench[2] - weight) < 0.05 * weight, (wrench, weight)
+    assert np.abs(wrench[:2]).max() < 0.02 * weight
+    # torque about the plate origin: r x F with r = (0.03, 0, h) and F = (0, 0, -W)
+    assert abs(wrench[4] - 0.03 * weight) < 0.05 * 0.03 * weight, (wrench, weight)
 
 
 def test_liquid_at_rest_in_a_cup_keeps_its_volume_and_stays_in(small_box):
@@ -80,6 +85,8 @@ def test_knife_pushed_through_dough_leaves_two_pieces(small_box):
     # one piece on each side of the blade, and the dough resisted the cut (pushes the knife up)
     assert set(np.sign(x[labels == 0, 0] - 0.1)) != set(np.sign(x[labels == 1, 0] - 0.1))
     assert peak > 0.0
+    # nothing of the dough is left inside the blade
+    assert obs.signed_distance(s, "knife", x).min() > -0.25 * cfg.dx
 
 
 def _press_and_release(small_box, yield_stress):

@@ -45,3 +45,24 @@ def test_mass_and_momentum_conserved_without_external_force(small_box):
     L1 = (m * np.cross(st.x - c0, st.v)).sum(0) + np.array(
         [(spin[:, 2, 1] - spin[:, 1, 2]).sum(), (spin[:, 0, 2] - spin[:, 2, 0]).sum(), (spin[:, 1, 0] - spin[:, 0, 1]).sum()])
     assert np.linalg.norm(L1 - L0) < 1e-2 * np.linalg.norm(L0)
+
+
+def test_tool_pose_follows_its_twist(small_box):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25)
+    b = block("cube", sim.material("jelly"), (0.02, 0.02, 0.02), (0.1, 0.1, 0.06), cfg.dx)
+    pin = sim.Collider("pin", [sim.Shape.cylinder(0.01, 0.04)], pos=(0.1, 0.05, 0.15), quat=(np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0))
+    s = sim.Simulator(sim.Scene(cfg, [b], [pin]))
+    w, v = 3.0, 0.05  # rad/s about z, m/s along x
+    steps = 20
+    for _ in range(steps):
+        s.step([[v, 0, 0, 0, 0, w]])
+    t = steps * cfg.step_duration
+    pos, quat = s.tool_pose("pin")
+    assert np.allclose(pos, [0.1 + v * t, 0.05, 0.15], atol=1e-6)
+    # q(t) = rot_z(w t) * q0
+    h = 0.5 * w * t
+    qz = np.array([np.cos(h), 0, 0, np.sin(h)])
+    q0 = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0])
+    ref = np.array([qz[0] * q0[0] - qz[3] * q0[3], qz[0] * q0[1] - qz[3] * q0[2],
+                    qz[0] * q0[2] + qz[3] * q0[1], qz[0] * q0[3] + qz[3] * q0[0]])
+    assert np.abs(quat - ref).max() < 2e-3
