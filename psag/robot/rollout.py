@@ -140,13 +140,18 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
     simulator.Initialize()
     t0 = time.perf_counter()
     n_chunks = max(1, int(round(duration / 0.05)))
+    snapshots = []  # MPM particles at chunk ends, for the Meshcat recording
     for k in tqdm(range(1, n_chunks + 1), desc=f"rollout {scenario.name}", unit="chunk", disable=not progress,
                   leave=False):
         simulator.AdvanceTo(duration * k / n_chunks)
+        if meshcat is not None and "mpm" in h:
+            snapshots.append((context.get_time(), h["mpm"].sim.state().x.copy()))
     wall = time.perf_counter() - t0
     html_path = None
     if meshcat is not None:
         h["visualizer"].StopRecording()
+        if snapshots:
+            _add_particle_snapshots(meshcat, h["visualizer"].get_mutable_recording(), snapshots, cfg.meshcat_fps)
         h["visualizer"].PublishRecording()
         from psag.contracts import write_text
         html_path = str(write_text(meshcat_html, meshcat.StaticHtml()))
@@ -158,6 +163,22 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
     if mpm is not None:
         result.mpm_substeps = mpm.substeps
     return result
+
+
+def _add_particle_snapshots(meshcat, animation, snapshots, fps: float) -> None:
+    """MPM particles as point clouds, each one visible from its time until the next snapshot."""
+    from pydrake.geometry import Rgba
+    from pydrake.perception import PointCloud
+    times = [t for t, _ in snapshots]
+    for i, (t, x) in enumerate(snapshots):
+        cloud = PointCloud(len(x))
+        cloud.mutable_xyzs()[:] = x.T.astype(np.float32)
+        path = f"/mpm/particles_{i:03d}"
+        meshcat.SetObject(path, cloud, point_size=0.004, rgba=Rgba(0.85, 0.45, 0.2, 1.0))
+        for frame in range(int(round(times[-1] * fps)) + 1):
+            ft = frame / fps
+            current = max([j for j, tj in enumerate(times) if tj <= ft] or [0])
+            animation.SetProperty(frame, path, "visible", current == i)
 
 
 def _collect(scenario, cfg, diagram, context, h, duration, wall) -> RolloutResult:
