@@ -122,20 +122,18 @@ def test_von_mises_block_springs_back_below_yield(small_box):
     assert abs(after - before) < 0.05 * before
 
 
-def _pile_angle(small_box, friction_angle):
-    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, wall_friction=0.8)
-    floor = cfg.box_lo[2] + cfg.bound * cfg.dx
-    sand = sim.material("play_sand", friction_angle=friction_angle)
-    b = sim.ParticleBody.fill("sand", sand, [sim.Shape.cylinder(0.04, 0.02)], pos=(0.1, 0.1, floor + 0.02),
-                              spacing=cfg.dx / 2)
-    s = sim.Simulator(sim.Scene(cfg, [b]))
-    for _ in range(80):
-        s.step()
-    x = s.state().x
-    assert np.abs(s.state().v).max() < 0.05  # settled
-    r = np.hypot(x[:, 0] - 0.1, x[:, 1] - 0.1)
+def _cone(angle_deg, spacing, base=(0.1, 0.1, 0.03), radius=0.06):
+    ax = np.arange(-radius, radius, spacing) + spacing / 2
+    az = np.arange(0.0, radius, spacing) + spacing / 2
+    g = np.stack(np.meshgrid(ax, ax, az, indexing="ij"), -1).reshape(-1, 3)
+    keep = g[:, 2] < (radius - np.hypot(g[:, 0], g[:, 1])) * np.tan(np.radians(angle_deg))
+    return g[keep] + np.asarray(base)
+
+
+def _flank_angle(x, center=(0.1, 0.1), floor=0.03):
+    """Slope of a pile's flank: top-surface height against radius, between toe and crest."""
+    r = np.hypot(x[:, 0] - center[0], x[:, 1] - center[1])
     h = x[:, 2] - floor
-    # slope of the pile flank: the top surface height against radius, between the crest and the toe
     edges = np.linspace(0.0, np.quantile(r, 0.98), 12)
     rc, hc = [], []
     for a, c in zip(edges[:-1], edges[1:]):
@@ -148,10 +146,23 @@ def _pile_angle(small_box, friction_angle):
     return float(np.degrees(np.arctan(-np.polyfit(rc[flank], hc[flank], 1)[0])))
 
 
-def test_sand_pile_angle_follows_its_friction_angle(small_box):
-    # At 1 cm cells the collapsed pile is only 1-2 cells tall and settles at about half the
-    # friction angle (reports/bench/mpm.md); what holds is that it stands, and steeper for
-    # a larger friction angle.
-    low, high = _pile_angle(small_box, 20.0), _pile_angle(small_box, 40.0)
-    assert 5.0 < low < high <= 40.0, (low, high)
-    assert high - low > 3.0, (low, high)
+def _settle(small_box, points, friction_angle, steps=60):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, wall_friction=0.8)
+    sand = sim.material("play_sand", friction_angle=friction_angle)
+    s = sim.Simulator(sim.Scene(cfg, [sim.ParticleBody("sand", sand, points, particle_volume=(cfg.dx / 2) ** 3)]))
+    for _ in range(steps):
+        s.step()
+    assert np.abs(s.state().v).max() < 0.05  # at rest
+    return s.state().x
+
+
+def test_sand_pile_stands_below_its_friction_angle_and_slumps_above(small_box):
+    pile = _cone(28.0, small_box["box_hi"][0] / small_box["res"] / 2)
+    start = _flank_angle(pile)
+    # a flank flatter than the friction angle stands ...
+    stands = _flank_angle(_settle(small_box, pile, friction_angle=35.0))
+    assert abs(stands - start) < 3.0, (start, stands)
+    # ... and one steeper than it slumps; the dynamic slump over-runs to below the friction
+    # angle at these 1 cm cells (reports/bench/mpm.md), so only the direction is asserted
+    slumps = _flank_angle(_settle(small_box, pile, friction_angle=12.0))
+    assert slumps < start - 6.0, (start, slumps)
