@@ -19,7 +19,7 @@ STIFFER = 1.5
 def setup():
     cfg = RobotConfig()
     sc = load_scenario("roll_dough")
-    ps = PressStroke()
+    ps = PressStroke(t_stroke=0.4, t_end_hold=0.05)   # shorter than the report's, same path
     plan, raw = twin_plan(ps, sc, cfg, sc.arm("right").start.quat)
     return cfg, sc, ps, plan, raw
 

@@ -50,3 +50,15 @@ def test_bad_scenarios_are_refused_with_the_key_named():
     bad = copy.deepcopy(d); bad["tools"]["knife"]["shapes"][0] = {"type": "cone", "radius": 0.1}
     with pytest.raises(ValueError, match="shape type must be one of"):
         parse_scenario(bad)
+
+
+def test_mpm_world_needs_objects_and_known_fixtures():
+    from psag.robot.cosim import MpmCoupling, scenario_coupling
+    d = _raw("roll_dough")
+    d.pop("objects")
+    with pytest.raises(ValueError, match="roll_dough: no deformable objects"):
+        scenario_coupling(parse_scenario(d))
+    sc = load_scenario("roll_dough")
+    c = MpmCoupling([], (0, 0, 0), (1, 1, 1), 16, tools=["rolling_pin"], fixtures=["oven"])
+    with pytest.raises(KeyError, match="no fixture 'oven' in scenario roll_dough"):
+        c.colliders(sc, {"rolling_pin": ((0.5, 0, 0.1), (0, 1, 0, 0))})

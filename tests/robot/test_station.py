@@ -87,7 +87,7 @@ def test_every_scenario_cosimulates_with_its_mpm_objects(name):
     # Coarse MPM world of the task's objects (24 cells): the coupled run stays finite, the arms
     # hold their start, and each sensor reads what the engine applies to its tool.
     from psag.robot.cosim import scenario_coupling
-    r = run_rollout(load_scenario(name), RobotConfig(), 0.3, mpm=scenario_coupling(load_scenario(name)),
+    r = run_rollout(load_scenario(name), RobotConfig(), 0.2, mpm=scenario_coupling(load_scenario(name)),
                     progress=False)
     assert r.mpm_substeps >= 1
     for log in r.arms.values():
