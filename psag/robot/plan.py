@@ -29,6 +29,9 @@ class ToolPlan:
         bad = np.where(np.abs(np.linalg.norm(self.quat, axis=1) - 1.0) > 1e-3)[0]
         if len(bad):
             raise ValueError(f"plan of {self.tool}: quaternion at sample {bad[0]} is not unit norm (w, x, y, z)")
+        if T > 1:  # built once: at() runs every control period
+            rots = Rotation.from_quat(np.c_[self.quat[:, 1:], self.quat[:, :1]])
+            object.__setattr__(self, "_slerp", Slerp(self.t, rots))
 
     @staticmethod
     def hold(tool: str, pos, quat, force=(0.0, 0.0, 0.0), duration: float = 1.0) -> "ToolPlan":
@@ -47,6 +50,5 @@ class ToolPlan:
             return self.pos[0].copy(), self.quat[0].copy(), self.force[0].copy()
         pos = np.array([np.interp(tc, self.t, self.pos[:, i]) for i in range(3)])
         f = np.array([np.interp(tc, self.t, self.force[:, i]) for i in range(3)])
-        rots = Rotation.from_quat(np.c_[self.quat[:, 1:], self.quat[:, :1]])
-        q = wxyz_from_rotation(Slerp(self.t, rots)([tc])[0])
+        q = wxyz_from_rotation(self._slerp([tc])[0])
         return pos, q, f
