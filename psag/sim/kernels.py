@@ -160,7 +160,17 @@ def kirchhoff(model: int, F: wp.mat33, C: wp.mat33, mu: float, lam: float, visc:
 @wp.func
 def plastic_return(model: int, Ft: wp.mat33, mu: float, lam: float, ys: float, alpha: float) -> wp.mat33:
     Fn = Ft
-    if model == VON_MISES or model == DRUCKER_PRAGER:
+    project = model == DRUCKER_PRAGER
+    if model == VON_MISES:
+        # the SVD costs most of a substep: skip it where the strain is surely below yield, judged
+        # by dev(b - I) / 2 (the Hencky strain to first order) with a factor-2 margin, small strains only
+        B = Ft * wp.transpose(Ft) - eye33()
+        trB = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
+        D = B - trB * eye33()
+        est = 0.5 * wp.sqrt(wp.ddot(D, D))
+        if est > 0.25 * ys / mu or wp.sqrt(wp.ddot(B, B)) > 0.3:
+            project = True
+    if project:
         U = wp.mat33()
         s = wp.vec3()
         V = wp.mat33()
@@ -255,12 +265,14 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
             twists: wp.array2d(dtype=wp.spatial_vector), pose_row: int, step: int, c: int,
             shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
-            vinv: float, friction: float, softness: float, stick_depth: float,
+            vinv: float, friction: float, softness: float, stick_depth: float, node_lo: wp.vec3i, node_hi: wp.vec3i,
             impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3), work: wp.array(dtype=float)):
     i, j, k = wp.tid()
     v = v_in[i, j, k]
     m = grid_m[i, j, k]
-    if m > 1.0e-15:
+    # only nodes in the box the shape can reach during this action step need its distance
+    inside_box = i >= node_lo[0] and i <= node_hi[0] and j >= node_lo[1] and j <= node_hi[1] and k >= node_lo[2] and k <= node_hi[2]
+    if m > 1.0e-15 and inside_box:
         xw = lo + wp.vec3(float(i), float(j), float(k)) * dx
         X = poses[pose_row, c]
         Xs = wp.transform_multiply(X, shape_xf)

@@ -153,7 +153,7 @@ class Simulator:
         self.particle_mass = rho * vol
 
     def _build_shapes(self) -> None:
-        self._shapes = []
+        self._shapes, self._shape_list = [], []
         for c_idx, c in enumerate(self.colliders):
             for s in c.shapes:
                 vol, vlo, vinv = K.shape_volume(s, self.device)
@@ -161,6 +161,7 @@ class Simulator:
                     wall = s.params[{"cup": 2, "tray": 3}[s.kind]]
                     raise ValueError(f"collider {c.name!r}: {s.kind} wall {wall:.4f} m is thinner than 1.5 grid cells "
                                      f"({1.5 * self.dx:.4f} m); material would leak through it: thicken it or refine the grid")
+                self._shape_list.append(s)
                 self._shapes.append(dict(c=c_idx, xf=K.wp_transform(s.pos, s.quat), kind=K.shape_kind(s),
                                          a=wp.vec4(*s.params), vol=vol, vlo=vlo, vinv=vinv,
                                          friction=float(c.friction), push_out=bool(c.push_out)))
@@ -175,7 +176,8 @@ class Simulator:
 
     # ------------------------------------------------------------------------- one substep
     def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, row: int, step_row: int,
-                 acc: _Accum, clear: bool = True) -> None:
+                 acc: _Accum, boxes, clear: bool = True) -> None:
+        """One substep; ``boxes``: per shape, the grid-index box it can reach in this action step."""
         cfg, d = self.cfg, self.device
         if clear:
             grid.clear()
@@ -190,7 +192,8 @@ class Simulator:
             wp.launch(K.collide, dim=self.grid_shape, device=d,
                       inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, row,
                               step_row, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
-                              s["friction"], self._softness, self._stick_depth, acc.impulse, acc.ang, acc.work])
+                              s["friction"], self._softness, self._stick_depth, boxes[k][0], boxes[k][1],
+                              acc.impulse, acc.ang, acc.work])
         wp.launch(K.walls, dim=self.grid_shape, device=d,
                   inputs=[grid.v[-2], cfg.bound, cfg.wall_friction, grid.v[-1]])
         # g2p, then one push-out pass per shape; intermediate (x, v) pairs keep the tape exact
@@ -209,6 +212,33 @@ class Simulator:
             xv = out
         if self.n_col:
             wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, row, step_row, cfg.dt])
+
+    def _reach_boxes(self, pose_host: np.ndarray, table: np.ndarray) -> list[tuple[wp.vec3i, wp.vec3i]]:
+        """Per shape: the node-index box it can touch during one action step from ``pose_host``.
+
+        Conservative: the shape's bounding sphere, moved by the twist over the step, grown by the
+        contact layer and the B-spline reach.
+        """
+        T = self.cfg.step_duration
+        margin = 4.0 * self._softness + 2.0 * self.dx
+        hi_idx = np.asarray(self.grid_shape) - 1
+        out = []
+        for s, shape in zip(self._shapes, self._shape_list):
+            c = s["c"]
+            pos, quat = pose_host[c, :3], pose_host[c, 3:]
+            from .shapes import quat_to_matrix
+
+            lo, hi = shape.bounds()
+            centre, radius = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
+            cw = pos + quat_to_matrix(quat) @ centre
+            lever = np.linalg.norm(cw - pos) + radius
+            sweep = (np.linalg.norm(table[c, :3]) + np.linalg.norm(table[c, 3:]) * lever) * T
+            r = radius + sweep + margin
+            a = np.floor((cw - r - np.asarray(self.cfg.box_lo)) / self.dx).astype(int)
+            b = np.ceil((cw + r - np.asarray(self.cfg.box_lo)) / self.dx).astype(int)
+            a, b = np.clip(a, 0, hi_idx), np.clip(b, 0, hi_idx)
+            out.append((wp.vec3i(*(int(v) for v in a)), wp.vec3i(*(int(v) for v in b))))
+        return out
 
     # ------------------------------------------------------------------------ public API
     def _twist_table(self, twists) -> np.ndarray:
@@ -233,8 +263,9 @@ class Simulator:
         self._twists.assign(table[None])
         self._acc.zero()
         S = self.cfg.substeps
+        boxes = self._reach_boxes(self._pose_host, table)
         for s in range(S):
-            self._substep(self._states[0], self._states[1], self._grid, self._poses, self._twists, s, 0, self._acc)
+            self._substep(self._states[0], self._states[1], self._grid, self._poses, self._twists, s, 0, self._acc, boxes)
             self._states.reverse()
         self._finish_step(table)
         poses = self._poses.numpy()
@@ -326,11 +357,14 @@ class Simulator:
         self._write_pose_row(poses_wp, 0, self._pose_host)
         checkpoints = {0: self._states[0].to_host()}
         initial_pose = self._pose_host.copy()
+        step_boxes = []
         for k in range(T):
             self._acc.zero()
+            step_boxes.append(self._reach_boxes(self._pose_host, table[k]))
             for s in range(S):
                 g = k * S + s
-                self._substep(self._states[0], self._states[1], self._grid, poses_wp, twists_wp, g, k, self._acc)
+                self._substep(self._states[0], self._states[1], self._grid, poses_wp, twists_wp, g, k, self._acc,
+                              step_boxes[k])
                 self._states.reverse()
                 if (g + 1) % segment == 0 and g + 1 < N:
                     checkpoints[g + 1] = self._states[0].to_host()
@@ -345,7 +379,7 @@ class Simulator:
         bar.close()
         self._write_pose_row(self._poses, 0, self._pose_host)
         tape = dict(twists=twists_wp, poses=poses_wp, checkpoints=checkpoints, segment=segment, T=T,
-                    initial_pose=initial_pose, record=record)
+                    initial_pose=initial_pose, record=record, boxes=step_boxes)
         return Rollout(wrench, work, poses_out, states, grad=True, _tape=tape)
 
     def backward(self, rollout: Rollout, state_grads: dict[int, dict[str, np.ndarray]],
@@ -388,7 +422,8 @@ class Simulator:
             with tape:
                 for i in range(n):
                     g = s0 + i
-                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, g, g // S, discard)
+                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, g, g // S, discard,
+                                  t["boxes"][g // S])
             if carry is not None:
                 states[n].add_grads(carry)
             for g_idx, grads in injections.items():
