@@ -292,7 +292,8 @@ class Simulator:
 
     def state(self) -> ParticleState:
         h = self._states[0].to_host()
-        return ParticleState(h["x"], h["v"], h["C"], h["F"], self.body_id, self.material_id, self.body_names)
+        return ParticleState(h["x"], h["v"], h["C"], h["F"], self.body_id, self.material_id, self.body_names,
+                             tuple(self.material_names))
 
     def tool_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         i = self._collider_index(name)

@@ -18,6 +18,13 @@ class ParticleState:
     body_id: np.ndarray
     material_id: np.ndarray
     body_names: tuple[str, ...]
+    material_names: tuple[str, ...] = ()
+
+    def of_material(self, material: str) -> np.ndarray:
+        """Boolean mask of the particles of one material."""
+        if material not in self.material_names:
+            raise KeyError(f"no material named {material!r}; materials: {list(self.material_names)}")
+        return self.material_id == self.material_names.index(material)
 
     def of(self, body: str) -> np.ndarray:
         """Boolean mask of the particles of one body."""

@@ -67,3 +67,4 @@ def test_observables_count_pieces_and_read_heights(small_box):
     hm = obs.height_map(s.state(), "ab", (0.0, 0.0), (0.2, 0.2), 0.01)
     assert abs(np.nanmax(hm[3:9, 8:12]) - 0.07) < 0.004 and abs(np.nanmax(hm[12:16, 8:12]) - 0.09) < 0.004
     assert np.isnan(hm[0, 0])
+    assert s.state().of_material("dough").all()
