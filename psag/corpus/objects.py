@@ -64,18 +64,18 @@ def board(rng, half=(0.15, 0.1), thickness=0.015, color=(0.78, 0.6, 0.4)):
 
 def knife(rng, blade_length=0.13, blade_height=0.035, thickness=0.004, handle_length=0.1,
           handle_radius=0.011, color=(0.78, 0.8, 0.83), handle_color=(0.15, 0.12, 0.1)):
-    """A wedge blade in the local xz plane: edge along x at z = 0, spine `thickness` wide at the top,
-    handle along +x beyond the blade. The wedge's inclined faces push the material apart as it sinks."""
-    L, H = blade_length, blade_height
-    blade = M.prism([(0.0, 0.0), (thickness / 2, H), (-thickness / 2, H)], L / 2)
+    """A blade in the local xz plane: edge along x at z = 0, `thickness` wide, bevelled over its
+    lower third to a flat edge 40% as wide (the bevel pushes the material apart as it sinks; the
+    flat edge stays wider than the distance field's voxels); handle along +x beyond the blade.
+    Only the blade is simulated: the handle never meets the material."""
+    L, H, w = blade_length, blade_height, thickness / 2
+    blade = M.prism([(-0.4 * w, 0.0), (0.4 * w, 0.0), (w, H / 3), (w, H), (-w, H), (-w, H / 3)], L / 2)
     hz = H - handle_radius
     handle_c = (L / 2 + handle_length / 2, 0, hz)
     handle_q = quat_euler_deg((0, 90, 0))
-    handle = ("capsule", dict(radius=handle_radius, half_height=handle_length / 2 - handle_radius,
-                              pos=handle_c, quat=handle_q))
     mesh = M.merge([blade, _paint(M.capsule(handle_radius, handle_length / 2 - handle_radius, 16, handle_c, handle_q),
                                   handle_color)])
-    shapes = [_mesh_shape(blade), handle]
+    shapes = [_mesh_shape(blade)]
     # hand frame: x along the handle, palm on top (hand -z = world +z)
     return Geometry(mesh, shapes, grasp=(handle_c, frame_quat((1, 0, 0), (0, 0, -1)), handle_radius),
                     color=tuple(color), texture="metal")
@@ -122,14 +122,14 @@ def rolling_pin(rng, radius=0.024, half_length=0.11, handle_radius=0.011, handle
     return Geometry(M.merge(parts), shapes, grasp=grasp, color=tuple(color), texture="wood")
 
 
-def slicer(rng, radius=0.045, thickness=0.004, handle_length=0.11, handle_radius=0.011,
+def slicer(rng, radius=0.045, thickness=0.004, bevel=0.012, handle_length=0.11, handle_radius=0.011,
            color=(0.8, 0.82, 0.85), handle_color=(0.2, 0.2, 0.22)):
-    """A wheel in the local xz plane about the origin, `thickness` wide at the hub and sharp at the
-    rim (a lens section, which parts the material), handle rising towards -x."""
+    """A wheel in the local xz plane about the origin, `thickness` wide, its rim bevelled over the
+    outer `bevel` to 30% of that (the bevel parts the material sideways), handle rising towards -x."""
     q = quat_euler_deg((90, 0, 0))
-    hub = 0.25 * radius
-    wheel_mesh = M.lathe([(0, -thickness / 2), (hub, -thickness / 2), (radius, 0.0), (hub, thickness / 2),
-                          (0, thickness / 2)], 48, (0, 0, 0), q)
+    w, r_in = thickness / 2, radius - bevel
+    wheel_mesh = M.lathe([(0, -w), (r_in, -w), (radius, -0.3 * w), (radius, 0.3 * w), (r_in, w), (0, w)],
+                         48, (0, 0, 0), q)
     ang = np.radians(40.0)
     d = np.array([-np.cos(ang), 0, np.sin(ang)])
     start = d * (radius * 0.3)

@@ -20,7 +20,7 @@ from psag.corpus.objects import Geometry, build
 from psag.corpus.scene import ObjectSpec, SceneSpec, build_objects
 from psag.corpus.transforms import apply, pose_matrix
 
-MIN_BLADE_CELLS = 1.6
+MIN_BLADE_CELLS = 2.0
 MIN_WALL_CELLS = 1.6
 # kind: (size parameter, its default, the fewest grid cells it may span)
 THIN_PARTS = {"knife": ("thickness", 0.004, MIN_BLADE_CELLS), "slicer": ("thickness", 0.004, MIN_BLADE_CELLS),
@@ -173,25 +173,10 @@ def _fill(g: Geometry, o: ObjectSpec, spec: SceneSpec, geometry: dict[str, Geome
 
 
 def _hand_shapes(o: ObjectSpec) -> list[sim.Shape]:
-    """A holding hand as a static collider: its palm box and finger capsules."""
+    """A holding hand as a static collider: its palm, which bears on the object (the fingers only
+    touch it; each collider shape costs a pass over the grid and the particles every substep)."""
     parts = hand_parts(o.closure, float(o.size.get("grasp_radius", 0.02)))
-    shapes = [sim.Shape.box(parts.palm_half, tuple(parts.palm_center))]
-    for p0, p1 in parts.capsules:
-        d = p1 - p0
-        length = float(np.linalg.norm(d))
-        shapes.append(sim.Shape.capsule(0.0085, length / 2, tuple((p0 + p1) / 2), tuple(_z_to(d))))
-    return shapes
-
-
-def _z_to(d: np.ndarray) -> np.ndarray:
-    from psag.corpus.transforms import quat_axis_angle
-
-    z = np.array([0, 0, 1.0])
-    d = d / np.linalg.norm(d)
-    axis = np.cross(z, d)
-    if np.linalg.norm(axis) < 1e-9:
-        return np.array([1.0, 0, 0, 0]) if d[2] > 0 else np.array([0, 1.0, 0, 0])
-    return quat_axis_angle(axis, float(np.arccos(np.clip(d @ z, -1, 1))))
+    return [sim.Shape.box(parts.palm_half, tuple(parts.palm_center))]
 
 
 def hand_mesh(closure: float, grasp_radius: float) -> o3d.geometry.TriangleMesh:

@@ -1,4 +1,4 @@
-# Cutting an avocado round its pit: the left hand holds the avocado up by its -y side; the knife
+# Cutting an avocado round its pit: the left hand holds the avocado up by its +y side; the knife
 # goes in from the top to the pit and circles it once in the plane y = 0, then lifts out.
 # The pit is a static obstacle at the avocado's centre. Units m, angles deg.
 task: cutting_avocado
@@ -8,13 +8,13 @@ objects:
   - {name: table, kind: table, role: other}
   - {name: board, kind: board, role: other, pos: [0, 0, 0.015], size: {half: [0.15, 0.1], thickness: 0.015}}
   - {name: avocado, kind: avocado, role: object, physics: material, pos: [0, 0, 0.14],
-     size: {length: 0.1, radius: 0.033}, material: {preset: avocado_flesh, E: 2.5e4, yield_stress: 1.2e3}, exclude: [pit]}
-  - {name: pit, kind: pit, role: other, physics: static, pos: [0, 0, 0.14], size: {radius: 0.017}}
-  - {name: left_hand, kind: hand, label: hand, role: receptacle, physics: static, pos: [-0.01, -0.0005, 0.14],
-     rpy_deg: [-90, -90, 0], closure: 0.3, size: {grasp_radius: 0.034}}
-  - {name: knife, kind: knife, role: tool, physics: tool, pos: [0.0, 0.0, 0.2], friction: 0.2,
+     size: {length: 0.1, radius: 0.033}, material: {preset: avocado_flesh, yield_stress: 6.0e3}, exclude: [pit]}
+  - {name: pit, kind: pit, role: other, physics: static, pos: [0, 0, 0.14], size: {radius: 0.017}, friction: 5.0}
+  - {name: left_hand, kind: hand, label: hand, role: receptacle, physics: static, pos: [-0.01, 0.0005, 0.14],
+     rpy_deg: [90, -90, 0], closure: 0.3, size: {grasp_radius: 0.034}, friction: 5.0}
+  - {name: knife, kind: knife, role: tool, physics: tool, pos: [0.0, 0.0, 0.2], friction: 0.0,
      size: {blade_length: 0.12, blade_height: 0.03}}
   - {name: right_hand, kind: hand, label: hand, role: hand, grasps: knife, approach: [0.05, -0.05, 0.08]}
   - {name: apple, kind: apple, role: other, pos: [0.2, 0.17, 0.035], color: [0.5, 0.75, 0.2]}
-script: {name: orbit, tool: knife, approach: 0.15, center: [0, 0, 0.14], axis: [0, 1, 0], pit_clearance: 0.021}
+script: {name: orbit, tool: knife, approach: 0.15, center: [0, 0, 0.14], axis: [0, 1, 0], pit_clearance: 0.0178}
 success: {check: pieces, body: avocado, pieces: 2, avoid: {tool: knife, obstacle: pit}}

@@ -14,6 +14,6 @@ objects:
   - {name: right_hand, kind: hand, label: hand, role: hand, grasps: knife, approach: [0.03, -0.08, 0.1]}
   - {name: mug, kind: mug, role: other, pos: [-0.2, 0.2, 0.045]}
   - {name: apple, kind: apple, role: other, pos: [0.22, 0.16, 0.035]}
-script: {name: cut, tool: knife, approach: 0.2, bottom_z: 0.011, saw_amplitude: 0.012, strokes: 3,
-         push: [0.012, 0, 0], lift: 0.06}
+script: {name: cut, tool: knife, approach: 0.2, bottom_z: 0.004, saw_amplitude: 0.012, strokes: 3,
+         push: [0.018, 0, 0], lift: 0.06}
 success: {check: pieces, body: cucumber, pieces: 2}

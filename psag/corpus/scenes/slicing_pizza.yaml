@@ -13,5 +13,5 @@ objects:
   - {name: right_hand, kind: hand, label: hand, role: hand, grasps: slicer, approach: [-0.05, -0.06, 0.1]}
   - {name: tomato_dec, kind: tomato, label: tomato, role: other, pos: [0.22, 0.18, 0.03]}
   - {name: bottle, kind: bottle, role: other, pos: [-0.2, 0.25, 0.0], color: [0.6, 0.35, 0.1]}
-script: {name: slice, tool: slicer, approach: 0.2, radius: 0.045, bottom_z: 0.0135, across: 0.23}
+script: {name: slice, tool: slicer, approach: 0.2, radius: 0.045, bottom_z: 0.007, across: 0.23}
 success: {check: pieces, body: pizza, pieces: 2}

@@ -1,0 +1,18 @@
+# Novel instance for transfer/evaluation: a larger avocado with a larger pit and darker skin.
+task: cutting_avocado
+camera: {eye: [0.2, -0.34, 0.3], target: [0.0, 0.0, 0.13], hfov_deg: 55}
+sim_box: {lo: [-0.085, -0.065, 0.065], hi: [0.085, 0.065, 0.215]}
+objects:
+  - {name: table, kind: table, role: other}
+  - {name: board, kind: board, role: other, pos: [0, 0, 0.015], size: {half: [0.15, 0.1], thickness: 0.015}}
+  - {name: avocado, kind: avocado, role: object, physics: material, pos: [0, 0, 0.14],
+     size: {length: 0.115, radius: 0.037, skin: [0.12, 0.16, 0.08]}, material: {preset: avocado_flesh, yield_stress: 6.0e3}, exclude: [pit]}
+  - {name: pit, kind: pit, role: other, physics: static, pos: [0, 0, 0.14], size: {radius: 0.02}, friction: 5.0}
+  - {name: left_hand, kind: hand, label: hand, role: receptacle, physics: static, pos: [-0.01, 0.0005, 0.14],
+     rpy_deg: [90, -90, 0], closure: 0.3, size: {grasp_radius: 0.038}, friction: 5.0}
+  - {name: knife, kind: knife, role: tool, physics: tool, pos: [0.0, 0.0, 0.2], friction: 0.0,
+     size: {blade_length: 0.12, blade_height: 0.03}}
+  - {name: right_hand, kind: hand, label: hand, role: hand, grasps: knife, approach: [0.05, -0.05, 0.08]}
+  - {name: apple, kind: apple, role: other, pos: [0.2, 0.17, 0.035], color: [0.5, 0.75, 0.2]}
+script: {name: orbit, tool: knife, approach: 0.15, center: [0, 0, 0.14], axis: [0, 1, 0], pit_clearance: 0.0208}
+success: {check: pieces, body: avocado, pieces: 2, avoid: {tool: knife, obstacle: pit}}

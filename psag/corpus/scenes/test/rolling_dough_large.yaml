@@ -1,0 +1,17 @@
+# Novel instance for transfer/evaluation: a wider, flatter dough with a thicker pin.
+task: rolling_dough
+camera: {eye: [0.3, -0.36, 0.3], target: [0.0, 0.0, 0.03], hfov_deg: 50}
+sim_box: {lo: [-0.095, -0.08, 0.014], hi: [0.095, 0.08, 0.075]}
+objects:
+  - {name: table, kind: table, role: other, physics: static}
+  - {name: board, kind: board, role: receptacle, physics: static, pos: [0, 0, 0.015], friction: 0.9,
+     size: {half: [0.16, 0.12], thickness: 0.015}}
+  - {name: dough, kind: dough, role: object, physics: material, pos: [0, 0, 0.033],
+     size: {radius: 0.055, height: 0.035}, material: {preset: dough, E: 4.0e4}, color: [0.85, 0.72, 0.5]}
+  - {name: rolling_pin, kind: rolling_pin, role: tool, physics: tool, pos: [0, 0, 0.09], friction: 0.6,
+     size: {radius: 0.03, half_length: 0.12}}
+  - {name: right_hand, kind: hand, label: hand, role: hand, grasps: rolling_pin, approach: [0.0, 0.06, 0.1]}
+  - {name: bowl_cup, kind: cup, label: cup, role: other, pos: [-0.22, 0.18, 0.05], color: [0.9, 0.88, 0.8]}
+  - {name: bottle, kind: bottle, role: other, pos: [0.2, 0.22, 0.0]}
+script: {name: roll, tool: rolling_pin, approach: 0.2, radius: 0.03, press_z: 0.058, stroke: 0.035}
+success: {check: flatten, body: dough, min_reduction: 0.3}

@@ -1,0 +1,17 @@
+# Novel instance for transfer/evaluation: a thin, pale flatbread (appearance, geometry) on the same board.
+task: slicing_pizza
+camera: {eye: [0.26, -0.38, 0.32], target: [0.0, 0.0, 0.02], hfov_deg: 52}
+sim_box: {lo: [-0.08, -0.075, 0.014], hi: [0.08, 0.075, 0.05]}
+objects:
+  - {name: table, kind: table, role: other, physics: static}
+  - {name: board, kind: board, role: receptacle, physics: static, pos: [0, 0, 0.015], friction: 0.9,
+     size: {half: [0.17, 0.14], thickness: 0.015}}
+  - {name: pizza, kind: pizza, role: object, physics: material, pos: [0, 0, 0.0215],
+     size: {radius: 0.06, thickness: 0.012, crust: [0.93, 0.83, 0.62], sauce: [0.9, 0.8, 0.6], cheese: [0.95, 0.9, 0.75]},
+     material: {preset: pizza, E: 2.0e4, yield_stress: 8.0e2}}
+  - {name: slicer, kind: slicer, role: tool, physics: tool, pos: [-0.115, 0.0, 0.09], friction: 0.3}
+  - {name: right_hand, kind: hand, label: hand, role: hand, grasps: slicer, approach: [-0.05, -0.06, 0.1]}
+  - {name: tomato_dec, kind: tomato, label: tomato, role: other, pos: [0.22, 0.18, 0.03]}
+  - {name: bottle, kind: bottle, role: other, pos: [-0.2, 0.25, 0.0], color: [0.6, 0.35, 0.1]}
+script: {name: slice, tool: slicer, approach: 0.2, radius: 0.045, bottom_z: 0.007, across: 0.23}
+success: {check: pieces, body: pizza, pieces: 2}
