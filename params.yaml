@@ -37,6 +37,25 @@ robot:
   sensor_thickness: 0.035
   meshcat_fps: 30.0
 
+graph:
+  source: gt                 # gt: the corpus's depth and masks; depth: the depth stage's depth + perceive's masks
+  levels: 3                  # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
+  contact_threshold_m: 0.006 # min point-cloud distance under which two objects touch
+  motion_threshold_m: 0.005  # median point displacement that makes an object active
+  region_sigma_m: 0.004      # Gaussian smoothing of the contact region
+  region_cutoff: 0.2
+  voxel_m: 0.003
+  min_points: 15
+  min_subtask_frames: 2
+  icp_max_distance_m: 0.01
+  icp_iterations: 40
+  retrieval_frames: 5
+  key_frames: 3
+  shapes_dir: data/shapes
+  library: {per_category: 12, seed: 7919, surface_points: 1024, min_corpus_chamfer_m: 0.001}
+  encoder: {points: 128, embed_dim: 64, epochs: 40, views_per_shape: 6, batch: 64, lr: 0.002, noise_m: 0.002,
+            seed: 0, threads: 1}
+
 profiles:
   ci:
     corpus:
@@ -49,7 +68,14 @@ profiles:
       render: {width: 96, height: 72, fps: 10.0, contact_sheet_frames: 3}
       sim: {res: 32, particles: 2500, dt: 0.001}
       gt: {surface_samples: 600}
+    graph:
+      contact_threshold_m: 0.009   # ci renders 96x72: points lie ~4 mm apart
+      voxel_m: 0.004
+      library: {per_category: 3, surface_points: 512}
+      encoder: {epochs: 6, views_per_shape: 3}
   default:
     corpus: {}
+    graph: {}
   paper:
     corpus: {}
+    graph: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}}

@@ -1,0 +1,63 @@
+"""Stage `graph`: the Parquet PSAG of every demonstration video (data/graph/<video>/).
+
+Makes sure the shape library and encoder exist (helper stage `shapes`, cached), then maps the
+cached per-video task over the corpus's videos; inputs are the video's corpus folder (and, with
+graph.source = depth, its depth and perceive folders) and the shape library. Once every video is
+done, reports/metrics/graph.json is rewritten for the source in force (the other source's entry is
+kept). A failing video is reported at the end and fails the flow, after the others were done.
+"""
+from __future__ import annotations
+
+import functools
+import json
+import pathlib
+from typing import Sequence
+
+from . import prefect_env  # noqa: F401  (before prefect)
+from prefect import flow, get_run_logger
+
+from psag.config import load_config
+from psag.contracts import write_json
+
+from .cached import Item, StageFailed, StageOutcome, map_items
+from .shapes import ensure_shapes
+from .stage_io import data_dir, metrics_path, select_items, workspace
+
+STAGE = "graph"
+CODE_PATHS = ("psag/graph", "psag/shapes", "psag/contracts")
+
+
+def _build(cfg, base: pathlib.Path, video: str, out_dir: pathlib.Path) -> dict[str, str]:
+    from psag.graph.stage import run_video
+    return run_video(cfg, video, base, out_dir)
+
+
+@flow(name="graph", persist_result=False)
+def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
+               params_path: str = "params.yaml", root: str | None = None) -> StageOutcome:
+    from psag.corpus.config import CorpusConfig
+    from psag.graph import stage
+    from psag.graph.config import GraphConfig
+
+    logger = get_run_logger()
+    base = workspace(root)
+    cfg = load_config(STAGE, GraphConfig, params_path, profile)
+    corpus_cfg = load_config("corpus", CorpusConfig, params_path, profile)
+    shapes = ensure_shapes(cfg, corpus_cfg, base)
+    every = stage.list_videos(corpus_cfg)
+    chosen = select_items(STAGE, every, videos)
+    out_dir = data_dir(base, STAGE)      # data/graph/<video>, the design's path, whichever the source
+    items = [Item(id=v, params=stage.video_params(cfg, v), out_dir=out_dir / v,
+                  inputs=tuple(stage.input_dirs(cfg, base, v)) + (pathlib.Path(shapes["encoder"]),))
+             for v in chosen]
+    outcome = map_items(STAGE, items, functools.partial(_build, cfg, base), CODE_PATHS, root=base)
+    if chosen == every and outcome.results:
+        path = metrics_path(base, STAGE)
+        previous = json.loads(path.read_text()) if path.exists() else {}
+        write_json(path, stage.summarize(cfg, outcome.results, previous))
+        logger.info(f"wrote the graph metrics of {len(outcome.results)} videos ({cfg.source} perception)")
+    elif chosen != every:
+        logger.info("a subset of the videos ran: metrics are left as they were")
+    if outcome.failed:
+        raise StageFailed(STAGE, outcome.failed)
+    return outcome

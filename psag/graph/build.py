@@ -1,0 +1,160 @@
+"""The PSAG of one video from its per-object point clouds: nodes, edges, subtasks (pure, no I/O).
+
+Documented edge cases: a video with no hand among its objects is a GraphError (the hand is the only
+given root); a video where the hand touches nothing is a valid graph of the hand nodes alone, with
+no edges and a single `start` subtask spanning the video.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+from tqdm import tqdm
+
+from psag.corpus.transforms import quat
+from psag.graph.config import GraphConfig
+from psag.graph.contacts import PairContact, frame_contacts
+from psag.graph.errors import GraphError
+from psag.graph.fit import fit_rigid, principal_pose, scaled_model
+from psag.graph.hierarchy import Hierarchy, build_hierarchy, motion
+from psag.graph.points import Observation
+from psag.graph.subtasks import Subtask, split_subtasks
+
+
+def is_hand(name: str) -> bool:
+    n = name.lower()
+    return n == "hand" or n.endswith("_hand") or n.startswith("hand_") or n.startswith("hand.")
+
+
+@dataclass
+class NodeState:
+    frame: int
+    T: np.ndarray                 # world from node frame
+    scale: np.ndarray             # extents along the node's axes
+    lo: np.ndarray                # box lower corner in the node frame (for NUNOCS)
+    n_points: int
+
+
+@dataclass
+class Graph:
+    video: str
+    times: np.ndarray
+    hierarchy: Hierarchy
+    labels: dict[str, str]
+    parents: dict[str, str]
+    states: dict[str, dict[int, NodeState]]
+    contacts: dict[int, list[PairContact]]
+    splits: dict[int, list[tuple[str, str]]]
+    subtasks: list[Subtask]
+    retrieval: dict[str, dict] = field(default_factory=dict)
+    residuals: dict[str, list[float]] = field(default_factory=dict)
+    models: dict[str, np.ndarray] = field(default_factory=dict)   # rigid nodes: fitted shape, node frame
+
+
+def link_pieces(obs: Observation, voxel: float) -> tuple[dict[str, str], dict[int, list[tuple[str, str]]]]:
+    """Parent of every object first seen after frame 0 whose points lie where another object was a frame earlier."""
+    parents, splits, seen = {}, {}, set(obs.clouds[0]) if obs.clouds else set()
+    for t in range(1, obs.n_frames):
+        for name in sorted(set(obs.clouds[t]) - seen):
+            pts, best, best_f = obs.clouds[t][name], None, 0.5
+            for other, prev in obs.clouds[t - 1].items():
+                f = float(np.mean(cKDTree(prev).query(pts)[0] <= 2.5 * voxel))
+                if f > best_f:
+                    best, best_f = other, f
+            if best is not None:
+                parents[name] = best
+                splits.setdefault(t, []).append((best, name))
+        seen |= set(obs.clouds[t])
+    return parents, splits
+
+
+def root_of(name: str, parents: dict[str, str]) -> str:
+    while name in parents:
+        name = parents[name]
+    return name
+
+
+def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = True) -> Graph:
+    names = sorted({n for c in obs.clouds for n in c})
+    hands = [n for n in names if is_hand(n)]
+    if not hands:
+        raise GraphError(f"video {obs.video!r}: no hand among the objects seen ({', '.join(names) or 'none'}); "
+                         "the hand is the root of every interaction")
+    parents, splits = link_pieces(obs, cfg.voxel_m)
+    contacts, contact_frames, present = {}, {}, {}
+    for t, clouds in enumerate(tqdm(obs.clouds, desc=f"graph {obs.video}: contacts", disable=not progress)):
+        cs = frame_contacts(clouds, cfg.contact_threshold_m, cfg.region_sigma_m, cfg.region_cutoff, cfg.voxel_m)
+        contacts[t] = cs
+        for c in cs:
+            if c.contact:
+                contact_frames.setdefault(frozenset((c.src, c.dst)), set()).add(t)
+        for i, a in enumerate(sorted(clouds)):
+            for b in sorted(clouds)[i + 1:]:
+                present.setdefault(frozenset((a, b)), set()).add(t)
+    active = {n for n in names if motion(obs.clouds, n) > cfg.motion_threshold_m} | set(parents) | set(parents.values())
+    hier = build_hierarchy(names, hands, contact_frames, present, active, cfg.levels)
+    for child, parent in sorted(parents.items()):       # pieces of a kept object are kept, as their parent
+        root = root_of(child, parents)
+        if root in hier.levels and child not in hier.levels:
+            hier.levels[child] = hier.levels[root]
+        if root in hier.levels:
+            hier.roles[child] = hier.roles.get(root, "other") if hier.roles.get(root) != "receptacle" else "receptacle"
+    hier.dropped = sorted(set(names) - set(hier.levels))
+    kept = set(hier.levels)
+
+    labels, retrieval, shapes = {}, {}, {}
+    for n in sorted(kept):
+        if is_hand(n):
+            labels[n] = "hand"
+            continue
+        root = root_of(n, parents)
+        if root not in retrieval:
+            frames = sorted((t for t, c in enumerate(obs.clouds) if root in c), key=lambda t: -len(obs.clouds[t][root]))
+            clouds = [obs.clouds[t][root] for t in frames[:cfg.retrieval_frames]] or \
+                     [obs.clouds[t][n] for t in range(obs.n_frames) if n in obs.clouds[t]][:cfg.retrieval_frames]
+            r = retriever.retrieve(clouds)
+            retrieval[root] = {"category": r.category, "library_index": r.index, "similarity": round(r.similarity, 4),
+                               "deformable": r.deformable}
+            shapes[root] = r
+        labels[n] = retrieval[root]["category"]
+        retrieval.setdefault(n, retrieval[root])
+
+    states: dict[str, dict[int, NodeState]] = {n: {} for n in kept}
+    residuals: dict[str, list[float]] = {}
+    models: dict[str, np.ndarray] = {}
+    for n in tqdm(sorted(kept), desc=f"graph {obs.video}: poses", disable=not progress):
+        frames = [t for t in range(obs.n_frames) if n in obs.clouds[t]]
+        r = shapes.get(root_of(n, parents))
+        rigid = r is not None and not r.deformable and n not in parents
+        if rigid:
+            seen = np.max([principal_pose(obs.clouds[t][n])[2] for t in frames], axis=0)
+            model = scaled_model(r.points, seen)
+            models[n] = model
+            prev = None
+            for t in frames:
+                fit = fit_rigid(obs.clouds[t][n], model, prev, cfg.icp_max_distance_m, cfg.icp_iterations)
+                prev = fit.T
+                local = model
+                lo, hi = local.min(0), local.max(0)
+                states[n][t] = NodeState(t, fit.T, hi - lo, lo, len(obs.clouds[t][n]))
+                residuals.setdefault(n, []).append(fit.residual)
+        else:
+            axes = None
+            for t in frames:
+                c, axes, ext, lo = principal_pose(obs.clouds[t][n], axes)
+                T = np.eye(4)
+                T[:3, :3], T[:3, 3] = axes, c
+                states[n][t] = NodeState(t, T, ext, lo, len(obs.clouds[t][n]))
+
+    kept_contacts = {t: [c for c in cs if c.src in kept and c.dst in kept] for t, cs in contacts.items()}
+    sets = [frozenset(frozenset((c.src, c.dst)) for c in kept_contacts[t] if c.contact) for t in range(obs.n_frames)]
+    kept_splits = {t: [(p, c) for p, c in v if c in kept] for t, v in splits.items()}
+    kept_splits = {t: v for t, v in kept_splits.items() if v}
+    subtasks = split_subtasks(sets, kept_splits, cfg.min_subtask_frames)
+    return Graph(obs.video, obs.times, hier, labels, {c: p for c, p in parents.items() if c in kept}, states,
+                 kept_contacts, kept_splits, subtasks, retrieval, residuals, models)
+
+
+def node_quat(T: np.ndarray) -> list[float]:
+    return quat(T[:3, :3]).tolist()

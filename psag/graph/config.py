@@ -1,0 +1,73 @@
+"""GraphConfig: the `graph` section of params.yaml after the profile is applied.
+
+Loaded by psag.config.load_config("graph", GraphConfig). `source` picks the perception behind the
+point clouds: `gt` (the corpus's gt.zarr depth and instance masks) or `depth` (the depth stage's
+consistent depth with the perceive stage's masks). The shape library and its encoder are the
+helper stage `shapes` (psag.shapes), configured in the same section.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+
+@dataclass(frozen=True)
+class LibraryConfig:
+    per_category: int = 16        # procedural instances of every category
+    seed: int = 7919              # library seeds start here; the corpus uses small seeds (checked by Chamfer)
+    surface_points: int = 1024    # points sampled on every library mesh
+    min_corpus_chamfer_m: float = 0.001   # a library shape closer than this to a corpus object is refused
+
+    def __post_init__(self) -> None:
+        if self.per_category < 1 or self.surface_points < 64:
+            raise ValueError("library.per_category must be >= 1 and library.surface_points >= 64")
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    points: int = 128             # points per (partial) training cloud
+    embed_dim: int = 64
+    epochs: int = 30
+    views_per_shape: int = 8      # partial, noisy views of every library shape per epoch
+    batch: int = 64
+    lr: float = 2.0e-3
+    noise_m: float = 0.002        # Gaussian noise on training points
+    seed: int = 0
+    threads: int = 1              # torch threads (the machine is shared; one is faster under load)
+
+    def __post_init__(self) -> None:
+        if self.points < 32 or self.embed_dim < 4 or self.epochs < 1 or self.views_per_shape < 1:
+            raise ValueError("encoder.points >= 32, embed_dim >= 4, epochs >= 1, views_per_shape >= 1")
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    source: Literal["gt", "depth"] = "gt"
+    levels: int = 3               # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
+    contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch
+    motion_threshold_m: float = 0.005     # an object whose points move more than this is active
+    region_sigma_m: float = 0.004         # Gaussian that smooths the contact region over dst's points
+    region_cutoff: float = 0.2            # region = dst points whose smoothed weight exceeds this
+    voxel_m: float = 0.003                # point clouds are voxel-downsampled to this
+    min_points: int = 15                  # fewer points than this: the object is not seen in that frame
+    min_subtask_frames: int = 2           # a contact change must hold this long to split the video
+    icp_max_distance_m: float = 0.01
+    icp_iterations: int = 40
+    retrieval_frames: int = 5             # frames (most points first) whose embeddings vote on the shape
+    key_frames: int = 3                   # frames drawn in the report's graph pictures
+    library: LibraryConfig = LibraryConfig()
+    encoder: EncoderConfig = EncoderConfig()
+    shapes_dir: str = "data/shapes"       # the helper stage's output (library + encoder weights)
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.levels <= 8):
+            raise ValueError(f"levels must lie in [1, 8], got {self.levels}")
+        for name in ("contact_threshold_m", "motion_threshold_m", "region_sigma_m", "voxel_m", "icp_max_distance_m"):
+            v = getattr(self, name)
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name} must be positive and finite, got {v}")
+        if not (0 < self.region_cutoff < 1):
+            raise ValueError(f"region_cutoff must lie in (0, 1), got {self.region_cutoff}")
+        if self.min_points < 4 or self.min_subtask_frames < 1 or self.retrieval_frames < 1 or self.key_frames < 1:
+            raise ValueError("min_points >= 4, min_subtask_frames >= 1, retrieval_frames >= 1, key_frames >= 1")

@@ -1,0 +1,101 @@
+"""Node poses: oriented bounding box (open3d), the retrieved shape sized and oriented to it, ICP refinement.
+
+A rigid node's pose is the pose of its retrieved library shape's category frame in the world: the
+shape is scaled per axis to the box extents seen over the video (the largest seen, since occlusion
+only shrinks them), every right-handed axis-sign choice that maps its box onto the observed box
+is tried, each refined by point-to-point ICP (open3d) of the observed points onto the shape (the
+observed side is partial, so correspondences run from the observation to the model), and the one
+with the smallest mean residual is kept; from the second frame on the previous pose is a candidate
+too. A deformable node's pose is the centroid and principal axes of its points (DESIGN.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import cKDTree
+
+SIGN_FLIPS = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
+
+
+def obb(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centre, axes (columns, by decreasing extent, right-handed) and extents of open3d's oriented box."""
+    box = o3d.geometry.OrientedBoundingBox.create_from_points(o3d.utility.Vector3dVector(points.astype(float)))
+    R, ext = np.asarray(box.R).copy(), np.asarray(box.extent).copy()
+    order = np.argsort(-ext)
+    R, ext = R[:, order], ext[order]
+    if np.linalg.det(R) < 0:
+        R[:, 2] *= -1
+    return np.asarray(box.center).copy(), R, ext
+
+
+def principal_pose(points: np.ndarray, prev_axes: np.ndarray | None = None):
+    """Centroid, axes (right-handed, by decreasing spread, signs kept from `prev_axes`), extents, box lo."""
+    c = points.mean(0)
+    w, V = np.linalg.eigh(np.cov((points - c).T) + 1e-12 * np.eye(3))
+    axes = V[:, np.argsort(-w)]
+    ref = prev_axes if prev_axes is not None else None
+    for k in range(3):
+        if ref is not None:
+            if axes[:, k] @ ref[:, k] < 0:
+                axes[:, k] *= -1
+        elif axes[np.argmax(np.abs(axes[:, k])), k] < 0:
+            axes[:, k] *= -1
+    if np.linalg.det(axes) < 0:
+        axes[:, 2] *= -1
+    local = (points - c) @ axes
+    return c, axes, local.max(0) - local.min(0), local.min(0)
+
+
+def icp(observed: np.ndarray, model: np.ndarray, T_init: np.ndarray, max_distance: float, iterations: int):
+    """World-from-model pose refining T_init, and the mean residual of observed points to the posed model."""
+    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(observed.astype(float)))
+    dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(model.astype(float)))
+    res = o3d.pipelines.registration.registration_icp(
+        src, dst, max_distance, np.linalg.inv(T_init),
+        o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=iterations))
+    T = np.linalg.inv(np.asarray(res.transformation))
+    return T, residual(observed, model, T)
+
+
+def residual(observed: np.ndarray, model: np.ndarray, T: np.ndarray) -> float:
+    posed = model @ T[:3, :3].T + T[:3, 3]
+    return float(cKDTree(posed).query(observed)[0].mean())
+
+
+@dataclass
+class RigidFit:
+    model: np.ndarray             # scaled shape points, category frame
+    T: np.ndarray                 # world from category frame
+    residual: float
+
+
+def scaled_model(shape_points: np.ndarray, seen_extents: np.ndarray) -> np.ndarray:
+    """The shape scaled along its principal axes so its box extents match the largest seen (bounded to 0.5-2x)."""
+    c, A, ext, _ = principal_pose(shape_points)
+    s = np.clip(seen_extents / np.maximum(ext, 1e-6), 0.5, 2.0)
+    local = (shape_points - c) @ A
+    return c + (local * s) @ A.T
+
+
+def fit_rigid(observed: np.ndarray, model: np.ndarray, prev: np.ndarray | None, max_distance: float,
+              iterations: int) -> RigidFit:
+    """Best of the OBB candidates (and the previous pose) after ICP."""
+    c_o, A_o, _ = obb(observed)
+    c_m, A_m, _ = obb(model)
+    candidates = []
+    for D in SIGN_FLIPS:
+        R = A_o @ D @ A_m.T
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, c_o - R @ c_m
+        candidates.append(T)
+    if prev is not None:
+        candidates.append(prev)
+    best = None
+    for T0 in candidates:
+        T, r = icp(observed, model, T0, max_distance, iterations)
+        if best is None or r < best.residual:
+            best = RigidFit(model, T, r)
+    return best

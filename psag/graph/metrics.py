@@ -1,0 +1,120 @@
+"""The graph against the corpus's ground truth (nodes.parquet, edges.parquet, meta.json, scene geometry).
+
+- node position error (m) and orientation error (deg, the smallest over the four axis-sign choices
+  an oriented box cannot tell apart), per node over the frames both see it;
+- retrieval category accuracy and the Chamfer distance (m) of each fitted rigid shape to the true
+  one, both posed, at the frame with the most points;
+- contact precision / recall per frame over the pairs of the ground truth's interacting objects
+  (roles hand, tool, object, receptacle, and their pieces); mean over frames where defined;
+- subtask boundary error (frames): the same splitting rule on the true contacts, mean distance of
+  each true boundary to the nearest estimated one;
+- fraction of distractors kept: objects of role `other` in the corpus's evaluation roles.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+
+from psag.contracts import EDGES, NODES
+from psag.corpus.transforms import pose_matrix
+from psag.graph.build import Graph
+from psag.graph.fit import SIGN_FLIPS
+from psag.graph.subtasks import boundary_error, split_subtasks
+from psag.shapes.library import chamfer, sample_surface
+
+
+def angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    best = 180.0
+    for D in SIGN_FLIPS:
+        c = (np.trace((Ra @ D).T @ Rb) - 1) / 2
+        best = min(best, float(np.degrees(np.arccos(np.clip(c, -1, 1)))))
+    return best
+
+
+def _root(name: str) -> str:
+    return name.split(".")[0]
+
+
+def true_surfaces(meta: dict) -> dict[str, np.ndarray]:
+    from psag.corpus.scene import build_objects, load_spec
+    p = meta["params"]["video"]
+    spec = load_spec(p["scene"], meta["video"])
+    return {k: sample_surface(g.mesh, 1024, 0)[0] for k, g in build_objects(spec, p["seed"]).items()}
+
+
+def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpus_dir: pathlib.Path,
+             min_subtask_frames: int) -> dict:
+    meta = json.loads((corpus_dir / "meta.json").read_text())
+    gt_nodes = NODES.read(corpus_dir / "nodes.parquet").to_pylist()
+    gt_edges = EDGES.read(corpus_dir / "edges.parquet").to_pylist()
+    nodes, edges = NODES.read(pred_nodes).to_pylist(), EDGES.read(pred_edges).to_pylist()
+    n_frames = len(g.times)
+    gt = {(r["frame"], r["node"]): r for r in gt_nodes}
+    labels = {r["node"]: r["label"] for r in gt_nodes}
+
+    pos, ang, per_node = [], [], {}
+    for r in nodes:
+        t = gt.get((r["frame"], r["node"]))
+        if t is None or r["role"] == "hand":
+            continue
+        dp = float(np.linalg.norm(np.subtract(r["pos_world"], t["pos_world"])))
+        da = angle_deg(pose_matrix(r["pos_world"], r["quat_world"])[:3, :3], pose_matrix(t["pos_world"], t["quat_world"])[:3, :3])
+        pos.append(dp), ang.append(da)
+        e = per_node.setdefault(r["node"], {"pos": [], "ang": []})
+        e["pos"].append(dp), e["ang"].append(da)
+
+    cats = {n: v["category"] for n, v in g.retrieval.items() if n in labels and "." not in n}
+    surfaces = true_surfaces(meta) if g.models else {}
+    fit_chamfer = {}
+    for n, model in g.models.items():
+        if n not in surfaces or not g.states[n]:
+            continue
+        t = max(g.states[n], key=lambda f: g.states[n][f].n_points)
+        if (t, n) not in gt:
+            continue
+        T, Tg = g.states[n][t].T, pose_matrix(gt[(t, n)]["pos_world"], gt[(t, n)]["quat_world"])
+        fit_chamfer[n] = round(chamfer(model @ T[:3, :3].T + T[:3, 3], surfaces[n] @ Tg[:3, :3].T + Tg[:3, 3]), 5)
+
+    roles = meta.get("roles_for_evaluation_only", {})
+    universe = {n for role, ns in roles.items() if role != "other" for n in ns}
+    inside = lambda a, b: _root(a) in universe and _root(b) in universe
+    truth = [set() for _ in range(n_frames)]
+    for e in gt_edges:
+        if e["relation"] == "contact" and e["contact"] and inside(e["src"], e["dst"]) and e["frame"] < n_frames:
+            truth[e["frame"]].add(frozenset((e["src"], e["dst"])))
+    est = [set() for _ in range(n_frames)]
+    for e in edges:
+        if e["relation"] == "contact" and e["contact"] and inside(e["src"], e["dst"]):
+            est[e["frame"]].add(frozenset((e["src"], e["dst"])))
+    prec = [len(est[t] & truth[t]) / len(est[t]) for t in range(n_frames) if est[t]]
+    rec = [len(est[t] & truth[t]) / len(truth[t]) for t in range(n_frames) if truth[t]]
+    gt_splits = {}
+    for e in gt_edges:
+        if e["relation"] == "split":
+            gt_splits.setdefault(e["frame"], []).append((e["src"], e["dst"]))
+    true_b = [s.start for s in split_subtasks([frozenset(s) for s in truth], gt_splits, min_subtask_frames)][1:]
+    est_b = [s.start for s in g.subtasks][1:]
+    b_err = boundary_error(est_b, true_b)
+
+    seen = {n for c in [g.states] for n in c} | set(g.hierarchy.dropped)
+    distractors = [n for n in roles.get("other", []) if n in seen]
+    kept_d = [n for n in distractors if n in g.hierarchy.levels]
+    mean = lambda v: round(float(np.mean(v)), 5) if v else None
+    return {
+        "nodes": len(g.states), "frames": n_frames,
+        "position_error_m": mean(pos), "orientation_error_deg": mean(ang),
+        "per_node": {n: {"position_error_m": mean(v["pos"]), "orientation_error_deg": mean(v["ang"])}
+                     for n, v in sorted(per_node.items())},
+        "category_accuracy": mean([float(c == labels[n]) for n, c in cats.items()]),
+        "categories": {n: {"retrieved": c, "true": labels[n]} for n, c in sorted(cats.items())},
+        "fitted_chamfer_m": fit_chamfer,
+        "contact_precision": mean(prec), "contact_recall": mean(rec),
+        "subtask_boundaries": {"estimated": est_b, "true": true_b,
+                               "error_frames": (round(b_err, 3) if b_err is not None and np.isfinite(b_err) else None)},
+        "distractors_kept_fraction": round(len(kept_d) / len(distractors), 4) if distractors else 0.0,
+        "distractors": {"seen": distractors, "kept": kept_d},
+        "kept": {n: {"level": g.hierarchy.levels[n], "role": g.hierarchy.roles[n]} for n in sorted(g.hierarchy.levels)},
+        "dropped": g.hierarchy.dropped,
+    }

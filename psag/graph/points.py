@@ -1,0 +1,120 @@
+"""Per-object world point clouds of every frame, from depth + instance masks + intrinsics + camera poses.
+
+Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, intrinsics,
+world_from_camera, labels); `depth` reads the depth stage's data/depth/<video>/depth.zarr (depth,
+world_from_camera, intrinsics) and the perceive stage's data/perceive/<video>/percept.zarr
+(instance masks with their `labels`). Both give the same Observation, so everything downstream
+is blind to where the points came from.
+"""
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+from psag.contracts import ContractError, open_frames
+from psag.graph.errors import GraphError
+
+
+@dataclass
+class Observation:
+    video: str
+    times: np.ndarray                       # (T,) s
+    names: dict[int, str]                   # mask id -> object name (0 = background, not listed)
+    clouds: list[dict[str, np.ndarray]]     # per frame: name -> (n,3) world points
+    K: np.ndarray                           # (T,3,3)
+    world_from_camera: np.ndarray           # (T,4,4)
+    instance: np.ndarray                    # (T,H,W) mask ids, for pictures
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.times)
+
+
+def backproject(depth: np.ndarray, K: np.ndarray, world_from_camera: np.ndarray) -> np.ndarray:
+    """(H,W,3) world points of a z-depth image (OpenCV camera, pixel centres at integer + 0.5)."""
+    h, w = depth.shape
+    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    z = depth
+    x = (u - K[0, 2]) / K[0, 0] * z
+    y = (v - K[1, 2]) / K[1, 1] * z
+    pc = np.stack([x, y, z], axis=-1)
+    return pc @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
+
+
+def _downsample(points: np.ndarray, voxel: float) -> np.ndarray:
+    if len(points) == 0:
+        return points
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(float)))
+    return np.asarray(pcd.voxel_down_sample(voxel).points)
+
+
+def clouds_of_frame(depth: np.ndarray, instance: np.ndarray, K: np.ndarray, world_from_camera: np.ndarray,
+                    names: dict[int, str], voxel: float, min_points: int) -> dict[str, np.ndarray]:
+    """name -> downsampled world points of every named mask id with at least `min_points` valid pixels."""
+    P = backproject(depth, K, world_from_camera)
+    valid = np.isfinite(depth) & (depth > 0)
+    out = {}
+    for mid, name in names.items():
+        sel = valid & (instance == mid)
+        if sel.sum() >= min_points:
+            pts = _downsample(P[sel], voxel)
+            if len(pts) >= min(min_points, 4):
+                out[name] = pts
+    return out
+
+
+def _labels(attrs: dict, where: str) -> dict[int, str]:
+    labels = attrs.get("labels")
+    if not isinstance(labels, dict) or not labels:
+        raise GraphError(f"{where}: attribute 'labels' (mask id -> object name) missing")
+    return {int(k): str(v) for k, v in labels.items() if int(k) != 0}
+
+
+def _read(path: pathlib.Path, name: str, dims=None):
+    try:
+        return open_frames(path, name, dims)[...]
+    except ContractError as exc:
+        raise GraphError(str(exc)) from None
+
+
+def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: float, min_points: int,
+                     depth_dir: pathlib.Path | None = None, perceive_dir: pathlib.Path | None = None) -> Observation:
+    """The point clouds of one video from the chosen source (a missing or malformed input names itself)."""
+    import zarr
+
+    gt_path = corpus_dir / "gt.zarr"
+    if not gt_path.is_dir():
+        raise GraphError(f"video {video!r}: {gt_path} not found; render the corpus first (psag run corpus)")
+    gt_attrs = dict(zarr.open_group(str(gt_path), mode="r").attrs)
+    times = np.asarray(gt_attrs.get("times_s", []), float)
+    if source == "gt":
+        depth = _read(gt_path, "depth", ("frame", "y", "x"))
+        instance = _read(gt_path, "instance", ("frame", "y", "x"))
+        K = _read(gt_path, "intrinsics")
+        T = _read(gt_path, "world_from_camera")
+        names = _labels(gt_attrs, str(gt_path))
+    elif source == "depth":
+        dpath = (depth_dir or corpus_dir.parent.parent / "depth" / video) / "depth.zarr"
+        ppath = (perceive_dir or corpus_dir.parent.parent / "perceive" / video) / "percept.zarr"
+        for p, stage in ((dpath, "depth"), (ppath, "perceive")):
+            if not p.is_dir():
+                raise GraphError(f"video {video!r}: graph.source is 'depth' but {p} is missing; run `psag run {stage}`")
+        depth = _read(dpath, "depth")
+        T = _read(dpath, "world_from_camera")
+        K = _read(dpath, "intrinsics")
+        instance = _read(ppath, "instance")
+        names = _labels(dict(zarr.open_group(str(ppath), mode="r").attrs), str(ppath))
+    else:
+        raise GraphError(f"video {video!r}: unknown graph.source {source!r} (gt or depth)")
+    n = len(depth)
+    if len(times) != n:
+        times = np.arange(n) / float(gt_attrs.get("fps", 1.0))
+    if not (len(instance) == len(K) == len(T) == n):
+        raise GraphError(f"video {video!r}: depth, masks, intrinsics and camera poses disagree on the frame count "
+                         f"({n}, {len(instance)}, {len(K)}, {len(T)})")
+    clouds = [clouds_of_frame(depth[f].astype(float), instance[f], K[f].astype(float), T[f].astype(float),
+                              names, voxel, min_points) for f in range(n)]
+    return Observation(video, times, names, clouds, K.astype(float), T.astype(float), instance)
