@@ -20,6 +20,10 @@ def test_stages_lists_the_pipeline_in_order(capsys):
     assert lines[0].endswith("ready")
 
 
-def test_usage_errors_exit_2(capsys):
+def test_usage_errors_exit_2(capsys, monkeypatch):
+    from flows import batch
+    monkeypatch.setattr(batch, "available_stages", lambda: ["corpus"])
     assert cli.main(["run", "perceive"]) == 2
-    assert "does not exist yet" in capsys.readouterr().err
+    assert "stage 'perceive' does not exist yet (existing: corpus)" in capsys.readouterr().err
+    assert cli.main(["run", "cook"]) == 2
+    assert "unknown stage 'cook'" in capsys.readouterr().err

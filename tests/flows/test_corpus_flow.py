@@ -99,8 +99,8 @@ def test_cli_and_batch_exit_codes(fake, monkeypatch, capsys):
     assert cli.main(["run", "corpus", "--params", params(), "--video", "cut"]) == 0
     assert cli.main(["run", "corpus", "--params", params(), "--profile", "gpu"]) == 2
     assert "unknown profile 'gpu'" in capsys.readouterr().err
-    assert cli.main(["run", "perceive", "--params", params()]) == 2
-    # the batch flow runs every existing stage; all corpus videos are cached by now
+    # the batch flow runs every existing stage (here: corpus alone); all videos are cached by now
+    monkeypatch.setattr(batch, "available_stages", lambda: ["corpus"])
     calls.clear()
     summaries = batch.batch_flow(params_path=params(), root=str(root))
     assert calls == [] and "3 done (3 cached, 0 computed)" in summaries["corpus"]
