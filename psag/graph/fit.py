@@ -3,7 +3,7 @@
 A rigid node's pose is the pose of its retrieved library shape's category frame in the world: the
 shape is scaled per axis to the box extents seen over the video (the largest seen, since occlusion
 only shrinks them), every right-handed axis-sign choice that maps its box onto the observed box
-is tried, each refined by point-to-point ICP (open3d) of the observed points onto the shape (the
+is tried, each refined by point-to-plane ICP (open3d) of the observed points onto the shape (the
 observed side is partial, so correspondences run from the observation to the model), and the one
 with the smallest mean residual is kept; from the second frame on the previous pose is a candidate
 too. A deformable node's pose is the centroid and principal axes of its points (DESIGN.md).
@@ -52,9 +52,11 @@ def icp(observed: np.ndarray, model: np.ndarray, T_init: np.ndarray, max_distanc
     """World-from-model pose refining T_init, and the mean residual of observed points to the posed model."""
     src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(observed.astype(float)))
     dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(model.astype(float)))
+    # point-to-plane: sampled surfaces slide into place instead of locking onto the sampling grid
+    dst.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(12))
     res = o3d.pipelines.registration.registration_icp(
         src, dst, max_distance, np.linalg.inv(T_init),
-        o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+        o3d.pipelines.registration.TransformationEstimationPointToPlane(),
         o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=iterations))
     T = np.linalg.inv(np.asarray(res.transformation))
     return T, residual(observed, model, T)

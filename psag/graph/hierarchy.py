@@ -2,7 +2,7 @@
 
 An interaction is a contact between two objects that is made or broken during the video, or that
 lasts while one of the two is active (its points move or deform by more than the motion
-threshold). A resting contact between two still objects (a mug on the table the whole video) is
+threshold, see `motion`). A resting contact between two still objects (a mug on the table the whole video) is
 not one, so the table does not pull every distractor standing on it into the graph.
 Levels: the hands are 0 (the only given roots); an object interacting with a level-k object is
 level k+1; objects beyond `levels` or never reached are distractors and are dropped.
@@ -28,17 +28,25 @@ class Hierarchy:
     interactions: set[frozenset]          # pairs that count as interactions
 
 
-def motion(clouds: list[dict[str, np.ndarray]], name: str) -> float:
-    """How far an object's points move: max over frames of the median distance to its first seen points.
+def motion(clouds: list[dict[str, np.ndarray]], name: str, quantile: float = 0.75) -> float:
+    """How far an object's points move: max over frames of a robust distance to its first seen points.
 
-    The median of nearest-neighbour distances to the first cloud ignores what occlusion hides or
-    reveals, so a still object seen from a hand-held camera stays near zero.
+    Per frame, the `quantile` of nearest-neighbour distances from the frame's points to the first
+    cloud and from the first cloud to the frame's, the smaller of the two: what occlusion hides
+    leaves one direction at zero (a subset), what it reveals the other (a superset), while a moved
+    or deformed object is far in both. Sliding along its own flat faces shows only at its edges,
+    hence a high quantile rather than the median.
     """
     frames = [c[name] for c in clouds if name in c]
     if len(frames) < 2:
         return 0.0
-    tree = cKDTree(frames[0])
-    return float(max(np.median(tree.query(p)[0]) for p in frames[1:]))
+    first = cKDTree(frames[0])
+    out = 0.0
+    for p in frames[1:]:
+        fwd = np.quantile(first.query(p)[0], quantile)
+        back = np.quantile(cKDTree(p).query(frames[0])[0], quantile)
+        out = max(out, float(min(fwd, back)))
+    return out
 
 
 def interaction_pairs(contact_frames: dict[frozenset, set[int]], present: dict[frozenset, set[int]],

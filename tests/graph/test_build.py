@@ -1,0 +1,82 @@
+"""Whole graphs of hand-built scenes: edge cases as documented, Parquet round trip, receptacle frame, pieces."""
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from psag.contracts import EDGES, NODES, SUBTASKS
+from psag.graph import tables
+from psag.graph.build import build_graph
+from psag.graph.config import GraphConfig
+from psag.graph.errors import GraphError
+from psag.corpus.transforms import pose_matrix
+from tests.graph.retriever import exact_retriever
+from tests.graph.scenes import box_points, cutting_scene, observation
+
+CFG = GraphConfig(contact_threshold_m=0.005)
+
+
+def test_a_scene_without_a_hand_is_an_error_naming_the_video():
+    frames = [{k: v for k, v in f.items() if k != "right_hand"} for f in cutting_scene(3)]
+    with pytest.raises(GraphError, match="'nohand'.*no hand"):
+        build_graph(observation(frames, "nohand"), CFG, exact_retriever(), progress=False)
+
+
+def test_a_hand_that_touches_nothing_gives_an_empty_valid_graph(tmp_path):
+    frames = [{"right_hand": box_points((0, 0, 0.3), (0.05, 0.04, 0.32)), "mug": box_points((0.2, 0.2, 0), (0.26, 0.26, 0.09))}
+              for _ in range(4)]
+    g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
+    assert set(g.hierarchy.levels) == {"right_hand"} and g.hierarchy.dropped == ["mug"]
+    EDGES.write(tables.edge_rows(g), tmp_path / "edges.parquet")
+    SUBTASKS.write(tables.subtask_rows(g), tmp_path / "subtasks.parquet")
+    assert EDGES.read(tmp_path / "edges.parquet").num_rows == 0
+    sub = SUBTASKS.read(tmp_path / "subtasks.parquet").to_pylist()
+    assert [(s["start_frame"], s["end_frame"], s["trigger"]) for s in sub] == [(0, 4, "start")]
+
+
+def test_parquet_round_trips_through_the_schemas(tmp_path):
+    g = build_graph(observation(cutting_scene()), CFG, exact_retriever(), progress=False)
+    rows = {"nodes": tables.node_rows(g), "edges": tables.edge_rows(g), "subtasks": tables.subtask_rows(g)}
+    for contract in (NODES, EDGES, SUBTASKS):
+        path = contract.write(rows[contract.name], tmp_path / f"{contract.name}.parquet")
+        back = contract.read(path)
+        assert back.schema.equals(contract.schema, check_metadata=False)
+        assert back.to_pylist() == contract.build(rows[contract.name]).to_pylist()
+        assert pq.read_schema(path).metadata[b"psag.table"] == contract.name.encode()
+    edges = EDGES.read(tmp_path / "edges.parquet").to_pylist()
+    assert all(e["force"] is None and e["torque"] is None for e in edges)
+    kc = [e for e in edges if {e["src"], e["dst"]} == {"cucumber", "knife"} and e["contact"]]
+    assert sorted({e["frame"] for e in kc}) == [4, 5, 6, 7]
+
+
+def test_receptacle_frame_poses_compose_back_to_world():
+    frames = cutting_scene()
+    for t, f in enumerate(frames):
+        if t >= 5:
+            f["cucumber"] = f["cucumber"] + [0.0, 0.0, 0.01]
+    g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
+    assert g.hierarchy.receptacle == "board"
+    rows = tables.node_rows(g)
+    board = {r["frame"]: r for r in rows if r["node"] == "board"}
+    for r in rows:
+        Tw = pose_matrix(r["pos_world"], r["quat_world"])
+        Tr = pose_matrix(r["pos_receptacle"], r["quat_receptacle"])
+        Tb = pose_matrix(board[r["frame"]]["pos_world"], board[r["frame"]]["quat_world"])
+        np.testing.assert_allclose(Tb @ Tr, Tw, atol=1e-9)
+        assert max(r["size_nunocs"]) == pytest.approx(1.0)
+
+
+def test_a_cut_makes_pieces_linked_to_their_parent():
+    frames = cutting_scene(8)
+    whole = frames[0]["cucumber"]
+    for t in range(6, 8):
+        del frames[t]["cucumber"]
+        frames[t]["cucumber.1"] = whole[whole[:, 0] < -0.002]
+        frames[t]["cucumber.2"] = whole[whole[:, 0] > 0.002]
+    g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
+    assert g.parents == {"cucumber.1": "cucumber", "cucumber.2": "cucumber"}
+    assert g.splits == {6: [("cucumber", "cucumber.1"), ("cucumber", "cucumber.2")]}
+    assert [s.trigger for s in g.subtasks] == ["start", "contact_made", "contact_made", "split"]
+    assert [s.start for s in g.subtasks] == [0, 2, 4, 6]
+    split_rows = [e for e in tables.edge_rows(g) if e["relation"] == "split"]
+    assert {(e["src"], e["dst"], e["frame"]) for e in split_rows} == {("cucumber", "cucumber.1", 6), ("cucumber", "cucumber.2", 6)}
+    assert {r["node"]: r["parent"] for r in tables.node_rows(g) if r["parent"]} == {"cucumber.1": "cucumber", "cucumber.2": "cucumber"}

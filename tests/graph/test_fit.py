@@ -1,0 +1,51 @@
+"""Poses: ICP recovers a known rigid transform; the OBB-seeded fit finds it from scratch."""
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from psag.graph.fit import fit_rigid, icp, obb, principal_pose
+from tests.graph.scenes import box_points
+
+
+def _l_shape() -> np.ndarray:
+    """An asymmetric L of two boxes: no symmetry, so the pose is unique."""
+    return np.vstack([box_points((0, 0, 0), (0.12, 0.03, 0.02), 0.003), box_points((0, 0.03, 0), (0.03, 0.08, 0.02), 0.003)])
+
+
+def _pose(rotvec, t) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = Rotation.from_rotvec(rotvec).as_matrix(), t
+    return T
+
+
+def test_icp_recovers_a_known_transform_from_a_nearby_start():
+    model = _l_shape()
+    T_true = _pose([0.3, -0.2, 0.5], [0.1, -0.05, 0.2])
+    observed = model @ T_true[:3, :3].T + T_true[:3, 3]
+    observed = observed[observed @ np.array([0.3, 0.3, 0.9]) > np.median(observed @ np.array([0.3, 0.3, 0.9]))]  # half seen
+    T_init = T_true @ _pose([0.05, 0.03, -0.04], [0.004, -0.003, 0.002])
+    T, res = icp(observed, model, T_init, max_distance=0.02, iterations=60)
+    assert res < 1e-4
+    np.testing.assert_allclose(T, T_true, atol=1e-4)
+
+
+def test_fit_rigid_finds_the_pose_from_the_oriented_box_alone():
+    model = _l_shape()
+    rng = np.random.default_rng(3)
+    T_true = _pose([1.2, 0.4, -2.0], [0.3, 0.1, 0.05])
+    observed = model @ T_true[:3, :3].T + T_true[:3, 3] + rng.normal(scale=0.0005, size=model.shape)
+    fit = fit_rigid(observed, model, None, max_distance=0.02, iterations=60)
+    angle = np.degrees(Rotation.from_matrix(fit.T[:3, :3] @ T_true[:3, :3].T).magnitude())
+    assert angle < 1.0
+    assert np.linalg.norm(fit.T[:3, 3] - T_true[:3, 3]) < 0.002
+
+
+def test_oriented_box_of_a_rotated_box_gives_its_extents_and_axes():
+    pts = box_points((-0.05, -0.02, -0.01), (0.05, 0.02, 0.01), 0.002)
+    R = Rotation.from_rotvec([0.2, 0.5, -0.3]).as_matrix()
+    c, A, ext = obb(pts @ R.T + [1, 2, 3])
+    np.testing.assert_allclose(ext, [0.1, 0.04, 0.02], atol=1e-6)
+    np.testing.assert_allclose(np.abs(A.T @ R), np.eye(3), atol=1e-4)
+    np.testing.assert_allclose(c, [1, 2, 3], atol=1e-6)
+    _, P, pext, _ = principal_pose(pts @ R.T)
+    np.testing.assert_allclose(np.abs(P.T @ R), np.eye(3), atol=1e-3)
+    assert np.linalg.det(P) > 0

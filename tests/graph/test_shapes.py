@@ -1,0 +1,41 @@
+"""Shape library and encoder: corpus objects are never library members; encoder parts against references."""
+import numpy as np
+import torch
+from scipy.spatial.transform import Rotation
+
+from psag.shapes.encoder import PointNet2Encoder, farthest_point_sample
+from psag.shapes.library import CATEGORIES, chamfer, generate, make_shape
+from psag.shapes.train import embed_clouds
+
+
+def test_a_corpus_copy_is_refused_and_every_member_is_far_from_the_corpus():
+    copy = make_shape("knife", 7919, 512)                       # what the library's first knife draw would be
+    other = make_shape("knife", 7919, 512).points
+    floor = chamfer(copy.points, make_shape("knife", 7919, 400).points)
+    shapes, closest = generate(2, 7919, 512, {"knife": [(other, floor)]}, 0.001)
+    knives = [s for s in shapes if s.category == "knife"]
+    assert len(knives) == 2 and all(s.seed != 7919 for s in knives)
+    assert closest["knife"] > 1.25 * floor
+    assert len(shapes) == 2 * len(CATEGORIES)
+
+
+def test_farthest_point_sampling_matches_a_numpy_reference():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(2, 50, 3))
+    got = farthest_point_sample(torch.from_numpy(x), 10).numpy()
+    for b in range(2):
+        idx, d = [0], np.full(50, np.inf)
+        for _ in range(9):
+            d = np.minimum(d, ((x[b] - x[b, idx[-1]]) ** 2).sum(1))
+            idx.append(int(np.argmax(d)))
+        assert got[b].tolist() == idx
+
+
+def test_embedding_is_invariant_to_a_rigid_motion_of_the_cloud():
+    torch.manual_seed(0)
+    model = PointNet2Encoder(16, len(CATEGORIES)).eval()
+    pts = make_shape("carton", 11, 512).points
+    R = Rotation.from_rotvec([0.4, -1.0, 0.7]).as_matrix()
+    a = embed_clouds(model, [pts], 128, seed=5)
+    b = embed_clouds(model, [pts @ R.T + [1.0, -2.0, 0.5]], 128, seed=5)
+    np.testing.assert_allclose(a, b, atol=1e-4)
