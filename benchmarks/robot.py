@@ -61,7 +61,9 @@ def markdown(res: dict) -> str:
              f"Measured {res['when']} on {res['machine']} ({res['cpus']} CPU cores, shared with other work: "
              "expect run-to-run spread of tens of percent; the fastest of the repeats is reported). "
              "RTF = simulated seconds per wall-clock second.",
-             f"Command: `{res['command']}`", "",
+             f"Command: `{res['command']}`. One-minute load average {res['load_avg_start']} at the start and "
+             f"{res['load_avg_end']} at the end (2 cores: above 2, the parts share the CPU with others' work and "
+             "every RTF here is pessimistic).", "",
              f"Exchange period (Drake <-> MPM, controller): {res['control_dt'] * 1e3:.1f} ms; Drake plant step "
              f"{res['plant_dt'] * 1e3:.1f} ms.", ""]
     if "drake" in res:
@@ -103,13 +105,14 @@ def main(argv=None) -> dict:
     ps = PressStroke()
     res = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": platform.node() or platform.machine(),
            "cpus": os.cpu_count(), "command": "python benchmarks/robot.py " + " ".join(argv or sys.argv[1:]),
-           "control_dt": cfg.control_dt, "plant_dt": cfg.plant_dt}
+           "control_dt": cfg.control_dt, "plant_dt": cfg.plant_dt, "load_avg_start": round(os.getloadavg()[0], 2)}
     res["mpm"], plan = bench_mpm(cfg, ps, args.device, args.repeat)
     if not args.mpm_only:
         res["drake"] = bench_drake(cfg, args.drake_seconds, args.repeat)
         res["cosim"] = bench_cosim(cfg, ps, plan, args.repeat)
         drake_rtf = res["drake"]["roll_dough"]["rtf"]
         res["cosim_overhead"] = res["cosim"]["wall_s"] / (res["mpm"]["wall_s"] + ps.duration / drake_rtf)
+    res["load_avg_end"] = round(os.getloadavg()[0], 2)
     tag = "" if not args.mpm_only else f"_mpm_{args.device.replace(':', '')}"
     os.makedirs(args.out, exist_ok=True)
     try:
