@@ -12,13 +12,17 @@ setup:
 run: setup
 	$(VENV)/dvc repro
 
+# importlib mode: test files of one name in two folders (tests/robot/test_config.py and
+# tests/test_config.py) would otherwise clash when the whole suite is collected
+PYTEST := $(VENV)/pytest --import-mode=importlib
+
 ## test: the default test run (tests marked slow excluded)
 test: setup
-	$(VENV)/pytest -m "not slow"
+	$(PYTEST) -m "not slow"
 
 ## test-all: every test, slow ones included
 test-all: setup
-	$(VENV)/pytest
+	$(PYTEST)
 
 ## batch: the same corpus through every existing stage as one Prefect batch flow
 batch: setup

@@ -39,4 +39,4 @@ def test_readme_test_command_is_what_ci_runs():
     readme = (ROOT / "README.md").read_text()
     assert "make test" in readme and "make test" in (ROOT / ".ci" / "run").read_text()
     makefile = (ROOT / "Makefile").read_text()
-    assert 'pytest -m "not slow"' in makefile.split("test: setup", 1)[1].splitlines()[1]
+    assert '$(PYTEST) -m "not slow"' in makefile.split("\ntest: setup", 1)[1].splitlines()[1]

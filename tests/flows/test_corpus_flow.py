@@ -11,7 +11,7 @@ from flows import batch, corpus as corpus_flow
 from flows.cached import StageFailed
 from psag import cli
 
-import fake_corpus
+from tests.flows import fake_corpus
 
 pytestmark = pytest.mark.usefixtures("prefect_server")
 
