@@ -143,7 +143,11 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
     snapshots = []  # MPM particles at chunk ends, for the Meshcat recording
     for k in tqdm(range(1, n_chunks + 1), desc=f"rollout {scenario.name}", unit="chunk", disable=not progress,
                   leave=False):
-        simulator.AdvanceTo(duration * k / n_chunks)
+        try:
+            simulator.AdvanceTo(duration * k / n_chunks)
+        except Exception as e:  # e.g. psag.sim.SimulationDiverged from the MPM world
+            raise RuntimeError(f"rollout of {scenario.name} failed at t = {context.get_time():.3f} s: "
+                               f"{type(e).__name__}: {e}") from e
         if meshcat is not None and "mpm" in h:
             snapshots.append((context.get_time(), h["mpm"].sim.state().x.copy()))
     wall = time.perf_counter() - t0

@@ -110,3 +110,16 @@ def test_avocado_holder_carries_the_avocado_weight():
     late = log.t > 0.35
     np.testing.assert_allclose(log.wrench_measured[late, 2].mean(), -weight, rtol=0.03)
     assert np.abs(log.wrench_measured[late, :2]).max() < 0.03 * weight
+
+
+def test_a_diverging_mpm_world_is_reported_with_scenario_and_time():
+    # Material thrown at 300 m/s crosses cells per substep: the engine raises; the error must say
+    # which rollout and when.
+    import psag.sim as sim
+    from psag.robot.cosim import scenario_coupling
+    sc = load_scenario("roll_dough")
+    c = scenario_coupling(sc)
+    c.bodies = [sim.ParticleBody(b.name, b.material, b.points, (0.0, 0.0, -300.0), b.particle_volume)
+                for b in c.bodies]
+    with pytest.raises(RuntimeError, match=r"rollout of roll_dough failed at t = .* SimulationDiverged"):
+        run_rollout(sc, RobotConfig(), 0.1, mpm=c, progress=False)
