@@ -27,3 +27,57 @@ stages:
       - reports/corpus:
           cache: false
           persist: true
+  perceive:
+    # per video: backend depth + detections, DIS flow, tracks (data/perceive); metrics against the corpus ground truth
+    cmd: .venv/bin/psag run perceive --profile ${profile}
+    deps:
+      - data/corpus
+      - psag/perception
+      - psag/contracts
+      - psag/config.py
+      - flows
+    params:
+      - profile
+      - perceive
+      - corpus.videos
+      - profiles.ci.perceive
+      - profiles.default.perceive
+      - profiles.paper.perceive
+    outs:
+      - data/perceive:
+          persist: true
+    metrics:
+      - reports/metrics/perceive.json:
+          cache: false
+    plots:
+      - reports/perceive:
+          cache: false
+          persist: true
+  depth:
+    # Consistent Video Depth Estimation per video (data/depth): depth before/after, temporal consistency, poses
+    cmd: .venv/bin/psag run depth --profile ${profile}
+    deps:
+      - data/perceive
+      - data/corpus
+      - psag/depth
+      - psag/perception
+      - psag/contracts
+      - psag/config.py
+      - flows
+    params:
+      - profile
+      - depth
+      - corpus.videos
+      - profiles.ci.depth
+      - profiles.default.depth
+      - profiles.paper.depth
+    outs:
+      - data/depth:
+          persist: true
+    metrics:
+      - reports/metrics/depth.json:
+          cache: false
+    plots:
+      - reports/depth:
+          cache: false
+          persist: true

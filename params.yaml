@@ -56,8 +56,45 @@ graph:
   encoder: {points: 128, embed_dim: 64, epochs: 40, views_per_shape: 6, batch: 64, lr: 0.002, noise_m: 0.002,
             seed: 0, threads: 1}
 
+perceive:
+  backend: synthetic         # synthetic: corpus ground truth through the error model below; models: ZoeDepth + Grounding DINO + SAM
+  prompts: {}                # per-video prompt overrides, e.g. {cutting_avocado: "knife. avocado. hand."}; else meta.json's
+  synthetic:
+    seed: 0
+    # per-frame depth scale drift (log std, AR(1) correlation in frames) and shift, smooth distortion, noise:
+    # about what ZoeDepth shows frame to frame on real video (AbsRel ~0.1)
+    depth_error: {scale_sigma: 0.08, scale_corr_frames: 2.0, shift_sigma_m: 0.02, distortion_sigma: 0.04,
+                  distortion_cells: 5, distortion_drift: 0.1, noise_sigma: 0.01, edge_blur_px: 1.0}
+    detection_error: {boundary_jitter_px: 1.0, miss_rate: 0.08, spurious_rate: 0.15, spurious_size_px: 6.0,
+                      score_mean: 0.8, min_area_px: 4}
+  models: {weights_dir: models, device: cpu, box_threshold: 0.3, text_threshold: 0.25, max_detections: 12}
+  flow: {method: dis, preset: medium, fb_threshold_px: 1.0}
+  tracker: {min_iou: 0.3, min_score: 0.35, max_missed: 3, min_length: 3, gate_fraction: 0.15}
+  report_frames: 4
+
+depth:
+  gaps: [1, 2, 4, 8]         # frame pairs (i, i+g), i a multiple of g (Luo et al. 2020)
+  points_per_pair: 1000      # static flow correspondences sampled per pair and iteration
+  iterations: 150
+  lr: 0.02                   # Adam: depth correction
+  pose_lr: 0.0005            # Adam: camera pose twists (rad, m)
+  field_cells: 2             # the correction's smooth field: bilinear over 3x3 knots per frame
+  w_reprojection: 1.0
+  w_disparity: 1.0
+  w_anchor: 10.0
+  w_field: 0.01
+  fb_threshold_px: 1.0
+  dynamic_labels: [hand]
+  moving_px: 1.0
+  ransac_px: 1.0
+  refine_poses: true
+  seed: 0
+  report_frames: 4
+
 profiles:
   ci:
+    perceive: {report_frames: 3}
+    depth: {gaps: [1, 2, 4], points_per_pair: 400, iterations: 60, report_frames: 3}
     corpus:
       videos:
         cutting_avocado: {seconds: 1.5}
@@ -74,8 +111,12 @@ profiles:
       library: {per_category: 3, surface_points: 512}
       encoder: {epochs: 6, views_per_shape: 3}
   default:
+    perceive: {}
+    depth: {}
     corpus: {}
     graph: {}
   paper:
+    perceive: {}
+    depth: {gaps: [1, 2, 4, 8, 16, 32], points_per_pair: 4000, iterations: 1000}
     corpus: {}
     graph: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}}

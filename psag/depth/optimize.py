@@ -1,0 +1,141 @@
+"""Test-time optimization of consistent video depth over sampled frame pairs (torch, CPU).
+
+The depth correction (psag.depth.correction) and the camera poses (frame 0 fixed: it defines the
+world) are optimized with Adam to minimize the spatial and disparity losses over the pairs' static
+correspondences, plus an anchor that keeps the video's mean correction at zero. Dynamic objects
+never enter the losses; their depth is corrected by their frame's scale, shift and field only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from psag.depth.camera import pose_update
+from psag.depth.config import DepthConfig
+from psag.depth.correction import DepthCorrection
+from psag.depth.losses import bilinear, correspondence_losses, gather
+from psag.depth.pairs import pair_flows, sample_pairs, static_correspondences
+from psag.depth.poses import initial_poses
+
+
+@dataclass
+class Correspondences:
+    i: int
+    j: int
+    x: np.ndarray          # (N, 2) int pixels of frame i
+    y: np.ndarray          # (N, 2) pixels of frame j
+
+
+@dataclass
+class ConsistentDepth:
+    depth: np.ndarray                  # (T, H, W) m
+    world_from_camera: np.ndarray      # (T, 4, 4), world = camera 0 at the start
+    log_scale: np.ndarray              # (T,) the correction's per-frame log-scale
+    shift_m: np.ndarray                # (T,)
+    losses: list[dict] = field(default_factory=list)      # first and last iteration
+    pairs: int = 0
+    correspondences: int = 0
+    moving: list[list[int]] = field(default_factory=list)  # per consecutive pair: moving track ids
+
+
+def _inverse(T: torch.Tensor) -> torch.Tensor:
+    R, t = T[..., :3, :3], T[..., :3, 3:]
+    Rt = R.transpose(-1, -2)
+    top = torch.cat([Rt, -Rt @ t], -1)
+    return torch.cat([top, T[..., 3:, :]], -2)
+
+
+def objective(model: DepthCorrection, raw: torch.Tensor, W: torch.Tensor, K: torch.Tensor, batch, depth_scale: float):
+    """Mean spatial and disparity losses of a batch (pair index per point, the pairs' frames i and j,
+    pixels x of frame i, pixels y of frame j)."""
+    pair, pi, pj, x, y = batch
+    i, j = pi[pair], pj[pair]
+    shape = tuple(raw.shape[1:])
+    z_i = model.at(gather(raw, i, x), i, x, shape)
+    d_j = model.at(bilinear(raw, j, y), j, y, shape)
+    M = (_inverse(W[pj]) @ W[pi])[pair]                      # cam_j <- cam_i, one product per pair
+    spatial, disparity = correspondence_losses(z_i, d_j, M, K, x, y, depth_scale)
+    return spatial.mean(), disparity.mean()
+
+
+def optimize(raw: np.ndarray, K: np.ndarray, W_init: np.ndarray, corr: list[Correspondences], cfg: DepthConfig,
+             progress: bool = True, desc: str = "consistent depth") -> ConsistentDepth:
+    T, H, Wd = raw.shape
+    gen = torch.Generator().manual_seed(cfg.seed)
+    raw_t = torch.as_tensor(raw, dtype=torch.float64)
+    Kt = torch.as_tensor(K, dtype=torch.float64)
+    W0 = torch.as_tensor(W_init, dtype=torch.float64)
+    depth_scale = float(np.median(raw))
+    model = DepthCorrection(T, cfg.field_cells, depth_scale)
+    xi = torch.zeros((T, 6), dtype=torch.float64, requires_grad=True)
+    fixed = torch.ones((T, 1), dtype=torch.float64)
+    fixed[0] = 0.0
+    groups = [{"params": list(model.parameters()), "lr": cfg.lr}]
+    if cfg.refine_poses:
+        groups.append({"params": [xi], "lr": cfg.pose_lr})
+    opt = torch.optim.Adam(groups)
+    corr = [c for c in corr if len(c.x)]
+    sizes = torch.tensor([len(c.x) for c in corr])
+    offsets = torch.cumsum(torch.cat([torch.zeros(1, dtype=torch.long), sizes[:-1]]), 0)
+    pair_i = torch.tensor([c.i for c in corr], dtype=torch.long)
+    pair_j = torch.tensor([c.j for c in corr], dtype=torch.long)
+    all_p = torch.cat([torch.full((len(c.x),), k) for k, c in enumerate(corr)]) if corr else torch.zeros(0, dtype=torch.long)
+    all_x = torch.as_tensor(np.concatenate([c.x for c in corr]) if corr else np.zeros((0, 2)), dtype=torch.float64)
+    all_y = torch.as_tensor(np.concatenate([c.y for c in corr]) if corr else np.zeros((0, 2)), dtype=torch.float64)
+    history = []
+
+    def poses():
+        return W0 @ pose_update(xi * fixed)
+
+    def step_losses(sample: bool):
+        if sample:
+            pick = (offsets[:, None] + (torch.rand((len(corr), cfg.points_per_pair), generator=gen)
+                                        * sizes[:, None]).long()).reshape(-1)
+        else:
+            pick = torch.arange(len(all_p))
+        batch = (all_p[pick], pair_i, pair_j, all_x[pick], all_y[pick])
+        spatial, disparity = objective(model, raw_t, poses(), Kt, batch, depth_scale)
+        total = (cfg.w_reprojection * spatial + cfg.w_disparity * disparity
+                 + cfg.w_anchor * model.anchor() + cfg.w_field * model.field_energy())
+        return total, spatial, disparity
+
+    if corr:
+        with torch.no_grad():
+            total, s, d = step_losses(False)
+        history.append({"iteration": 0, "total": float(total), "spatial": float(s), "disparity": float(d)})
+        for _ in tqdm(range(cfg.iterations), desc=desc, disable=not progress, leave=False):
+            opt.zero_grad()
+            total, s, d = step_losses(True)
+            total.backward()
+            opt.step()
+        with torch.no_grad():
+            total, s, d = step_losses(False)
+        history.append({"iteration": cfg.iterations, "total": float(total), "spatial": float(s), "disparity": float(d)})
+    with torch.no_grad():
+        depth = model(raw_t).numpy().astype(np.float32)
+        W = poses().numpy()
+    return ConsistentDepth(depth=depth, world_from_camera=W, log_scale=model.log_scale.detach().numpy().copy(),
+                           shift_m=(model.shift.detach() * depth_scale).numpy().copy(), losses=history,
+                           pairs=len(corr), correspondences=int(sizes.sum()) if corr else 0)
+
+
+def consistent_depth(raw: np.ndarray, K: np.ndarray, rgb: np.ndarray, flow_fwd: np.ndarray, flow_bwd: np.ndarray,
+                     instance: np.ndarray, labels: dict[int, str], cfg: DepthConfig, progress: bool = True,
+                     desc: str = "consistent depth") -> ConsistentDepth:
+    """The whole method on one video: pairs, flows, static background, initial poses, optimization."""
+    T = raw.shape[0]
+    pfs = pair_flows(sample_pairs(T, cfg.gaps), rgb, flow_fwd, flow_bwd, cfg.fb_threshold_px)
+    consecutive = sorted((pf for pf in pfs if pf.j == pf.i + 1), key=lambda pf: pf.i)
+    W_init, moving = initial_poses(raw, K, consecutive, instance, labels, cfg.dynamic_labels,
+                                   cfg.moving_px, cfg.ransac_px)
+    corr = []
+    for pf in pfs:
+        dynamic = set().union(*moving[pf.i:pf.j]) if moving else set()
+        x, y = static_correspondences(pf, instance, dynamic)
+        corr.append(Correspondences(pf.i, pf.j, x, y))
+    out = optimize(raw, K, W_init, corr, cfg, progress, desc)
+    out.moving = [sorted(m) for m in moving]
+    return out

@@ -1,0 +1,100 @@
+"""Stage `depth` for one video: read percept.zarr, optimize consistent depth and camera poses,
+write data/depth/<video>/depth.zarr and metrics.json (and the report picture), atomically.
+
+depth.zarr (one chunk per frame): depth (frame, y, x) float32 m with intrinsics;
+world_from_camera (frame, row, col) float32, estimated from the video (world = camera 0's frame);
+points (frame, y, x, xyz) float32 m, the semantic point cloud in that world (labels: percept
+`instance`); dynamic (frame, y, x) bool, the pixels of tracks found moving (kept out of the losses).
+"""
+from __future__ import annotations
+
+import pathlib
+import time
+
+import numpy as np
+import torch
+import zarr
+
+from psag.contracts import atomic_zarr, open_frames, write_frames, write_json
+from psag.depth.config import DepthConfig
+from psag.depth.optimize import consistent_depth
+from psag.perception.contracts import PERCEPT_ARRAYS
+from psag.perception.errors import PerceptionError
+from psag.perception.geometry import backproject
+
+
+def read_percept(path: pathlib.Path, video_id: str) -> dict:
+    if not path.exists():
+        raise PerceptionError(f"video {video_id!r}: no percept at {path} (run the perceive stage first)")
+    out = {}
+    for name, (dims, dtype, units) in PERCEPT_ARRAYS.items():
+        out[name] = open_frames(path, name, dims, dtype, units)[...]
+    attrs = dict(zarr.open_group(str(path), mode="r").attrs)
+    i = attrs["intrinsics"]
+    out["K"] = np.array([[i["fx"], 0, i["cx"]], [0, i["fy"], i["cy"]], [0, 0, 1.0]])
+    out["labels"] = {int(k): v for k, v in attrs["tracks"].items()}
+    out["attrs"] = attrs
+    return out
+
+
+def _dynamic_masks(instance: np.ndarray, moving: list[list[int]]) -> np.ndarray:
+    T = instance.shape[0]
+    dyn = np.zeros(instance.shape, bool)
+    for t in range(T):
+        ids = set(moving[t - 1] if t > 0 and t - 1 < len(moving) else []) | set(moving[t] if t < len(moving) else [])
+        if ids:
+            dyn[t] = np.isin(instance[t], sorted(ids))
+    return dyn
+
+
+def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus_dir: pathlib.Path | None,
+              out_dir: pathlib.Path, reports_dir: pathlib.Path | None = None, progress: bool = True) -> dict[str, str]:
+    torch.set_num_threads(1)   # 2 shared cores: more threads only contend (15x slower seen here)
+    out_dir = pathlib.Path(out_dir)
+    p = read_percept(pathlib.Path(percept_dir) / video_id / "percept.zarr", video_id)
+    if p["depth_raw"].shape[0] < 2:
+        raise PerceptionError(f"video {video_id!r}: {p['depth_raw'].shape[0]} frames; consistent depth needs 2")
+    t0 = time.perf_counter()
+    res = consistent_depth(p["depth_raw"], p["K"], p["rgb"], p["flow_fwd"], p["flow_bwd"], p["instance"],
+                           p["labels"], cfg, progress, f"consistent depth {video_id}")
+    seconds = time.perf_counter() - t0
+    intr = p["attrs"]["intrinsics"]
+    W = res.world_from_camera
+    points = np.stack([backproject(d, p["K"]) @ W[t][:3, :3].T + W[t][:3, 3] for t, d in enumerate(res.depth)])
+    attrs = {"video": video_id, "world": "camera 0 at the start of the video (estimated poses)",
+             "tracks": p["attrs"]["tracks"], "intrinsics": intr, "log_scale": res.log_scale.tolist(),
+             "shift_m": res.shift_m.tolist(), "losses": res.losses, "moving_tracks": res.moving,
+             "camera_convention": "OpenCV (x right, y down, z forward)"}
+    with atomic_zarr(out_dir / "depth.zarr", attrs) as g:
+        write_frames(g, "depth", res.depth, ("frame", "y", "x"), "m", intrinsics=intr)
+        write_frames(g, "world_from_camera", W.astype(np.float32), ("frame", "row", "col"), "m")
+        write_frames(g, "points", points.astype(np.float32), ("frame", "y", "x", "xyz"), "m", frame="world")
+        write_frames(g, "dynamic", _dynamic_masks(p["instance"], res.moving), ("frame", "y", "x"), "1")
+    paths = {"depth": str(out_dir / "depth.zarr")}
+    gt = None
+    if corpus_dir is not None and (pathlib.Path(corpus_dir) / video_id / "gt.zarr").exists():
+        from psag.perception.groundtruth import read_ground_truth
+        gt = read_ground_truth(pathlib.Path(corpus_dir) / video_id, video_id)
+    scores = {}
+    if gt is not None:
+        from psag.depth.evaluate import evaluate
+        scores = evaluate(p["depth_raw"], res.depth, W, gt)
+    scores.update(seconds=round(seconds, 2), pairs=res.pairs, correspondences=res.correspondences, losses=res.losses)
+    write_json(out_dir / "metrics.json", _finite(scores))
+    paths["metrics"] = str(out_dir / "metrics.json")
+    if reports_dir is not None:
+        from psag.depth.figures import depth_figure
+        paths["figure"] = str(depth_figure(video_id, p["rgb"], p["depth_raw"], res.depth,
+                                           gt.depth if gt is not None else None, cfg.report_frames,
+                                           pathlib.Path(reports_dir) / f"{video_id}.png"))
+    return paths
+
+
+def _finite(obj):
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj

@@ -1,0 +1,82 @@
+"""The corpus ground truth of one video as perception sees it: read by the `synthetic` backend
+(to corrupt it) and by evaluation (to score against it). Layout: psag/corpus/io.py.
+"""
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow.parquet as pq
+import zarr
+
+from psag.perception.errors import PerceptionError
+
+
+@dataclass
+class GroundTruth:
+    depth: np.ndarray             # (T, H, W) m
+    instance: np.ndarray          # (T, H, W) uint16, 0 = room
+    names: dict[int, str]         # instance id -> node name (e.g. 'right_hand', 'cucumber.1')
+    category: dict[int, str]      # instance id -> object category (the node's label, e.g. 'hand')
+    K: np.ndarray                 # 3x3
+    world_from_camera: np.ndarray  # (T, 4, 4), for evaluation only
+    particles: np.ndarray         # (T, P, 3) world
+    particle_instance: np.ndarray  # (T, P) instance id of each particle
+    poses: dict[str, np.ndarray]  # node name -> (T, 4, 4) world pose (NaN where the node is absent)
+    material: frozenset[str]      # node names backed by particles
+
+    @property
+    def frames(self) -> int:
+        return self.depth.shape[0]
+
+    def static_ids(self, tol_m: float = 1e-4) -> set[int]:
+        """Instance ids whose object never moves (room, table, ...): the evaluation's static scene."""
+        out = {0}
+        for k, name in self.names.items():
+            P = self.poses.get(name)
+            if P is None or name in self.material or name.split(".")[0] in self.material:
+                continue
+            ok = P[~np.isnan(P[:, 0, 0])]
+            if len(ok) and np.abs(ok - ok[0]).max() < tol_m:
+                out.add(k)
+        return out
+
+
+def _pose(pos, q) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()
+    T[:3, 3] = pos
+    return T
+
+
+def read_ground_truth(video_dir: str | pathlib.Path, video_id: str = "") -> GroundTruth:
+    video_dir = pathlib.Path(video_dir)
+    who = video_id or video_dir.name
+    path = video_dir / "gt.zarr"
+    try:
+        g = zarr.open_group(str(path), mode="r")
+        depth, inst = g["depth"][...], g["instance"][...]
+    except (FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError) as exc:
+        raise PerceptionError(f"video {who!r}: no usable ground truth at {path} ({exc})") from None
+    names = {int(k): v for k, v in g.attrs["labels"].items() if int(k) != 0}
+    T = depth.shape[0]
+    category = {k: n.split(".")[0] for k, n in names.items()}
+    poses: dict[str, np.ndarray] = {}
+    material = set(g["particles"].attrs.get("bodies", {}).keys())
+    nodes_path = video_dir / "nodes.parquet"
+    if nodes_path.is_file():
+        for r in pq.read_table(nodes_path, columns=["frame", "node", "label", "pos_world", "quat_world",
+                                                    "n_points"]).to_pylist():
+            P = poses.setdefault(r["node"], np.full((T, 4, 4), np.nan))
+            P[r["frame"]] = _pose(r["pos_world"], r["quat_world"])
+            for k, n in names.items():
+                if n == r["node"]:
+                    category[k] = r["label"]
+            if r["n_points"] is not None:
+                material.add(r["node"])
+    return GroundTruth(depth=depth.astype(np.float32), instance=inst, names=names, category=category,
+                       K=np.asarray(g["intrinsics"][0], float), world_from_camera=g["world_from_camera"][...].astype(float),
+                       particles=g["particles"][...], particle_instance=g["particle_instance"][...],
+                       poses=poses, material=frozenset(material))

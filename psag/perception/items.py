@@ -1,0 +1,58 @@
+"""The perceive and depth stages' interface to the spine: which videos, their params slice and
+input files (the per-video cache key), and the metrics summary over the corpus."""
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+
+from psag.config import to_plain
+
+CORPUS_FILES = ("video.mp4", "meta.json")
+GROUND_TRUTH_FILES = ("gt.zarr", "nodes.parquet")
+
+
+def perceive_params(cfg, video_id: str) -> dict:
+    """The perceive config this video depends on (other videos' prompt overrides left out)."""
+    plain = to_plain(cfg)
+    plain["prompts"] = {video_id: cfg.prompts[video_id]} if video_id in cfg.prompts else {}
+    if cfg.backend != "synthetic":
+        plain.pop("synthetic")
+    if cfg.backend != "models":
+        plain.pop("models")
+    return plain
+
+
+def corpus_inputs(corpus_dir: pathlib.Path, video_id: str, ground_truth: bool = True) -> list[pathlib.Path]:
+    """Files of the corpus video that a stage reads (ground truth: for the synthetic backend and scoring)."""
+    d = pathlib.Path(corpus_dir) / video_id
+    names = CORPUS_FILES + (GROUND_TRUTH_FILES if ground_truth else ())
+    return [d / n for n in names if n in CORPUS_FILES or (d / n).exists()]
+
+
+def summarize(results: dict[str, dict], keys) -> dict:
+    """Per video its metrics.json, and the mean of each numeric key over the videos."""
+    out = {}
+    for video, paths in sorted(results.items()):
+        out[video] = _scalars(json.loads(pathlib.Path(paths["metrics"]).read_text()))
+    mean = {}
+    for key in keys:
+        vals = [_get(m, key) for m in out.values()]
+        vals = [v for v in vals if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)]
+        if vals:
+            mean[key] = sum(vals) / len(vals)
+    out["mean"] = mean
+    return out
+
+
+def _scalars(d):
+    """Nested mappings of numbers and strings only (lists, e.g. loss histories, stay per video)."""
+    return {k: _scalars(v) if isinstance(v, dict) else v for k, v in d.items() if not isinstance(v, list)}
+
+
+def _get(d: dict, dotted: str):
+    for part in dotted.split("."):
+        if not isinstance(d, dict) or part not in d:
+            return None
+        d = d[part]
+    return d

@@ -1,0 +1,120 @@
+"""Stage `perceive` for one video: backend (depth + detections), DIS flow, tracking, point clouds.
+
+run(cfg, video) is pure (arrays in, arrays out); run_video reads the corpus folder, writes
+data/perceive/<video>/ (percept.zarr, tracks.parquet, detections.parquet, metrics.json) and the
+report picture, each atomically.
+"""
+from __future__ import annotations
+
+import pathlib
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from psag.contracts import atomic_zarr, write_frames, write_json
+from psag.contracts.frames import intrinsics as intrinsics_attr
+from psag.perception.backends import Detection, VideoInput, check_output, make_backend
+from psag.perception.config import PerceiveConfig
+from psag.perception.contracts import DETECTIONS, TRACKS
+from psag.perception.errors import PerceptionError
+from psag.perception.flow import fb_consistent, video_flows
+from psag.perception.geometry import backproject
+from psag.perception.tracker import TrackResult, track
+
+
+@dataclass
+class Percept:
+    video: VideoInput
+    backend: str
+    depth: np.ndarray            # (T, H, W) m
+    detections: list[list[Detection]]
+    flow_fwd: np.ndarray         # (T-1, H, W, 2)
+    flow_bwd: np.ndarray
+    flow_valid: np.ndarray       # (T-1, H, W) bool
+    tracks: TrackResult
+
+
+def run(cfg: PerceiveConfig, video: VideoInput, progress: bool = True) -> Percept:
+    backend = make_backend(cfg)
+    frames = check_output(video, backend.perceive(video, progress), backend.name)
+    dets = [f.detections for f in frames]
+    if not any(dets):
+        raise PerceptionError(f"video {video.video_id!r}: the prompt {list(video.labels)} finds nothing "
+                              f"in any of {len(frames)} frames (backend {backend.name})")
+    fwd, bwd = video_flows(video.frames, cfg.flow.preset, progress, f"flow {video.video_id}")
+    valid = np.stack([fb_consistent(f, b, cfg.flow.fb_threshold_px) for f, b in zip(fwd, bwd)]) \
+        if len(fwd) else np.zeros((0, *video.shape), bool)
+    tracks = track(dets, fwd, bwd, cfg.tracker, video.shape)
+    if not tracks.labels:
+        raise PerceptionError(f"video {video.video_id!r}: no detection of {list(video.labels)} lasted "
+                              f"{cfg.tracker.min_length} frames; nothing to track")
+    return Percept(video, backend.name, np.stack([f.depth for f in frames]), dets, fwd, bwd, valid, tracks)
+
+
+def _box(mask: np.ndarray) -> list[int]:
+    ys, xs = np.nonzero(mask)
+    return [int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1] if len(xs) else [0, 0, 0, 0]
+
+
+def write_percept(p: Percept, out_dir: pathlib.Path) -> dict[str, str]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    H, W = p.video.shape
+    K = p.video.K
+    intr = intrinsics_attr(K[0, 0], K[1, 1], K[0, 2], K[1, 2], W, H)
+    attrs = {"video": p.video.video_id, "backend": p.backend, "prompt": list(p.video.labels), "fps": p.video.fps,
+             "tracks": {str(k): v for k, v in p.tracks.labels.items()}, "intrinsics": intr,
+             "camera_convention": "OpenCV (x right, y down, z forward)"}
+    points = np.stack([backproject(d, K) for d in p.depth]).astype(np.float32)
+    with atomic_zarr(out_dir / "percept.zarr", attrs) as g:
+        write_frames(g, "rgb", np.stack(p.video.frames), ("frame", "y", "x", "c"), "1")
+        write_frames(g, "depth_raw", p.depth.astype(np.float32), ("frame", "y", "x"), "m", intrinsics=intr)
+        write_frames(g, "instance", p.tracks.instance, ("frame", "y", "x"), "1", intrinsics=intr)
+        write_frames(g, "flow_fwd", p.flow_fwd, ("frame", "y", "x", "uv"), "px", pair="t -> t+1")
+        write_frames(g, "flow_bwd", p.flow_bwd, ("frame", "y", "x", "uv"), "px", pair="t+1 -> t")
+        write_frames(g, "flow_valid", p.flow_valid, ("frame", "y", "x"), "1")
+        write_frames(g, "points", points, ("frame", "y", "x", "xyz"), "m", frame="camera", intrinsics=intr)
+    rows = []
+    for r in p.tracks.rows:
+        m = p.tracks.instance[r["frame"]] == r["track"]
+        rows.append(dict(frame=r["frame"], track=r["track"], label=r["label"], score=r["score"], source=r["source"],
+                         area_px=int(m.sum()), box=_box(m),
+                         depth_median_m=float(np.median(p.depth[r["frame"]][m])) if m.any() else None))
+    TRACKS.write(rows, out_dir / "tracks.parquet")
+    det_rows = [dict(frame=t, index=j, label=d.label, score=d.score, box=list(d.box), area_px=int(d.mask.sum()),
+                     track=p.tracks.assignment[t][j]) for t, ds in enumerate(p.detections) for j, d in enumerate(ds)]
+    DETECTIONS.write(det_rows, out_dir / "detections.parquet")
+    return {"percept": str(out_dir / "percept.zarr"), "tracks": str(out_dir / "tracks.parquet"),
+            "detections": str(out_dir / "detections.parquet")}
+
+
+def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_dir: pathlib.Path,
+              reports_dir: pathlib.Path | None = None, progress: bool = True) -> dict[str, str]:
+    from psag.perception.evaluate import evaluate
+    from psag.perception.figures import percept_figure
+    from psag.perception.groundtruth import read_ground_truth
+    from psag.perception.video import read_video
+
+    t0 = time.perf_counter()
+    video = read_video(corpus_dir / video_id, video_id, cfg.prompts.get(video_id))
+    p = run(cfg, video, progress)
+    seconds = time.perf_counter() - t0
+    paths = write_percept(p, pathlib.Path(out_dir))
+    has_gt = (corpus_dir / video_id / "gt.zarr").exists()
+    gt = read_ground_truth(corpus_dir / video_id, video_id) if has_gt else None
+    scores = evaluate(p, gt) if gt is not None else {}
+    scores.update(seconds=round(seconds, 2), frames=len(video.frames), backend=p.backend)
+    write_json(pathlib.Path(out_dir) / "metrics.json", _finite(scores))
+    paths["metrics"] = str(pathlib.Path(out_dir) / "metrics.json")
+    if reports_dir is not None:
+        paths["figure"] = str(percept_figure(p, gt, cfg.report_frames, reports_dir / f"{video_id}.png"))
+    return paths
+
+
+def _finite(obj):
+    """NaN (no such pixels) as null: JSON has no NaN."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
