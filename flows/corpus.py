@@ -31,6 +31,14 @@ def _render(cfg, video_id: str, out_dir: pathlib.Path) -> dict[str, str]:
     return corpus.run_video(cfg, video_id, out_dir)
 
 
+def check(profile: str | None = None, videos: Sequence[str] | None = None,
+          params_path: str = "params.yaml") -> None:
+    """Fail fast, before any Prefect server starts: the parameters load and the videos exist."""
+    import psag.corpus as corpus
+    cfg = load_config(STAGE, corpus.CorpusConfig, params_path, profile)
+    select_items(STAGE, list(corpus.list_videos(cfg)), videos)
+
+
 @flow(name="corpus", persist_result=False)
 def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
                params_path: str = "params.yaml", root: str | None = None) -> StageOutcome:

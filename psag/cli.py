@@ -67,10 +67,16 @@ def _run_flow(call) -> int:
 
 
 def cmd_run(args) -> int:
+    import importlib
+
+    from psag.config import ConfigError
     from flows.batch import stage_flow_of
     try:
         stage_flow = stage_flow_of(args.stage)
-    except ValueError as exc:
+        check = getattr(importlib.import_module(f"flows.{args.stage}"), "check", None)
+        if check is not None:  # bad parameters are named before a Prefect server is started
+            check(profile=args.profile, videos=args.video, params_path=args.params)
+    except (ConfigError, ValueError) as exc:
         return _fail(str(exc), 2)
     return _run_flow(lambda: stage_flow(profile=args.profile, videos=args.video, params_path=args.params))
 
