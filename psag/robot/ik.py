@@ -117,7 +117,6 @@ class PoseIK:
         raise UnreachablePose(self._explain(arm, X_WT, best))
 
     def _check(self, arm, X_WT, q, idx) -> IKSolution:
-        q = np.clip(q, -np.inf, np.inf)
         dp, da = pose_error(self.tool_pose(q, arm), X_WT)
         return IKSolution(q, q[idx], dp, da, self.min_distance(q))
 

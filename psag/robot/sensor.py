@@ -35,10 +35,10 @@ def make_ft_sensor(plant, sensor_joint, tool_body):
     from pydrake.math import RigidTransform
     from pydrake.systems.framework import LeafSystem
 
-    M_To_T = tool_body.default_spatial_inertia() if hasattr(tool_body, "default_spatial_inertia") else None
+    M_To_T = tool_body.default_spatial_inertia()      # about the tool origin, tool frame
     mass = float(tool_body.default_mass())
     p_ToCom_T = np.asarray(tool_body.default_com())
-    I_T = M_To_T.CalcRotationalInertia().CopyToFullMatrix3() if M_To_T is not None else np.zeros((3, 3))
+    I_T = M_To_T.CalcRotationalInertia().CopyToFullMatrix3()
     gravity = np.asarray(plant.gravity_field().gravity_vector())
     X_T_Jc = sensor_joint.frame_on_child().GetFixedPoseInBodyFrame()
     joint_index = int(sensor_joint.index())
@@ -51,7 +51,6 @@ def make_ft_sensor(plant, sensor_joint, tool_body):
             self.poses_in = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
             self.acc_in = self.DeclareAbstractInputPort("body_spatial_accelerations",
                                                         AbstractValue.Make([SpatialAcceleration()]))
-            self.vel_in = None
             self.DeclareVectorOutputPort("wrench", 6, self._calc)
 
         def _calc(self, context, output):

@@ -38,6 +38,7 @@ class Station:
     plant: object
     scene_graph: object
     arms: dict[str, ArmHandles]
+    builder: object = None        # the DiagramBuilder holding plant and scene graph
 
     def arm_of_tool(self, tool: str) -> ArmHandles:
         for a in self.arms.values():
@@ -158,11 +159,10 @@ def build_station(scenario: Scenario, cfg: RobotConfig, builder=None) -> Station
     for fx in scenario.fixtures:
         add_fixture(plant, fx)
     plant.Finalize()
-    st = Station(scenario, cfg, plant, sg, arms)
+    st = Station(scenario, cfg, plant, sg, arms, builder)
     _filter_collisions(st)
     for a in arms.values():
         plant.SetDefaultPositions(a.model, a.q0)
-    st.builder = builder
     return st
 
 
