@@ -27,6 +27,56 @@ stages:
       - reports/corpus:
           cache: false
           persist: true
+  shapes:
+    # helper stage of graph: procedural shape library + PointNet++-style encoder (data/shapes)
+    cmd: .venv/bin/python -m flows.shapes --profile ${profile}
+    deps:
+      - psag/shapes
+      - psag/graph/config.py
+      - psag/corpus/objects.py
+      - psag/corpus/meshes.py
+      - psag/corpus/scenes
+      - flows/shapes.py
+    params:
+      - profile
+      - graph.library
+      - graph.encoder
+      - graph.shapes_dir
+      - corpus.videos
+      - profiles.ci.graph
+      - profiles.default.graph
+      - profiles.paper.graph
+    outs:
+      - data/shapes:
+          persist: true
+    metrics:
+      - reports/metrics/shapes.json:
+          cache: false
+  graph:
+    cmd: .venv/bin/psag run graph --profile ${profile}
+    deps:
+      - data/corpus
+      - data/shapes
+      - psag/graph
+      - psag/shapes
+      - psag/contracts
+      - flows/graph.py
+    params:
+      - profile
+      - graph
+      - profiles.ci.graph
+      - profiles.default.graph
+      - profiles.paper.graph
+    outs:
+      - data/graph:
+          persist: true
+    metrics:
+      - reports/metrics/graph.json:
+          cache: false
+    plots:
+      - reports/graph:
+          cache: false
+          persist: true
   perceive:
     # per video: backend depth + detections, DIS flow, tracks (data/perceive); metrics against the corpus ground truth
     cmd: .venv/bin/psag run perceive --profile ${profile}

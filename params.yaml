@@ -107,6 +107,7 @@ profiles:
       gt: {surface_samples: 600}
     graph:
       contact_threshold_m: 0.009   # ci renders 96x72: points lie ~4 mm apart
+      motion_threshold_m: 0.01     # ... and the sampling jitter of still objects reaches ~6 mm
       voxel_m: 0.004
       library: {per_category: 3, surface_points: 512}
       encoder: {epochs: 6, views_per_shape: 3}

@@ -9,6 +9,9 @@
 - subtask boundary error (frames): the same splitting rule on the true contacts, mean distance of
   each true boundary to the nearest estimated one;
 - fraction of distractors kept: objects of role `other` in the corpus's evaluation roles.
+With perceived input (source `depth`) the estimate lives in camera 0's frame under track names: for
+evaluation only, it is mapped to the corpus world by the true pose of camera 0 and each node is
+named after the true object whose mask covers most of its pixels.
 """
 from __future__ import annotations
 
@@ -44,12 +47,48 @@ def true_surfaces(meta: dict) -> dict[str, np.ndarray]:
     return {k: sample_surface(g.mesh, 1024, 0)[0] for k, g in build_objects(spec, p["seed"]).items()}
 
 
+def gt_alignment(obs, corpus_dir: pathlib.Path) -> tuple[np.ndarray, dict[str, str]]:
+    """For perceived input: the map from its world (camera 0) to the corpus world, and node -> true object
+    (the true instance covering most of the node's pixels over the video). Evaluation only."""
+    import zarr
+    g = zarr.open_group(str(corpus_dir / "gt.zarr"), mode="r")
+    W_gt = np.asarray(g["world_from_camera"][0], float)
+    align = W_gt @ np.linalg.inv(obs.world_from_camera[0])
+    gt_inst = np.asarray(g["instance"][...])
+    gt_names = {int(k): v for k, v in g.attrs["labels"].items()}
+    names = {}
+    for mid, name in obs.names.items():
+        sel = obs.instance == mid
+        if sel.any() and gt_inst.shape == obs.instance.shape:
+            ids, counts = np.unique(gt_inst[sel], return_counts=True)
+            keep = ids != 0
+            if keep.any():
+                names[name] = gt_names.get(int(ids[keep][np.argmax(counts[keep])]), name)
+    return align, names
+
+
+def _aligned(g: Graph, nodes: list[dict], edges: list[dict], align: np.ndarray, rename: dict[str, str]):
+    """The estimate in the corpus world with true object names (identity for ground-truth input)."""
+    from psag.corpus.transforms import pose_of
+    rn = lambda n: rename.get(n, n)
+    for r in nodes:
+        p, q = pose_of(align @ pose_matrix(r["pos_world"], r["quat_world"]))
+        r.update(node=rn(r["node"]), pos_world=p.tolist(), quat_world=q.tolist())
+    for e in edges:
+        e.update(src=rn(e["src"]), dst=rn(e["dst"]))
+    return nodes, edges
+
+
 def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpus_dir: pathlib.Path,
-             min_subtask_frames: int) -> dict:
+             min_subtask_frames: int, align: np.ndarray | None = None, rename: dict[str, str] | None = None) -> dict:
     meta = json.loads((corpus_dir / "meta.json").read_text())
     gt_nodes = NODES.read(corpus_dir / "nodes.parquet").to_pylist()
     gt_edges = EDGES.read(corpus_dir / "edges.parquet").to_pylist()
     nodes, edges = NODES.read(pred_nodes).to_pylist(), EDGES.read(pred_edges).to_pylist()
+    align = np.eye(4) if align is None else align
+    rename = rename or {}
+    nodes, edges = _aligned(g, nodes, edges, align, rename)
+    rn = lambda n: rename.get(n, n)
     n_frames = len(g.times)
     gt = {(r["frame"], r["node"]): r for r in gt_nodes}
     labels = {r["node"]: r["label"] for r in gt_nodes}
@@ -65,17 +104,18 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
         e = per_node.setdefault(r["node"], {"pos": [], "ang": []})
         e["pos"].append(dp), e["ang"].append(da)
 
-    cats = {n: v["category"] for n, v in g.retrieval.items() if n in labels and "." not in n}
+    cats = {rn(n): v["category"] for n, v in g.retrieval.items() if rn(n) in labels and "." not in rn(n)}
     surfaces = true_surfaces(meta) if g.models else {}
     fit_chamfer = {}
     for n, model in g.models.items():
-        if n not in surfaces or not g.states[n]:
+        true = rn(n)
+        if true not in surfaces or not g.states[n]:
             continue
         t = max(g.states[n], key=lambda f: g.states[n][f].n_points)
-        if (t, n) not in gt:
+        if (t, true) not in gt:
             continue
-        T, Tg = g.states[n][t].T, pose_matrix(gt[(t, n)]["pos_world"], gt[(t, n)]["quat_world"])
-        fit_chamfer[n] = round(chamfer(model @ T[:3, :3].T + T[:3, 3], surfaces[n] @ Tg[:3, :3].T + Tg[:3, 3]), 5)
+        T, Tg = align @ g.states[n][t].T, pose_matrix(gt[(t, true)]["pos_world"], gt[(t, true)]["quat_world"])
+        fit_chamfer[true] = round(chamfer(model @ T[:3, :3].T + T[:3, 3], surfaces[true] @ Tg[:3, :3].T + Tg[:3, 3]), 5)
 
     roles = meta.get("roles_for_evaluation_only", {})
     universe = {n for role, ns in roles.items() if role != "other" for n in ns}
@@ -98,9 +138,10 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
     est_b = [s.start for s in g.subtasks][1:]
     b_err = boundary_error(est_b, true_b)
 
-    seen = {n for c in [g.states] for n in c} | set(g.hierarchy.dropped)
+    seen = {rn(n) for n in set(g.states) | set(g.hierarchy.dropped)}
+    kept_true = {rn(n) for n in g.hierarchy.levels}
     distractors = [n for n in roles.get("other", []) if n in seen]
-    kept_d = [n for n in distractors if n in g.hierarchy.levels]
+    kept_d = [n for n in distractors if n in kept_true]
     mean = lambda v: round(float(np.mean(v)), 5) if v else None
     return {
         "nodes": len(g.states), "frames": n_frames,
@@ -115,6 +156,7 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
                                "error_frames": (round(b_err, 3) if b_err is not None and np.isfinite(b_err) else None)},
         "distractors_kept_fraction": round(len(kept_d) / len(distractors), 4) if distractors else 0.0,
         "distractors": {"seen": distractors, "kept": kept_d},
-        "kept": {n: {"level": g.hierarchy.levels[n], "role": g.hierarchy.roles[n]} for n in sorted(g.hierarchy.levels)},
+        "kept": {n: {"level": g.hierarchy.levels[n], "role": g.hierarchy.roles[n], "true_object": rn(n)}
+                 for n in sorted(g.hierarchy.levels)},
         "dropped": g.hierarchy.dropped,
     }

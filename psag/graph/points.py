@@ -1,9 +1,10 @@
 """Per-object world point clouds of every frame, from depth + instance masks + intrinsics + camera poses.
 
 Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, intrinsics,
-world_from_camera, labels); `depth` reads the depth stage's data/depth/<video>/depth.zarr (depth,
-world_from_camera, intrinsics) and the perceive stage's data/perceive/<video>/percept.zarr
-(instance masks with their `labels`). Both give the same Observation, so everything downstream
+world_from_camera, labels); `depth` reads the depth stage's data/depth/<video>/depth.zarr (depth
+with its intrinsics, world_from_camera: its world is camera 0's frame) and the perceive stage's
+data/perceive/<video>/percept.zarr (instance masks, track labels in the `tracks` attribute; a
+label held by several tracks names them label_<track>). Both give the same Observation, so everything downstream
 is blind to where the points came from.
 """
 from __future__ import annotations
@@ -73,6 +74,14 @@ def _labels(attrs: dict, where: str) -> dict[int, str]:
     return {int(k): str(v) for k, v in labels.items() if int(k) != 0}
 
 
+def track_names(tracks: dict[int, str]) -> dict[int, str]:
+    """Unique node ids of perceived tracks: the label, or label_<track> where a label has several tracks."""
+    count: dict[str, int] = {}
+    for lab in tracks.values():
+        count[lab] = count.get(lab, 0) + 1
+    return {k: (lab if count[lab] == 1 else f"{lab}_{k}") for k, lab in sorted(tracks.items()) if k != 0}
+
+
 def _read(path: pathlib.Path, name: str, dims=None):
     try:
         return open_frames(path, name, dims)[...]
@@ -102,11 +111,18 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
         for p, stage in ((dpath, "depth"), (ppath, "perceive")):
             if not p.is_dir():
                 raise GraphError(f"video {video!r}: graph.source is 'depth' but {p} is missing; run `psag run {stage}`")
-        depth = _read(dpath, "depth")
+        depth_arr = open_frames(dpath, "depth", ("frame", "y", "x"))
+        depth = depth_arr[...]
         T = _read(dpath, "world_from_camera")
-        K = _read(dpath, "intrinsics")
-        instance = _read(ppath, "instance")
-        names = _labels(dict(zarr.open_group(str(ppath), mode="r").attrs), str(ppath))
+        intr = depth_arr.attrs.get("intrinsics") or dict(zarr.open_group(str(dpath), mode="r").attrs).get("intrinsics")
+        if not intr:
+            raise GraphError(f"video {video!r}: {dpath}: no intrinsics on 'depth' or the group")
+        K = np.tile(np.array([[intr["fx"], 0, intr["cx"]], [0, intr["fy"], intr["cy"]], [0, 0, 1.0]]), (len(depth), 1, 1))
+        instance = _read(ppath, "instance", ("frame", "y", "x"))
+        tracks = dict(zarr.open_group(str(ppath), mode="r").attrs).get("tracks")
+        if not isinstance(tracks, dict) or not tracks:
+            raise GraphError(f"video {video!r}: {ppath}: attribute 'tracks' (track id -> label) missing")
+        names = track_names({int(k): str(v) for k, v in tracks.items()})
     else:
         raise GraphError(f"video {video!r}: unknown graph.source {source!r} (gt or depth)")
     n = len(depth)

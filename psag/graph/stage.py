@@ -58,7 +58,8 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
     EDGES.write(tables.edge_rows(g), paths["edges"])
     SUBTASKS.write(tables.subtask_rows(g), paths["subtasks"])
     write_json(paths["goals"], tables.goals(g))
-    m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames)
+    align, rename = metrics.gt_alignment(obs, corpus_dir) if cfg.source == "depth" else (None, None)
+    m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames, align, rename)
     m.update(source=cfg.source, build_seconds=round(t_build, 2),
              icp_residual_m={n: round(sum(r) / len(r), 5) for n, r in g.residuals.items()},
              retrieval={n: v for n, v in g.retrieval.items() if "." not in n})
@@ -70,8 +71,10 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
     figures.graph_over_frames(g, obs, rgb, figures.key_frames(g, cfg.key_frames), paths["graph_png"])
     truth = {}
     for e in EDGES.read(corpus_dir / "edges.parquet").to_pylist():
-        if e["relation"] == "contact" and e["contact"] and e["src"] in g.states and e["dst"] in g.states:
-            truth.setdefault(frozenset((e["src"], e["dst"])), set()).add(e["frame"])
+        back = {v: k for k, v in (rename or {}).items()}
+        src, dst = back.get(e["src"], e["src"]), back.get(e["dst"], e["dst"])
+        if e["relation"] == "contact" and e["contact"] and src in g.states and dst in g.states:
+            truth.setdefault(frozenset((src, dst)), set()).add(e["frame"])
     figures.contact_timeline(g, truth, paths["contacts_png"])
     return {k: str(v) for k, v in paths.items()}
 

@@ -1,0 +1,54 @@
+"""Both perception sources: the depth stage's layout with the true depth gives the ground-truth clouds."""
+import numpy as np
+import pytest
+
+from psag.contracts import atomic_zarr, intrinsics, write_frames
+from psag.graph.errors import GraphError
+from psag.graph.points import load_observation, track_names
+
+
+def _scene(tmp_path):
+    rng = np.random.default_rng(0)
+    n, h, w = 3, 24, 32
+    depth = (0.5 + 0.05 * rng.random((n, h, w))).astype(np.float32)
+    inst = np.zeros((n, h, w), np.uint16)
+    inst[:, 2:12, 3:15], inst[:, 14:22, 16:30] = 1, 2
+    K = np.array([[40.0, 0, 16], [0, 40.0, 12], [0, 0, 1]], np.float32)
+    W = np.tile(np.eye(4, dtype=np.float32), (n, 1, 1))
+    W[:, :3, 3] = [[0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]]
+    intr = intrinsics(40.0, 40.0, 16, 12, w, h)
+    corpus = tmp_path / "data" / "corpus" / "v"
+    with atomic_zarr(corpus / "gt.zarr", {"labels": {"0": "room", "1": "knife", "2": "right_hand"},
+                                           "times_s": [0.0, 0.1, 0.2], "fps": 10.0}) as g:
+        write_frames(g, "depth", depth, ("frame", "y", "x"), "m", intrinsics=intr)
+        write_frames(g, "instance", inst, ("frame", "y", "x"), "1", intrinsics=intr)
+        write_frames(g, "intrinsics", np.tile(K, (n, 1, 1)), ("frame", "row", "col"), "px")
+        write_frames(g, "world_from_camera", W, ("frame", "row", "col"), "m")
+    with atomic_zarr(tmp_path / "data" / "depth" / "v" / "depth.zarr", {"intrinsics": intr}) as g:
+        write_frames(g, "depth", depth, ("frame", "y", "x"), "m", intrinsics=intr)
+        write_frames(g, "world_from_camera", W, ("frame", "row", "col"), "m")
+    with atomic_zarr(tmp_path / "data" / "perceive" / "v" / "percept.zarr", {"tracks": {"1": "knife", "2": "hand"}}) as g:
+        write_frames(g, "instance", inst, ("frame", "y", "x"), "1")
+    return corpus
+
+
+def test_depth_source_with_true_depth_matches_the_ground_truth_source(tmp_path):
+    corpus = _scene(tmp_path)
+    a = load_observation("v", "gt", corpus, 0.002, 5)
+    b = load_observation("v", "depth", corpus, 0.002, 5)
+    assert set(b.names.values()) == {"knife", "hand"}
+    for t in range(3):
+        np.testing.assert_allclose(b.clouds[t]["knife"], a.clouds[t]["knife"], atol=1e-6)
+        np.testing.assert_allclose(b.clouds[t]["hand"], a.clouds[t]["right_hand"], atol=1e-6)
+
+
+def test_missing_depth_output_is_an_error_naming_the_stage(tmp_path):
+    corpus = _scene(tmp_path)
+    import shutil
+    shutil.rmtree(tmp_path / "data" / "depth")
+    with pytest.raises(GraphError, match=r"'v'.*depth.zarr is missing; run `psag run depth`"):
+        load_observation("v", "depth", corpus, 0.002, 5)
+
+
+def test_tracks_sharing_a_label_get_distinct_names():
+    assert track_names({1: "hand", 2: "knife", 3: "hand"}) == {1: "hand_1", 2: "knife", 3: "hand_3"}
