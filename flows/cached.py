@@ -159,7 +159,10 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
             # (refresh also keeps Prefect from answering with a record it holds in memory)
             refresh = True
             if store.exists(key):
-                problem = _check_record(store.read(key).result, root)
+                try:
+                    problem = _check_record(store.read(key).result, root)
+                except Exception as exc:  # a record Prefect cannot parse (e.g. a damaged file)
+                    problem = f"cached record unreadable ({type(exc).__name__})"
                 refresh = problem is not None
                 if problem:
                     outcome.recomputed[item.id] = problem

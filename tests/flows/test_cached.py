@@ -109,6 +109,18 @@ def test_missing_or_altered_artifact_recomputes(workspace):
     assert calls == []
 
 
+def test_damaged_cache_record_recomputes(workspace):
+    run(workspace, make_items(workspace))
+    records = sorted((workspace / ".prefect" / "results").iterdir())
+    damaged = next(r for r in records if "-b-" in r.name)
+    damaged.write_text('{"metadata": {"storage_key"')  # cut short, as by a full disk
+    outcome, calls = run(workspace, make_items(workspace))
+    # a record that cannot be parsed counts as absent: that item runs again, the others are cached
+    assert calls == ["b"] and outcome.cached == ["a", "c"]
+    _, calls = run(workspace, make_items(workspace))
+    assert calls == []  # and the damaged record was replaced by a good one
+
+
 def test_stage_code_change_recomputes_everything(workspace):
     run(workspace, make_items(workspace))
     (workspace / "stagecode" / "helper.py").write_text("def helper(): return 2\n")
