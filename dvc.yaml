@@ -10,7 +10,15 @@ stages:
       - psag/sim
       - psag/contracts
       - psag/config.py
-      - flows
+      - psag/cli.py
+      # the flow code this stage runs (not all of flows/, whose other stages' files would re-run it)
+      - flows/__init__.py
+      - flows/prefect_env.py
+      - flows/hashing.py
+      - flows/cached.py
+      - flows/stage_io.py
+      - flows/batch.py
+      - flows/corpus.py
     params:
       - profile
       - corpus

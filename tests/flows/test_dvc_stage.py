@@ -1,5 +1,7 @@
 """dvc.yaml and the flows agree: what changes a video's cache key is what DVC tracks for the stage."""
 import pathlib
+import subprocess
+import sys
 
 import yaml
 
@@ -14,8 +16,19 @@ def stage(name):
 
 def test_corpus_stage_tracks_the_code_the_cache_key_hashes():
     spec = stage("corpus")
-    assert set(corpus.CODE_PATHS) <= set(spec["deps"]) and "flows" in spec["deps"]
+    assert set(corpus.CODE_PATHS) <= set(spec["deps"])
     assert spec["cmd"].split()[1:4] == ["run", "corpus", "--profile"]
+
+
+def test_corpus_stage_tracks_every_flow_module_its_command_loads():
+    """A fresh interpreter loads what `psag run corpus` loads; each flows/ file of it is a dep."""
+    code = ("import sys, psag.cli, flows.batch, flows.corpus; "
+            "print('\\n'.join(sorted(m.__file__ for n, m in sys.modules.items() "
+            "if n == 'flows' or n.startswith('flows.'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    loaded = {pathlib.Path(f).relative_to(ROOT).as_posix() for f in out.stdout.split()}
+    assert loaded and loaded <= set(stage("corpus")["deps"]), loaded - set(stage("corpus")["deps"])
+    assert "psag/cli.py" in stage("corpus")["deps"]
 
 
 def test_corpus_stage_tracks_its_section_and_every_profile_entry():
