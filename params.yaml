@@ -14,7 +14,7 @@ corpus:
     slicing_pizza: {scene: slicing_pizza, seconds: 3.0, seed: 0}
   render: {width: 320, height: 240, fps: 20.0, hfov_deg: 58.0, shake_m: 0.004, shake_deg: 0.6,
            contact_sheet_frames: 4}
-  sim: {res: 48, particles: 12000, dt: 0.0005, steps_per_frame: 1, device: cpu}  # dt: upper bound (CFL may lower it)
+  sim: {res: 40, particles: 9000, dt: 0.0005, steps_per_frame: 1, device: cpu}  # dt: upper bound (CFL may lower it)
   gt: {contact_threshold_m: 0.004, link_cells: 1.8, piece_min_fraction: 0.04, surface_samples: 2000}
 
 robot:
@@ -51,7 +51,7 @@ graph:
   icp_iterations: 40
   retrieval_frames: 5
   key_frames: 3
-  shapes_dir: data/shapes
+  shapes_dir: data/shapes/default   # the helper stage's output, one folder per profile
   library: {per_category: 12, seed: 7919, surface_points: 1024, min_corpus_chamfer_m: 0.001}
   encoder: {points: 128, embed_dim: 64, epochs: 40, views_per_shape: 6, batch: 64, lr: 0.002, noise_m: 0.002,
             seed: 0, threads: 1}
@@ -85,7 +85,7 @@ depth:
   w_field: 0.01
   fb_threshold_px: 1.0
   dynamic_labels: [hand]
-  moving_px: 1.0
+  moving_px: 0.5              # px: median flow residual of a track under the camera motion that makes it moving
   ransac_px: 1.0
   refine_poses: true
   seed: 0
@@ -111,6 +111,7 @@ profiles:
       voxel_m: 0.004
       library: {per_category: 3, surface_points: 512}
       encoder: {epochs: 6, views_per_shape: 3}
+      shapes_dir: data/shapes/ci
   default:
     perceive: {}
     depth: {}
@@ -120,4 +121,4 @@ profiles:
     perceive: {}
     depth: {gaps: [1, 2, 4, 8, 16, 32], points_per_pair: 4000, iterations: 1000}
     corpus: {}
-    graph: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}}
+    graph: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, shapes_dir: data/shapes/paper}

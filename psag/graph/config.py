@@ -58,7 +58,7 @@ class GraphConfig:
     key_frames: int = 3                   # frames drawn in the report's graph pictures
     library: LibraryConfig = LibraryConfig()
     encoder: EncoderConfig = EncoderConfig()
-    shapes_dir: str = "data/shapes"       # the helper stage's output (library + encoder weights)
+    shapes_dir: str = "data/shapes/default"   # the helper stage's output (library + encoder weights)
 
     def __post_init__(self) -> None:
         if not (1 <= self.levels <= 8):

@@ -1,7 +1,9 @@
 """The graph against the corpus's ground truth (nodes.parquet, edges.parquet, meta.json, scene geometry).
 
 - node position error (m) and orientation error (deg, the smallest over the four axis-sign choices
-  an oriented box cannot tell apart), per node over the frames both see it;
+  an oriented box cannot tell apart), and the angle of the first axis (sign-free: what a round
+  cross-section leaves defined), per node over the frames both see it (hands excluded: their true
+  frame is the grasp frame, not a box);
 - retrieval category accuracy and the Chamfer distance (m) of each fitted rigid shape to the true
   one, both posed, at the frame with the most points;
 - contact precision / recall per frame over the pairs of the ground truth's interacting objects
@@ -93,19 +95,21 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
     gt = {(r["frame"], r["node"]): r for r in gt_nodes}
     labels = {r["node"]: r["label"] for r in gt_nodes}
 
-    pos, ang, per_node = [], [], {}
+    pos, ang, axis, per_node = [], [], [], {}
     for r in nodes:
         t = gt.get((r["frame"], r["node"]))
         if t is None or r["role"] == "hand":
             continue
         dp = float(np.linalg.norm(np.subtract(r["pos_world"], t["pos_world"])))
-        da = angle_deg(pose_matrix(r["pos_world"], r["quat_world"])[:3, :3], pose_matrix(t["pos_world"], t["quat_world"])[:3, :3])
-        pos.append(dp), ang.append(da)
-        e = per_node.setdefault(r["node"], {"pos": [], "ang": []})
-        e["pos"].append(dp), e["ang"].append(da)
+        Ra, Rb = pose_matrix(r["pos_world"], r["quat_world"])[:3, :3], pose_matrix(t["pos_world"], t["quat_world"])[:3, :3]
+        da = angle_deg(Ra, Rb)
+        dx = float(np.degrees(np.arccos(np.clip(abs(Ra[:, 0] @ Rb[:, 0]), 0, 1))))
+        pos.append(dp), ang.append(da), axis.append(dx)
+        e = per_node.setdefault(r["node"], {"pos": [], "ang": [], "axis": []})
+        e["pos"].append(dp), e["ang"].append(da), e["axis"].append(dx)
 
     cats = {rn(n): v["category"] for n, v in g.retrieval.items() if rn(n) in labels and "." not in rn(n)}
-    surfaces = true_surfaces(meta) if g.models else {}
+    surfaces = true_surfaces(meta) if g.models and "params" in meta else {}   # scene geometry of the corpus
     fit_chamfer = {}
     for n, model in g.models.items():
         true = rn(n)
@@ -145,8 +149,9 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
     mean = lambda v: round(float(np.mean(v)), 5) if v else None
     return {
         "nodes": len(g.states), "frames": n_frames,
-        "position_error_m": mean(pos), "orientation_error_deg": mean(ang),
-        "per_node": {n: {"position_error_m": mean(v["pos"]), "orientation_error_deg": mean(v["ang"])}
+        "position_error_m": mean(pos), "orientation_error_deg": mean(ang), "first_axis_error_deg": mean(axis),
+        "per_node": {n: {"position_error_m": mean(v["pos"]), "orientation_error_deg": mean(v["ang"]),
+                         "first_axis_error_deg": mean(v["axis"])}
                      for n, v in sorted(per_node.items())},
         "category_accuracy": mean([float(c == labels[n]) for n, c in cats.items()]),
         "categories": {n: {"retrieved": c, "true": labels[n]} for n, c in sorted(cats.items())},
