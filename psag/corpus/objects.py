@@ -205,9 +205,14 @@ def avocado(rng, length=0.1, radius=0.034, skin=(0.2, 0.28, 0.1), flesh=(0.78, 0
     return Geometry(mesh, color=tuple(skin), particle_color=_skin_colors(mesh, 0.0035, skin, flesh, rng, 0.03))
 
 
-def pit(rng, radius=0.017, color=(0.45, 0.28, 0.15)):
-    return Geometry(o3d.geometry.TriangleMesh.create_sphere(radius, 24), [("sphere", dict(radius=radius))],
-                    color=tuple(color))
+def pit(rng, radius=0.017, axes=None, color=(0.45, 0.28, 0.15)):
+    """A sphere of `radius`, or an ellipsoid of semi-axes `axes` (x, y, z): an egg-shaped pit keeps
+    the flesh that clings to it from turning round it."""
+    if axes is None:
+        return Geometry(o3d.geometry.TriangleMesh.create_sphere(radius, 24), [("sphere", dict(radius=radius))],
+                        color=tuple(color))
+    mesh = M.deformed_sphere(lambda n: n * np.asarray(axes, float), 24)
+    return Geometry(mesh, [_mesh_shape(mesh)], color=tuple(color))
 
 
 def dough(rng, radius=0.045, height=0.045, color=(0.93, 0.85, 0.68)):

@@ -95,12 +95,20 @@ def _cut(spec: SceneSpec, p: dict, start: np.ndarray, t0: float, t1: float):
 
 
 def _orbit(spec: SceneSpec, p: dict, start: np.ndarray, t0: float, t1: float):
-    """Push the blade down to the pit, circle it once in the blade's plane, lift out."""
+    """Stab the knife down to `insert_z` (its tip at the pit), circle the pit once edge first in the
+    blade's plane, lift out."""
     center = np.asarray(p["center"], float)
     axis = np.asarray(p.get("axis", (0, 1, 0)), float)
-    reach = start[:3, 3][2] - (center[2] + float(p["pit_clearance"]))
-    at_pit = _shifted(start, (0, 0, -reach))
+    at_pit = _shifted(start, (0, 0, float(p["insert_z"]) - start[2, 3]))
     turns = [_rot_about(at_pit, center, axis, np.radians(a)) for a in np.arange(15, 361, 15)]
+    if "pit_axes" in p:   # an egg-shaped pit (semi-axes along x and z): keep the tip's gap to it
+        a, b = (float(v) for v in p["pit_axes"])
+        top = b
+        for k, T in enumerate(turns):
+            u = T[:3, 3] - center
+            u /= np.linalg.norm(u)
+            r = 1.0 / np.sqrt((u[0] / a) ** 2 + (u[2] / b) ** 2)
+            turns[k] = _shifted(T, (r - top) * u)
     segs = [("insert", 0.18, [at_pit]), ("circle", 0.67, turns), ("lift", 0.15, [start])]
     return _frames(segs, start, t0, t1)
 
