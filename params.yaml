@@ -41,7 +41,7 @@ graph:
   source: gt                 # gt: the corpus's depth and masks; depth: the depth stage's depth + perceive's masks
   levels: 3                  # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
   contact_threshold_m: 0.006 # min point-cloud distance under which two objects touch
-  motion_threshold_m: 0.005  # median point displacement that makes an object active
+  motion_threshold_m: 0.005  # a resting contact whose contact zone moves more than this is an interaction
   region_sigma_m: 0.004      # Gaussian smoothing of the contact region
   region_cutoff: 0.2
   voxel_m: 0.003

@@ -18,7 +18,7 @@ class DepthConfig:
     w_field: float = 0.01                 # keeps each frame's field small where the losses do not see it
     fb_threshold_px: float = 1.0          # flow-consistency mask
     dynamic_labels: tuple[str, ...] = ("hand",)   # always dynamic (the hand is the root of interaction)
-    moving_px: float = 1.0                # a track whose median residual under the camera motion exceeds this moves
+    moving_px: float = 0.5                # a track whose median residual under the camera motion exceeds this moves
     ransac_px: float = 1.0                # PnP-RANSAC inlier threshold for the initial camera motion
     refine_poses: bool = True             # camera poses are optimized with the depth
     seed: int = 0
