@@ -4,9 +4,8 @@ One code path for CPU and CUDA, float32, written against the warp API that 1.0.2
 (output-argument ``svd3``, explicit ``atomic_add``, ``wp.constant`` globals).
 Conventions: twists are ``spatial_vector(v, w)`` (linear velocity of the collider origin first,
 then angular velocity, both world frame); warp quaternions are (x, y, z, w).
+No ``from __future__ import annotations`` here: warp 1.0.2 reads the kernels' type hints as objects.
 """
-from __future__ import annotations
-
 import numpy as np
 import warp as wp
 
@@ -416,7 +415,8 @@ def state_health(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), out: wp
     p = wp.tid()
     s = wp.length(v[p])
     xs = x[p][0] + x[p][1] + x[p][2]
-    if wp.isnan(s) or wp.isinf(s) or wp.isnan(xs) or wp.isinf(xs):
+    # comparisons are false for NaN (warp 1.0.2 kernels have no isnan/isinf)
+    if not (s <= 1.0e30) or not (xs <= 1.0e30 and xs >= -1.0e30):
         wp.atomic_add(out, 1, 1.0)
     else:
         wp.atomic_max(out, 0, s)

@@ -47,3 +47,15 @@ def test_bad_inputs_get_clear_errors(small_box):
         sim.material("granite")
     with pytest.raises(ValueError, match="nu must lie"):
         sim.material("dough", nu=0.5)
+
+
+def test_nan_state_is_caught_at_the_step_it_appears(small_box):
+    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=5)
+    s = sim.Simulator(sim.Scene(cfg, [block("b", sim.material("jelly"), (0.02, 0.02, 0.02), (0.1, 0.1, 0.06), cfg.dx)]))
+    s.step()
+    v = s.state().v.copy()
+    v[0] = np.nan
+    s._states[0].v.assign(v)
+    with pytest.raises(sim.SimulationDiverged) as err:
+        s.step()
+    assert err.value.step == 1 and "NaN" in str(err.value)
