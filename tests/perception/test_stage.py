@@ -1,0 +1,81 @@
+"""The perceive stage end to end on a small analytic video: contracts of both backends, clear errors."""
+import dataclasses
+import pathlib
+
+import numpy as np
+import pytest
+import zarr
+
+from psag.contracts import open_frames
+from psag.perception import PerceiveConfig, PerceptionError, run_video
+from psag.perception.backends.models import ModelsBackend
+from psag.perception.config import ModelsConfig
+from psag.perception.contracts import DETECTIONS, PERCEPT_ARRAYS, TRACKS
+from tests.perception.scene import H, W, make_scene, write_corpus_video
+from tests.perception.tiny_models import write_tiny_weights
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory):
+    root = tmp_path_factory.mktemp("corpus")
+    write_corpus_video(make_scene(frames=6, card_speed=0.01, shake=0.004, seed=7), root / "slide")
+    return root
+
+
+@pytest.fixture(scope="module")
+def weights(tmp_path_factory):
+    return write_tiny_weights(tmp_path_factory.mktemp("weights"), ["table", "card"])
+
+
+def contract_of(video_dir: pathlib.Path) -> dict:
+    store = video_dir / "percept.zarr"
+    out = {}
+    for name, (dims, dtype, units) in PERCEPT_ARRAYS.items():
+        a = open_frames(store, name, dims, dtype, units)
+        out[name] = (a.shape, str(a.dtype), tuple(a.metadata.dimension_names), a.attrs["units"])
+    out["tracks"] = TRACKS.read(video_dir / "tracks.parquet").schema
+    out["detections"] = DETECTIONS.read(video_dir / "detections.parquet").schema
+    out["attrs"] = sorted(zarr.open_group(str(store), mode="r").attrs.keys())
+    return out
+
+
+def test_both_backends_write_identical_contracts(corpus, weights, tmp_path):
+    synthetic = PerceiveConfig(tracker=dataclasses.replace(PerceiveConfig().tracker, min_length=2))
+    models = dataclasses.replace(synthetic, backend="models", models=ModelsConfig(weights_dir=str(weights)))
+    paths = {}
+    for cfg in (synthetic, models):
+        out = tmp_path / cfg.backend / "slide"
+        paths[cfg.backend] = run_video(cfg, "slide", corpus, out, tmp_path / "reports", progress=False)
+    a, b = contract_of(tmp_path / "synthetic" / "slide"), contract_of(tmp_path / "models" / "slide")
+    assert a == b
+    assert a["depth_raw"][0] == (6, H, W) and a["flow_fwd"][0] == (5, H, W, 2)
+    # the synthetic backend passes the truth through its error model: close to it, not equal
+    import json
+    m = json.loads(pathlib.Path(paths["synthetic"]["metrics"]).read_text())
+    assert 0.01 < m["depth_abs_rel"] < 0.25 and m["mask_iou"] > 0.5 and m["flow_epe_px"] < 1.0
+    # points are the depth back-projected with the intrinsics
+    g = zarr.open_group(str(tmp_path / "synthetic" / "slide" / "percept.zarr"), mode="r")
+    assert np.allclose(g["points"][2][..., 2], g["depth_raw"][2])
+    assert pathlib.Path(paths["models"]["figure"]).is_file()
+
+
+def test_missing_weights_folder_is_named(tmp_path):
+    cfg = PerceiveConfig(backend="models", models=ModelsConfig(weights_dir=str(tmp_path / "nowhere")))
+    with pytest.raises(PerceptionError, match=r"no zoedepth weights at .*nowhere/zoedepth"):
+        ModelsBackend(cfg)
+
+
+def test_corrupt_empty_and_unanswered_videos_get_clear_errors(corpus, tmp_path):
+    import shutil
+    for name, damage in (("garbled", lambda p: p.write_bytes(b"\x00not an mp4" * 50)),
+                         ("empty", lambda p: p.write_bytes(b""))):
+        shutil.copytree(corpus / "slide", tmp_path / name)
+        damage(tmp_path / name / "video.mp4")
+    with pytest.raises(PerceptionError, match=r"video 'garbled': .*corrupt or too short"):
+        run_video(PerceiveConfig(), "garbled", tmp_path, tmp_path / "out" / "garbled", progress=False)
+    with pytest.raises(PerceptionError, match=r"video 'empty': .*is empty"):
+        run_video(PerceiveConfig(), "empty", tmp_path, tmp_path / "out" / "empty", progress=False)
+    with pytest.raises(PerceptionError, match=r"video 'slide': the prompt \['avocado'\] finds nothing"):
+        run_video(PerceiveConfig(prompts={"slide": "avocado."}), "slide", corpus, tmp_path / "out" / "slide",
+                  progress=False)
+    assert not (tmp_path / "out" / "slide" / "percept.zarr").exists()     # nothing half-written
