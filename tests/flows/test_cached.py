@@ -93,6 +93,16 @@ def test_changing_one_input_or_param_recomputes_that_item_only(workspace):
     assert calls == ["c"] and outcome.cached == ["a", "b"]
 
 
+def test_adding_one_item_computes_that_item_only(workspace):
+    run(workspace, make_items(workspace))
+    (workspace / "inputs" / "d.txt").write_text("frames of my own video")
+    added = Item(id="d", params={"n": 9}, out_dir=workspace / "out" / "d", inputs=(workspace / "inputs" / "d.txt",))
+    outcome, calls = run(workspace, make_items(workspace) + [added])
+    assert calls == ["d"] and outcome.cached == ["a", "b", "c"]
+    assert pathlib.Path(outcome.results["d"]["digest"]).read_text() == expected_digest(
+        {"n": 9}, b"frames of my own video")
+
+
 def test_missing_or_altered_artifact_recomputes(workspace):
     items = make_items(workspace)
     first, _ = run(workspace, items)
