@@ -41,7 +41,7 @@ graph:
   source: gt                 # gt: the corpus's depth and masks; depth: the depth stage's depth + perceive's masks
   levels: 3                  # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
   contact_threshold_m: 0.006 # min point-cloud distance under which two objects touch
-  motion_threshold_m: 0.005  # a resting contact whose contact zone moves more than this is an interaction
+  motion_threshold_m: 0.005  # an object whose points move more than this is dynamic (passes interaction on)
   region_sigma_m: 0.004      # Gaussian smoothing of the contact region
   region_cutoff: 0.2
   voxel_m: 0.003
@@ -88,6 +88,9 @@ depth:
   moving_px: 0.5              # px: median flow residual of a track under the camera motion that makes it moving
   ransac_px: 1.0
   refine_poses: true
+  network_iterations: 40     # models backend: steps fine-tuning the depth network itself
+  network_lr: 1.0e-5
+  pairs_per_step: 2
   seed: 0
   report_frames: 4
 

@@ -21,6 +21,10 @@ class DepthConfig:
     moving_px: float = 0.5                # a track whose median residual under the camera motion exceeds this moves
     ransac_px: float = 1.0                # PnP-RANSAC inlier threshold for the initial camera motion
     refine_poses: bool = True             # camera poses are optimized with the depth
+    # `models` backend: the depth network itself is fine-tuned (Adam on its weights)
+    network_iterations: int = 40
+    network_lr: float = 1.0e-5
+    pairs_per_step: int = 2
     seed: int = 0
     report_frames: int = 4
 
@@ -29,6 +33,8 @@ class DepthConfig:
             raise ValueError(f"gaps must be positive frame gaps, got {self.gaps}")
         if self.points_per_pair < 16 or self.iterations < 0 or self.lr <= 0:
             raise ValueError("points_per_pair >= 16, iterations >= 0 and lr > 0 are required")
+        if self.network_iterations < 0 or self.network_lr <= 0 or self.pairs_per_step < 1:
+            raise ValueError("network_iterations >= 0, network_lr > 0 and pairs_per_step >= 1 are required")
         if self.field_cells < 0:
             raise ValueError("field_cells must be >= 0 (0 = no field, per-frame scale and shift only)")
         for name in ("w_reprojection", "w_disparity", "w_anchor", "w_field"):

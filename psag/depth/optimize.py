@@ -124,8 +124,12 @@ def optimize(raw: np.ndarray, K: np.ndarray, W_init: np.ndarray, corr: list[Corr
 
 def consistent_depth(raw: np.ndarray, K: np.ndarray, rgb: np.ndarray, flow_fwd: np.ndarray, flow_bwd: np.ndarray,
                      instance: np.ndarray, labels: dict[int, str], cfg: DepthConfig, progress: bool = True,
-                     desc: str = "consistent depth") -> ConsistentDepth:
-    """The whole method on one video: pairs, flows, static background, initial poses, optimization."""
+                     desc: str = "consistent depth", network: str | None = None) -> ConsistentDepth:
+    """The whole method on one video: pairs, flows, static background, initial poses, optimization.
+
+    With `network` (a weights folder of the models backend) the depth network is fine-tuned;
+    otherwise the per-video depth correction is optimized.
+    """
     T = raw.shape[0]
     pfs = pair_flows(sample_pairs(T, cfg.gaps), rgb, flow_fwd, flow_bwd, cfg.fb_threshold_px)
     consecutive = sorted((pf for pf in pfs if pf.j == pf.i + 1), key=lambda pf: pf.i)
@@ -136,6 +140,10 @@ def consistent_depth(raw: np.ndarray, K: np.ndarray, rgb: np.ndarray, flow_fwd: 
         dynamic = set().union(*moving[pf.i:pf.j]) if moving else set()
         x, y = static_correspondences(pf, instance, dynamic)
         corr.append(Correspondences(pf.i, pf.j, x, y))
-    out = optimize(raw, K, W_init, corr, cfg, progress, desc)
+    if network is not None:
+        from psag.depth.finetune import finetune
+        out = finetune(rgb, K, W_init, corr, cfg, network, progress=progress, desc=desc)
+    else:
+        out = optimize(raw, K, W_init, corr, cfg, progress, desc)
     out.moving = [sorted(m) for m in moving]
     return out

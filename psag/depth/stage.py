@@ -55,8 +55,9 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
     if p["depth_raw"].shape[0] < 2:
         raise PerceptionError(f"video {video_id!r}: {p['depth_raw'].shape[0]} frames; consistent depth needs 2")
     t0 = time.perf_counter()
+    network = p["attrs"].get("models_weights_dir") if p["attrs"].get("backend") == "models" else None
     res = consistent_depth(p["depth_raw"], p["K"], p["rgb"], p["flow_fwd"], p["flow_bwd"], p["instance"],
-                           p["labels"], cfg, progress, f"consistent depth {video_id}")
+                           p["labels"], cfg, progress, f"consistent depth {video_id}", network=network)
     seconds = time.perf_counter() - t0
     intr = p["attrs"]["intrinsics"]
     W = res.world_from_camera
@@ -64,7 +65,8 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
     attrs = {"video": video_id, "world": "camera 0 at the start of the video (estimated poses)",
              "tracks": p["attrs"]["tracks"], "intrinsics": intr, "log_scale": res.log_scale.tolist(),
              "shift_m": res.shift_m.tolist(), "losses": res.losses, "moving_tracks": res.moving,
-             "camera_convention": "OpenCV (x right, y down, z forward)"}
+             "camera_convention": "OpenCV (x right, y down, z forward)",
+             "method": "fine-tuned depth network" if network else "per-video depth correction"}
     with atomic_zarr(out_dir / "depth.zarr", attrs) as g:
         write_frames(g, "depth", res.depth, ("frame", "y", "x"), "m", intrinsics=intr)
         write_frames(g, "world_from_camera", W.astype(np.float32), ("frame", "row", "col"), "m")

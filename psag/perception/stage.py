@@ -33,6 +33,7 @@ class Percept:
     flow_bwd: np.ndarray
     flow_valid: np.ndarray       # (T-1, H, W) bool
     tracks: TrackResult
+    weights_dir: str | None = None   # the models backend's weights (the depth stage fine-tunes them)
 
 
 def run(cfg: PerceiveConfig, video: VideoInput, progress: bool = True) -> Percept:
@@ -49,7 +50,8 @@ def run(cfg: PerceiveConfig, video: VideoInput, progress: bool = True) -> Percep
     if not tracks.labels:
         raise PerceptionError(f"video {video.video_id!r}: no detection of {list(video.labels)} lasted "
                               f"{cfg.tracker.min_length} frames; nothing to track")
-    return Percept(video, backend.name, np.stack([f.depth for f in frames]), dets, fwd, bwd, valid, tracks)
+    weights = cfg.models.weights_dir if backend.name == "models" else None
+    return Percept(video, backend.name, np.stack([f.depth for f in frames]), dets, fwd, bwd, valid, tracks, weights)
 
 
 def _box(mask: np.ndarray) -> list[int]:
@@ -65,6 +67,8 @@ def write_percept(p: Percept, out_dir: pathlib.Path) -> dict[str, str]:
     attrs = {"video": p.video.video_id, "backend": p.backend, "prompt": list(p.video.labels), "fps": p.video.fps,
              "tracks": {str(k): v for k, v in p.tracks.labels.items()}, "intrinsics": intr,
              "camera_convention": "OpenCV (x right, y down, z forward)"}
+    if p.weights_dir is not None:
+        attrs["models_weights_dir"] = str(pathlib.Path(p.weights_dir).resolve())
     points = np.stack([backproject(d, K) for d in p.depth]).astype(np.float32)
     with atomic_zarr(out_dir / "percept.zarr", attrs) as g:
         write_frames(g, "rgb", np.stack(p.video.frames), ("frame", "y", "x", "c"), "1")
