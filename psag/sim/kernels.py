@@ -166,8 +166,9 @@ def plastic_return(model: int, Ft: wp.mat33, mu: float, lam: float, ys: float, a
         B = Ft * wp.transpose(Ft) - eye33()
         trB = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
         D = B - trB * eye33()
-        est = 0.5 * wp.sqrt(wp.ddot(D, D))
-        if est > 0.25 * ys / mu or wp.sqrt(wp.ddot(B, B)) > 0.3:
+        # (squared, with no sqrt: its adjoint at zero strain would turn the zero gradient into NaN)
+        lim = 0.25 * ys / mu
+        if 0.25 * wp.ddot(D, D) > lim * lim or wp.ddot(B, B) > 0.09:
             project = True
     if project:
         U = wp.mat33()
