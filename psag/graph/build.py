@@ -17,7 +17,7 @@ from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts
 from psag.graph.errors import GraphError
 from psag.graph.fit import fit_rigid, principal_pose, scaled_model
-from psag.graph.hierarchy import Hierarchy, build_hierarchy, motion
+from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion
 from psag.graph.points import Observation
 from psag.graph.subtasks import Subtask, split_subtasks
 
@@ -82,24 +82,23 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         raise GraphError(f"video {obs.video!r}: no hand among the objects seen ({', '.join(names) or 'none'}); "
                          "the hand is the root of every interaction")
     parents, splits = link_pieces(obs, cfg.voxel_m)
-    contacts, contact_frames, present = {}, {}, {}
+    contacts, contact_frames = {}, {}
     for t, clouds in enumerate(tqdm(obs.clouds, desc=f"graph {obs.video}: contacts", disable=not progress)):
         cs = frame_contacts(clouds, cfg.contact_threshold_m, cfg.region_sigma_m, cfg.region_cutoff, cfg.voxel_m)
         contacts[t] = cs
         for c in cs:
             if c.contact:
                 contact_frames.setdefault(frozenset((c.src, c.dst)), set()).add(t)
-        for i, a in enumerate(sorted(clouds)):
-            for b in sorted(clouds)[i + 1:]:
-                present.setdefault(frozenset((a, b)), set()).add(t)
-    active = {n for n in names if motion(obs.clouds, n) > cfg.motion_threshold_m} | set(parents) | set(parents.values())
-    hier = build_hierarchy(names, hands, contact_frames, present, active, cfg.levels)
+    # dynamic objects pass interaction on: those whose points move or deform, and bodies that split
+    dynamic = {n for n in names if cloud_motion([c[n] for c in obs.clouds if n in c]) > cfg.motion_threshold_m}
+    dynamic |= set(parents) | set(parents.values())
+    hier = build_hierarchy(names, hands, contact_frames, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents})
     for child, parent in sorted(parents.items()):       # pieces of a kept object are kept, as their parent
         root = root_of(child, parents)
         if root in hier.levels and child not in hier.levels:
             hier.levels[child] = hier.levels[root]
         if root in hier.levels:
-            hier.roles[child] = hier.roles.get(root, "other") if hier.roles.get(root) != "receptacle" else "receptacle"
+            hier.roles[child] = hier.roles.get(root, "other")
     hier.dropped = sorted(set(names) - set(hier.levels))
     kept = set(hier.levels)
 

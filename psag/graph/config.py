@@ -46,7 +46,7 @@ class GraphConfig:
     source: Literal["gt", "depth"] = "gt"
     levels: int = 3               # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
     contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch
-    motion_threshold_m: float = 0.005     # an object whose points move more than this is active
+    motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic
     region_sigma_m: float = 0.004         # Gaussian that smooths the contact region over dst's points
     region_cutoff: float = 0.2            # region = dst points whose smoothed weight exceeds this
     voxel_m: float = 0.003                # point clouds are voxel-downsampled to this

@@ -1,15 +1,18 @@
 """Objects of interest: interaction levels propagated from the hands, and roles inferred from contacts.
 
-An interaction is a contact between two objects that is made or broken during the video, or that
-lasts while one of the two is active (its points move or deform by more than the motion
-threshold, see `motion`). A resting contact between two still objects (a mug on the table the whole video) is
-not one, so the table does not pull every distractor standing on it into the graph.
-Levels: the hands are 0 (the only given roots); an object interacting with a level-k object is
-level k+1; objects beyond `levels` or never reached are distractors and are dropped.
-Roles: the tool is the level-1 object the hands touch longest; the object is the one the tool
-touches longest; the receptacle is the kept object the object touches longest besides the tool
-(resting contacts included); a hand can
-be the receptacle (holding the avocado). Objects kept without one of these roles are `other`.
+Levels: the hands are 0 (the only given roots); an object in contact with a level-k object at some
+frame is level k+1, where the level-k object passes interaction on only if it is a hand or is
+dynamic: it moves or deforms (its points move by more than the motion threshold, measured by
+`cloud_motion`, which is blind to what occlusion hides or reveals) or it splits. A still object
+is kept when reached but stops the propagation, so the table the hand brushes against does not
+pull in every distractor standing on it, while the water poured into the cup and the dough
+spreading on the board do reach their receptacle. Objects beyond `levels` or never reached are
+distractors and are dropped.
+Roles (pieces count as their body): the tool is the level-1 object the hands touch longest; the
+object is the one the tool touches longest, a dynamic one first (the water, not the table the
+carton stood on); the receptacle is the kept object the object touches
+longest besides the tool; a hand can be the receptacle (holding the avocado). Objects kept without
+one of these roles are `other`.
 """
 from __future__ import annotations
 
@@ -25,19 +28,19 @@ class Hierarchy:
     roles: dict[str, str]                 # kept objects -> hand | tool | object | receptacle | other
     dropped: list[str]                    # objects seen but never reached within the levels
     receptacle: str | None
-    interactions: set[frozenset]          # pairs that count as interactions
+    dynamic: set[str]                     # objects that pass interaction on (besides the hands)
 
 
-def motion(clouds: list[dict[str, np.ndarray]], name: str, quantile: float = 0.75) -> float:
-    """How far an object's points move: max over frames of a robust distance to its first seen points.
+def cloud_motion(frames: list[np.ndarray], quantile: float = 0.75) -> float:
+    """How far a sequence of point clouds moves: max over frames of a robust distance to the first.
 
     Per frame, the `quantile` of nearest-neighbour distances from the frame's points to the first
     cloud and from the first cloud to the frame's, the smaller of the two: what occlusion hides
     leaves one direction at zero (a subset), what it reveals the other (a superset), while a moved
-    or deformed object is far in both. Sliding along its own flat faces shows only at its edges,
+    or deformed cloud is far in both. Sliding along its own flat faces shows only at its edges,
     hence a high quantile rather than the median.
     """
-    frames = [c[name] for c in clouds if name in c]
+    frames = [f for f in frames if f is not None and len(f)]
     if len(frames) < 2:
         return 0.0
     first = cKDTree(frames[0])
@@ -49,25 +52,19 @@ def motion(clouds: list[dict[str, np.ndarray]], name: str, quantile: float = 0.7
     return out
 
 
-def interaction_pairs(contact_frames: dict[frozenset, set[int]], present: dict[frozenset, set[int]],
-                      active: set[str]) -> set[frozenset]:
-    """Pairs whose contact is made or broken while both are seen, or lasts with an active partner."""
-    out = set()
-    for pair, frames in contact_frames.items():
-        seen = present.get(pair, frames)
-        changes = bool(seen - frames)
-        if changes or (pair & active):
-            out.add(pair)
-    return out
+def motion(clouds: list[dict[str, np.ndarray]], name: str, quantile: float = 0.75) -> float:
+    """cloud_motion of one object's points over the frames that see it."""
+    return cloud_motion([c[name] for c in clouds if name in c], quantile)
 
 
-def propagate(roots: list[str], pairs: set[frozenset], max_level: int) -> dict[str, int]:
+def propagate(roots: list[str], pairs: set[frozenset], max_level: int, expand: set[str] | None = None) -> dict[str, int]:
+    """Hops from the roots over contact pairs, up to max_level, passing on only from `expand` (all if None)."""
     level = {r: 0 for r in roots}
     frontier = list(roots)
     while frontier:
         nxt = []
         for n in frontier:
-            if level[n] >= max_level:
+            if level[n] >= max_level or (expand is not None and n not in expand and n not in roots):
                 continue
             for p in pairs:
                 if n in p:
@@ -91,23 +88,40 @@ def _longest(candidates, partner: str, contact_frames, exclude=()) -> str | None
 
 
 def build_hierarchy(objects: list[str], hands: list[str], contact_frames: dict[frozenset, set[int]],
-                    present: dict[frozenset, set[int]], active: set[str], max_level: int) -> Hierarchy:
-    """Levels and roles of `objects` (hands among them) from per-frame contacts."""
-    pairs = interaction_pairs(contact_frames, present, active | set(hands))
-    level = propagate([h for h in hands if h in objects], pairs, max_level)
+                    dynamic: set[str], max_level: int, body_of: dict[str, str] | None = None) -> Hierarchy:
+    """Levels and roles of `objects` (hands among them) from per-frame contacts.
+
+    `dynamic`: objects that move, deform or split; `body_of`: piece -> the body it was cut from.
+    """
+    pairs = {p for p in contact_frames if len(p) == 2}
+    level = propagate([h for h in hands if h in objects], pairs, max_level, set(dynamic) | set(hands))
     kept = set(level)
     roles = {n: "hand" for n in hands if n in kept}
-    inter = {p: f for p, f in contact_frames.items() if p in pairs}
-    among_kept = {p: f for p, f in contact_frames.items() if p <= kept}   # resting contacts count for roles
+    body = lambda n: (body_of or {}).get(n, n)
+    inter = {}
+    for p, f in contact_frames.items():        # durations per body: a cut object's pieces add up
+        if len(p) != 2:
+            continue
+        a, b = sorted(p)
+        q = frozenset((body(a), body(b)))
+        if len(q) < 2:
+            continue
+        if p <= kept:
+            inter.setdefault(q, set()).update(f)
+    kept_bodies = {body(n) for n in kept}
     tool = max(((sum(len(inter.get(frozenset((h, n)), ())) for h in hands), n)
-                for n in sorted(kept - set(hands)) if level[n] == 1), default=(0, None))
+                for n in sorted(kept_bodies - set(hands)) if level.get(n) == 1), default=(0, None))
     tool = tool[1] if tool[0] > 0 else None
-    obj = _longest(kept - set(hands), tool, inter) if tool else None
-    receptacle = _longest(kept, obj, among_kept, exclude={tool}) if obj else None
+    # the object is acted on, so it moves or deforms: prefer dynamic partners of the tool
+    obj = None
+    if tool:
+        obj = _longest((kept_bodies & {body(d) for d in dynamic}) - set(hands), tool, inter) or \
+            _longest(kept_bodies - set(hands), tool, inter)
+    receptacle = _longest(kept_bodies, obj, inter, exclude={tool}) if obj else None
     for name, role in ((tool, "tool"), (obj, "object"), (receptacle, "receptacle")):
-        if name is not None:
+        if name is not None and name in kept:
             roles[name] = role
     for n in kept:
         roles.setdefault(n, "other")
     dropped = sorted(set(objects) - kept)
-    return Hierarchy(level, roles, dropped, receptacle, pairs)
+    return Hierarchy(level, roles, dropped, receptacle, set(dynamic))

@@ -12,6 +12,8 @@ def test_levels_propagate_from_the_hand_and_stop_at_the_limit():
     pairs = {frozenset(p) for p in (("hand", "knife"), ("knife", "cucumber"), ("cucumber", "board"), ("board", "table"))}
     assert propagate(["hand"], pairs, 3) == {"hand": 0, "knife": 1, "cucumber": 2, "board": 3}
     assert propagate(["hand"], pairs, 1) == {"hand": 0, "knife": 1}
+    # a still cucumber is kept but passes nothing on
+    assert propagate(["hand"], pairs, 3, expand={"knife"}) == {"hand": 0, "knife": 1, "cucumber": 2}
 
 
 def test_motion_is_zero_for_a_still_object_seen_partly_and_the_shift_for_a_moved_one():
@@ -27,13 +29,13 @@ def test_cutting_scene_keeps_the_chain_and_drops_resting_distractors():
     cfg = GraphConfig(contact_threshold_m=0.005, levels=3)
     g = build_graph(observation(cutting_scene()), cfg, exact_retriever(), progress=False)
     h = g.hierarchy
-    # board: resting contact with the still cucumber only -> not an interaction; mug/table likewise
+    # board: touched only by the still cucumber, which passes nothing on; mug/table likewise
     assert h.levels == {"right_hand": 0, "knife": 1, "cucumber": 2}
     assert h.roles == {"right_hand": "hand", "knife": "tool", "cucumber": "object"}
     assert set(h.dropped) == {"board", "mug", "table"}
 
 
-def test_an_active_object_pulls_in_its_resting_support_as_receptacle():
+def test_a_moved_object_pulls_in_its_support_as_receptacle():
     frames = cutting_scene()
     for t, f in enumerate(frames):                                  # the knife lifts the cucumber off the board
         if t >= 5:
@@ -49,7 +51,27 @@ def test_an_active_object_pulls_in_its_resting_support_as_receptacle():
 def test_build_hierarchy_roles_from_contact_durations():
     cf = {frozenset(("h", "k")): set(range(10)), frozenset(("k", "o")): set(range(4, 10)),
           frozenset(("o", "r")): set(range(10)), frozenset(("h", "x")): {3}}
-    present = {p: set(range(10)) for p in cf}
-    h = build_hierarchy(["h", "k", "o", "r", "x"], ["h"], cf, present, active={"k", "o"}, max_level=3)
+    h = build_hierarchy(["h", "k", "o", "r", "x"], ["h"], cf, dynamic={"k", "o"}, max_level=3)
     assert h.roles == {"h": "hand", "k": "tool", "o": "object", "r": "receptacle", "x": "other"}
     assert h.levels == {"h": 0, "k": 1, "x": 1, "o": 2, "r": 3}
+
+
+def test_a_deforming_object_passes_interaction_on_to_its_support():
+    frames = cutting_scene()
+    base = frames[0]["cucumber"]
+    for t in range(5, 8):                     # pressed flat: 40 mm high -> 24 mm, spreading along x
+        squashed = base.copy()
+        squashed[:, 2] = 0.015 + (squashed[:, 2] - 0.015) * 0.6
+        squashed[:, 0] *= 1.3
+        frames[t]["cucumber"] = squashed
+    cfg = GraphConfig(contact_threshold_m=0.005, levels=3)
+    g = build_graph(observation(frames), cfg, exact_retriever(), progress=False)
+    assert g.hierarchy.levels.get("board") == 3 and g.hierarchy.roles["board"] == "receptacle"
+    assert "table" not in g.hierarchy.levels and "mug" not in g.hierarchy.levels
+
+
+def test_the_object_is_the_dynamic_partner_of_the_tool_before_a_longer_still_one():
+    cf = {frozenset(("h", "carton")): set(range(10)), frozenset(("carton", "table")): set(range(6)),
+          frozenset(("carton", "water")): {6, 7}, frozenset(("water", "cup")): {8, 9}}
+    h = build_hierarchy(["h", "carton", "table", "water", "cup"], ["h"], cf, dynamic={"carton", "water"}, max_level=3)
+    assert h.roles == {"h": "hand", "carton": "tool", "water": "object", "cup": "receptacle", "table": "other"}
