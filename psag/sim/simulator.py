@@ -457,6 +457,11 @@ class Simulator:
                 dE = dmu * mu_g[sel].sum() + dlam * lam_g[sel].sum()
             material[m.name] = {"E": float(dE), "yield_stress": float(ys_g[sel].sum()),
                                 "viscosity": float(visc_g[sel].sum())}
+        bad = [name for name, arr in [("twists", tg), ("initial poses", pg)] if not np.all(np.isfinite(arr))]
+        bad += [f"{m}.{k}" for m, d in material.items() for k, val in d.items() if not math.isfinite(val)]
+        if bad:
+            raise FloatingPointError(f"backward: non-finite gradient of {', '.join(bad)}; the rollout passed through a "
+                                     f"state where the loss is not differentiable")
         return Gradients(tg, initial_pose, material, initial_state)
 
 
