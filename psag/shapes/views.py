@@ -1,23 +1,25 @@
 """Partial, noisy views of a shape (what one camera sees) and the canonical frame the encoder reads.
 
-A view keeps the surface points that face a random viewpoint and are not hidden behind others
-(open3d's hidden point removal), crops a random slab away as an occluder would, adds Gaussian
-noise and resamples to a fixed count. `canonical` puts any cloud (a view or an observation) in its
+A view keeps the surface points seen from a random viewpoint, not hidden behind others (open3d's
+hidden point removal), crops a random slab away as an occluder would, thins them as the stage's
+voxel grid does, adds Gaussian noise and resamples to a fixed count. `canonical` puts any cloud (a view or an observation) in its
 principal frame, unit radius, with its log extents as the size cue the encoder also gets.
 """
 from __future__ import annotations
 
 import numpy as np
 import open3d as o3d
-from scipy.spatial.transform import Rotation
 
 
 def partial_view(points: np.ndarray, rng: np.random.Generator, noise: float, n_out: int) -> np.ndarray:
-    R = Rotation.random(random_state=rng.integers(1 << 31)).as_matrix()
-    p = points @ R.T
+    """One partial view of a shape, in the shape's frame. Most views look from above (objects stand in
+    their category frame, z up, and the camera looks down at the table), the rest from anywhere."""
+    p = points
     radius = float(np.linalg.norm(p - p.mean(0), axis=1).max())
-    eye = p.mean(0) + rng.normal(size=3) / 1.0
-    eye = p.mean(0) + (eye - p.mean(0)) / np.linalg.norm(eye - p.mean(0)) * 4 * radius
+    d = rng.normal(size=3)
+    if rng.uniform() < 0.7:
+        d[2] = abs(d[2]) + 0.5
+    eye = p.mean(0) + d / np.linalg.norm(d) * 4 * radius
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(p))
     _, idx = pcd.hidden_point_removal(eye, radius * 100)
     vis = p[np.asarray(idx)]
@@ -27,6 +29,10 @@ def partial_view(points: np.ndarray, rng: np.random.Generator, noise: float, n_o
         s = vis @ d
         keep = s < np.quantile(s, rng.uniform(0.6, 0.95))
         vis = vis[keep]
+    # the stage sees voxel-downsampled depth points: thin the view the same way (2-5 mm voxels)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(vis))
+    thinned = np.asarray(pcd.voxel_down_sample(float(rng.uniform(0.002, 0.005))).points)
+    vis = thinned if len(thinned) >= 16 else vis
     vis = vis + rng.normal(scale=noise, size=vis.shape)
     return resample(vis, n_out, rng)
 
