@@ -21,11 +21,13 @@ def contact_sheet(rgb: list[np.ndarray], instance: list[np.ndarray], depth: list
     """Rows of frames (RGB | masks | depth) for n frames spread over the clip."""
     idx = np.linspace(0, len(rgb) - 1, min(n, len(rgb))).round().astype(int)
     colors = _mask_colors(max(labels) if labels else 1)
-    dmax = max(float(np.percentile(d[d > 0], 99)) for d in depth if (d > 0).any())
+    # scale depth over the near part of the view (the scene, not the far walls)
+    valid = np.concatenate([d[d > 0] for d in depth])
+    dmin, dmax = float(np.percentile(valid, 1)), float(np.percentile(valid, 60))
     rows = []
     for i in idx:
         m = colors[np.minimum(instance[i], len(colors) - 1)]
-        d = np.clip(depth[i] / dmax, 0, 1)
+        d = np.clip((depth[i] - dmin) / max(dmax - dmin, 1e-6), 0, 1)
         dv = cv2.applyColorMap((255 * (1 - d)).astype(np.uint8), cv2.COLORMAP_VIRIDIS)[..., ::-1]
         row = np.concatenate([rgb[i], m, dv], axis=1).copy()
         cv2.putText(row, f"frame {i}", (4, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.35, (255, 255, 255), 1, cv2.LINE_AA)
@@ -41,7 +43,7 @@ def contact_sheet(rgb: list[np.ndarray], instance: list[np.ndarray], depth: list
         rows.append(row)
     sheet = np.concatenate(rows, axis=0)
     head = np.full((18, sheet.shape[1], 3), 20, np.uint8)
-    cv2.putText(head, f"{title}   |   RGB   |   instance masks   |   depth (near = bright, max {dmax:.2f} m)",
+    cv2.putText(head, f"{title}  |  RGB  |  instance masks  |  depth {dmin:.2f} m (bright) to {dmax:.2f} m",
                 (4, 13), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (230, 230, 230), 1, cv2.LINE_AA)
     return np.concatenate([head, sheet], axis=0)
 

@@ -19,8 +19,8 @@ from psag.corpus.errors import CorpusError
 from psag.corpus.render import Particles, render, rigid_instance
 from psag.corpus.scripts import Plan, plan, twist_towards
 from psag.corpus.success import evaluate
-from psag.corpus.transforms import pose_matrix, pose_of
-from psag.corpus.world import ROOM, World, hand_mesh, room_meshes
+from psag.corpus.transforms import pose_matrix, pose_of, quat
+from psag.corpus.world import World, hand_mesh, room_meshes
 
 ROLE_ORDER = {"hand": 0, "tool": 1, "object": 2, "receptacle": 3, "other": 4}
 
@@ -41,7 +41,6 @@ class Recording:
     splits: list[tuple[int, str, str]] = field(default_factory=list)
     wrench: list[dict] = field(default_factory=list)
     labels: dict[int, str] = field(default_factory=dict)
-    parents: dict[str, str] = field(default_factory=dict)
     sim_seconds: float = 0.0
     render_seconds: float = 0.0
     gt_seconds: float = 0.0
@@ -88,8 +87,8 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
         return i
 
     radius = world.spacing / 2
-    trackers = {b: G.PieceTracker(b, spec.object(b).label or spec.object(b).kind, world.instance_ids[b], new_id,
-                                  cfg.gt.link_cells * world.spacing, cfg.gt.piece_min_fraction)
+    trackers = {b: G.PieceTracker(b, world.instance_ids[b], new_id, cfg.gt.link_cells * world.spacing,
+                                  cfg.gt.piece_min_fraction)
                 for b in world.bodies}
     rigid_meshes = {n: g.mesh for n, g in world.geometry.items() if spec.object(n).physics != "material"}
     samples = {n: G.surface_samples(m, cfg.gt.surface_samples, seed) for n, m in rigid_meshes.items()}
@@ -128,8 +127,6 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
             ids[sel] = body_ids
             for pc in body_pieces:
                 pieces[pc.node] = (pc, b)
-                if pc.parent:
-                    rec.parents[pc.node] = pc.parent
             rec.splits += [(f, a, c) for a, c in tr.splits]
         rec.gt_seconds += time.perf_counter() - t0
         # --- render
@@ -209,8 +206,6 @@ def _role(spec, node: str) -> str:
 
 
 def _node_row(f, t, node, ospec, parent, c, axes, ext, n_points) -> dict:
-    from psag.corpus.transforms import quat
-
     return dict(frame=f, time=float(t), node=node, label=ospec.label or ospec.kind, role=ospec.role,
                 parent=parent, pos_world=np.asarray(c, float).tolist(), quat_world=quat(axes).tolist(),
                 scale=np.asarray(ext, float).tolist(), n_points=n_points)

@@ -16,7 +16,6 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 import psag.sim as sim
-from psag.corpus.transforms import quat
 
 MAX_CONTACT_POINTS = 48
 
@@ -57,7 +56,6 @@ class Piece:
 class PieceTracker:
     """Follows the pieces of one particle body over frames."""
     body: str
-    label: str
     first_id: int                 # mask id of the whole body
     next_id: callable             # allocates mask ids for new pieces
     link_radius: float
@@ -180,6 +178,3 @@ def contact(a: Entity, b: Entity, threshold: float, near: float) -> Contact | No
     normal = n / norm if norm > 1e-9 else None
     return Contact(a.name, b.name, dist, cs, cd, region, normal)
 
-
-def frame_quat(axes: np.ndarray) -> np.ndarray:
-    return quat(axes)

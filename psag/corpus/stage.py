@@ -1,7 +1,6 @@
 """The corpus stage's interface to the spine: list, cache key, run one video, summarize, manifest."""
 from __future__ import annotations
 
-import dataclasses
 import json
 import pathlib
 import time

@@ -71,7 +71,7 @@ def test_piece_tracker_names_the_parts_of_a_split_body_and_keeps_their_ids():
     g = np.stack(np.meshgrid(*[np.arange(0, 0.06, 0.004)] * 2, np.arange(0, 0.02, 0.004), indexing="ij"), -1)
     pts = g.reshape(-1, 3)
     ids = iter(range(20, 30))
-    tr = G.PieceTracker("veg", "cucumber", 3, lambda name: next(ids), link_radius=0.0072, min_fraction=0.04)
+    tr = G.PieceTracker("veg", 3, lambda name: next(ids), link_radius=0.0072, min_fraction=0.04)
     pieces, mask = tr.update(_state(pts))
     assert [p.node for p in pieces] == ["veg"] and set(mask) == {3}
     cut = pts.copy()
