@@ -123,6 +123,10 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
         if not isinstance(tracks, dict) or not tracks:
             raise GraphError(f"video {video!r}: {ppath}: attribute 'tracks' (track id -> label) missing")
         names = track_names({int(k): str(v) for k, v in tracks.items()})
+        n_video = open_frames(gt_path, "depth").shape[0] if (gt_path / "depth").exists() else len(depth)
+        if not (len(depth) == len(instance) == n_video):
+            raise GraphError(f"video {video!r}: depth.zarr has {len(depth)} frames, percept.zarr {len(instance)}, the "
+                             f"corpus video {n_video}: the perception outputs are stale; re-run perceive and depth")
     else:
         raise GraphError(f"video {video!r}: unknown graph.source {source!r} (gt or depth)")
     n = len(depth)
