@@ -22,6 +22,13 @@ from psag.graph.points import Observation
 from psag.graph.subtasks import Subtask, split_subtasks
 
 
+FIT_POINTS = 600      # ICP sees at most this many observed points (evenly spread): enough for a pose
+
+
+def _thin(points: np.ndarray, n: int) -> np.ndarray:
+    return points if len(points) <= n else points[np.linspace(0, len(points) - 1, n).astype(int)]
+
+
 def is_hand(name: str) -> bool:
     n = name.lower()
     return n == "hand" or n.endswith("_hand") or n.startswith("hand_") or n.startswith("hand.")
@@ -132,7 +139,7 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
             models[n] = model
             prev = None
             for t in frames:
-                fit = fit_rigid(obs.clouds[t][n], model, prev, cfg.icp_max_distance_m, cfg.icp_iterations)
+                fit = fit_rigid(_thin(obs.clouds[t][n], FIT_POINTS), model, prev, cfg.icp_max_distance_m, cfg.icp_iterations)
                 prev = fit.T
                 local = model
                 lo, hi = local.min(0), local.max(0)
