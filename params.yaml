@@ -74,8 +74,9 @@ perceive:
 
 depth:
   gaps: [1, 2, 4, 8]         # frame pairs (i, i+g), i a multiple of g (Luo et al. 2020)
-  points_per_pair: 1000      # static flow correspondences sampled per pair and iteration
-  iterations: 150
+  points_per_pair: 500       # static flow correspondences sampled per pair and iteration
+  pool_per_pair: 20000       # correspondences kept per pair to sample from
+  iterations: 120
   lr: 0.02                   # Adam: depth correction
   pose_lr: 0.0005            # Adam: camera pose twists (rad, m)
   field_cells: 2             # the correction's smooth field: bilinear over 3x3 knots per frame
@@ -87,7 +88,7 @@ depth:
   dynamic_labels: [hand]
   moving_px: 0.5              # px: median flow residual of a track under the camera motion that makes it moving
   ransac_px: 1.0
-  refine_poses: true
+  refine_poses: false        # keyframe PnP poses kept fixed, as Luo et al. keep their SfM poses (true: refined jointly)
   network_iterations: 40     # models backend: steps fine-tuning the depth network itself
   network_lr: 1.0e-5
   pairs_per_step: 2

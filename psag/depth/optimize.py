@@ -18,7 +18,10 @@ from psag.depth.config import DepthConfig
 from psag.depth.correction import DepthCorrection
 from psag.depth.losses import bilinear, correspondence_losses, gather
 from psag.depth.pairs import pair_flows, sample_pairs, static_correspondences
-from psag.depth.poses import initial_poses
+from psag.depth.poses import keyframe_poses, moving_tracks
+
+
+EVAL_POINTS = 2000          # correspondences per pair behind the reported first/last losses
 
 
 @dataclass
@@ -94,8 +97,8 @@ def optimize(raw: np.ndarray, K: np.ndarray, W_init: np.ndarray, corr: list[Corr
         if sample:
             pick = (offsets[:, None] + (torch.rand((len(corr), cfg.points_per_pair), generator=gen)
                                         * sizes[:, None]).long()).reshape(-1)
-        else:
-            pick = torch.arange(len(all_p))
+        else:   # the reported losses: a fixed subset of every pair (pools are in random order)
+            pick = torch.cat([o + torch.arange(min(int(n), EVAL_POINTS)) for o, n in zip(offsets, sizes)])
         batch = (all_p[pick], pair_i, pair_j, all_x[pick], all_y[pick])
         spatial, disparity = objective(model, raw_t, poses(), Kt, batch, depth_scale)
         total = (cfg.w_reprojection * spatial + cfg.w_disparity * disparity
@@ -133,13 +136,15 @@ def consistent_depth(raw: np.ndarray, K: np.ndarray, rgb: np.ndarray, flow_fwd: 
     T = raw.shape[0]
     pfs = pair_flows(sample_pairs(T, cfg.gaps), rgb, flow_fwd, flow_bwd, cfg.fb_threshold_px)
     consecutive = sorted((pf for pf in pfs if pf.j == pf.i + 1), key=lambda pf: pf.i)
-    W_init, moving = initial_poses(raw, K, consecutive, instance, labels, cfg.dynamic_labels,
-                                   cfg.moving_px, cfg.ransac_px)
+    W_init = keyframe_poses(raw, K, rgb, instance, labels, cfg.dynamic_labels, cfg.ransac_px)
+    moving = moving_tracks(raw, K, W_init, consecutive, instance, labels, cfg.dynamic_labels, cfg.moving_px)
     corr = []
+    rng = np.random.default_rng(cfg.seed)
     for pf in pfs:
         dynamic = set().union(*moving[pf.i:pf.j]) if moving else set()
         x, y = static_correspondences(pf, instance, dynamic)
-        corr.append(Correspondences(pf.i, pf.j, x, y))
+        keep = rng.permutation(len(x))[: cfg.pool_per_pair]     # random order, bounded memory
+        corr.append(Correspondences(pf.i, pf.j, x[keep], y[keep]))
     if network is not None:
         from psag.depth.finetune import finetune
         out = finetune(rgb, K, W_init, corr, cfg, network, progress=progress, desc=desc)

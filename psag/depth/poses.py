@@ -1,9 +1,11 @@
 """Camera poses from the static background of the video itself, and which tracks move.
 
-For consecutive frames, the points of frame t (lifted with its depth) and their flow targets in
-frame t+1 give the camera motion by PnP with RANSAC (OpenCV), refined on the inliers; tracks whose
-median residual under that motion exceeds `moving_px` move in that pair (with the labels that are
-always dynamic). The chain of motions gives world_from_camera with the world = camera 0's frame.
+Points of a frame (lifted with its depth) and their flow targets in another frame give the camera
+motion by PnP with RANSAC (OpenCV), refined on the inliers; the moving objects are RANSAC's
+outliers. `keyframe_poses` registers every frame to a keyframe (camera 0 = the world); tracks whose
+median residual under the camera motion between consecutive frames exceeds `moving_px` move in that
+pair (with the labels that are always dynamic). `initial_poses` is the simpler chain of
+frame-to-frame motions (it accumulates drift; kept for comparison and tests).
 """
 from __future__ import annotations
 
@@ -28,6 +30,58 @@ def _pnp(X: np.ndarray, y: np.ndarray, K: np.ndarray, ransac_px: float) -> np.nd
     M[:3, :3] = cv2.Rodrigues(rvec)[0]
     M[:3, 3] = tvec[:, 0]
     return M
+
+
+def keyframe_poses(depth: np.ndarray, K: np.ndarray, rgb: np.ndarray, instance: np.ndarray, labels: dict[int, str],
+                   dynamic_labels, ransac_px: float, preset: str = "medium", min_inliers: float = 0.3) -> np.ndarray:
+    """world_from_camera (T, 4, 4), world = camera 0: each frame registered to a keyframe by PnP-RANSAC
+    on the flow from the keyframe (no drift accumulates as in a chain of frame-to-frame motions).
+    The keyframe moves on to the previous frame when too few flow targets remain inliers."""
+    from psag.perception.flow import DisFlow
+
+    T, H, Wd = depth.shape
+    always = sorted(k for k, lab in labels.items() if lab in set(dynamic_labels))
+    v, u = np.mgrid[0:H, 0:Wd]
+    dis = DisFlow(preset)
+    W = np.tile(np.eye(4), (T, 1, 1))
+    key = 0
+    for t in range(1, T):
+        for attempt in range(2):
+            f = dis(rgb[key], rgb[t])
+            y = np.stack([u + f[..., 0], v + f[..., 1]], -1)
+            inside = (y[..., 0] >= 0) & (y[..., 0] <= Wd - 1) & (y[..., 1] >= 0) & (y[..., 1] <= H - 1)
+            cand = inside & ~np.isin(instance[key], always)
+            X = backproject(depth[key], K)
+            M = _pnp(X[cand], y[cand], K, ransac_px)
+            good = M is not None and np.mean(np.linalg.norm(
+                project(X[cand] @ M[:3, :3].T + M[:3, 3], K) - y[cand], axis=-1) < ransac_px) >= min_inliers
+            if good or key == t - 1 or attempt:
+                break
+            key = t - 1                       # too little left in common with the keyframe: move it on
+        W[t] = W[key] @ np.linalg.inv(M) if M is not None else W[t - 1]
+    return W
+
+
+def moving_tracks(depth: np.ndarray, K: np.ndarray, W: np.ndarray, consecutive, instance: np.ndarray,
+                  labels: dict[int, str], dynamic_labels, moving_px: float) -> list[set[int]]:
+    """Per consecutive pair t: the tracks whose median flow residual under the camera motion exceeds moving_px."""
+    always = {k for k, lab in labels.items() if lab in set(dynamic_labels)}
+    H, Wd = depth.shape[1:]
+    v, u = np.mgrid[0:H, 0:Wd]
+    out = []
+    for pf in consecutive:
+        t = pf.i
+        M = np.linalg.inv(W[t + 1]) @ W[t]
+        X = backproject(depth[t], K)
+        y = np.stack([u + pf.fwd[..., 0], v + pf.fwd[..., 1]], -1)
+        resid = np.linalg.norm(project(X @ M[:3, :3].T + M[:3, 3], K) - y, axis=-1)
+        moved = set(always)
+        for k in labels:
+            sel = pf.valid & (instance[t] == k)
+            if sel.sum() >= 3 and np.median(resid[sel]) > moving_px:
+                moved.add(k)
+        out.append(moved)
+    return out
 
 
 def initial_poses(depth: np.ndarray, K: np.ndarray, consecutive, instance: np.ndarray, labels: dict[int, str],

@@ -77,6 +77,9 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
     if corpus_dir is not None and (pathlib.Path(corpus_dir) / video_id / "gt.zarr").exists():
         from psag.perception.groundtruth import read_ground_truth
         gt = read_ground_truth(pathlib.Path(corpus_dir) / video_id, video_id)
+        if gt.depth.shape != p["depth_raw"].shape:
+            raise PerceptionError(f"video {video_id!r}: the percept has frames {p['depth_raw'].shape}, the corpus "
+                                  f"{gt.depth.shape}: the corpus changed since perceive ran (run perceive again)")
     scores = {}
     if gt is not None:
         from psag.depth.evaluate import evaluate

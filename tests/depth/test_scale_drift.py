@@ -5,7 +5,7 @@ import pytest
 from psag.depth import Correspondences, DepthConfig, consistent_depth, optimize
 from psag.depth.evaluate import frame_log_scale
 from psag.depth.pairs import sample_pairs
-from psag.depth.poses import initial_poses
+from psag.depth.poses import initial_poses, keyframe_poses, moving_tracks
 from psag.depth.pairs import PairFlow
 from psag.perception.flow import fb_consistent, video_flows
 from psag.perception.geometry import backproject, project
@@ -45,15 +45,24 @@ def test_camera_motion_from_the_static_background():
     scene = make_scene(frames=4, card_speed=0.012, shake=0.005, seed=3)
     fwd, bwd = video_flows(scene.rgb, progress=False)
     pfs = [PairFlow(t, t + 1, fwd[t], fb_consistent(fwd[t], bwd[t], 1.0)) for t in range(3)]
-    W, moving = initial_poses(scene.depth, K, pfs, scene.instance, {1: "table", 2: "card"}, (), 1.0, 1.0)
+    labels = {1: "table", 2: "card"}
+    chained, _ = initial_poses(scene.depth, K, pfs, scene.instance, labels, (), 1.0, 1.0)
+    W = keyframe_poses(scene.depth, K, scene.rgb, scene.instance, labels, (), 1.0)
+    moving = moving_tracks(scene.depth, K, W, pfs, scene.instance, labels, (), 0.5)
     G = relative_poses(scene)
     ground = scene.instance[0] == 1
     X = backproject(scene.depth[0], K)[ground]
+
+    def landing(T):
+        Ti = np.linalg.inv(T)
+        return project(X @ Ti[:3, :3].T + Ti[:3, 3], K)
+
     for t in range(1, 4):
-        true_px = project(X @ (np.linalg.inv(G[t]))[:3, :3].T + np.linalg.inv(G[t])[:3, 3], K)
-        est_px = project(X @ (np.linalg.inv(W[t]))[:3, :3].T + np.linalg.inv(W[t])[:3, 3], K)
-        moved = np.linalg.norm(true_px - project(X, K), axis=1).mean()
-        assert np.linalg.norm(est_px - true_px, axis=1).mean() < max(0.5, 0.15 * moved)
+        moved = np.linalg.norm(landing(G[t]) - project(X, K), axis=1).mean()
+        err = np.linalg.norm(landing(W[t]) - landing(G[t]), axis=1).mean()
+        assert err < 0.25 * moved and err < 0.5
+        # registering to a keyframe does not accumulate the chain's drift
+        assert err <= np.linalg.norm(landing(chained[t]) - landing(G[t]), axis=1).mean() + 0.05
     assert all(2 in m and 1 not in m for m in moving)
 
 
