@@ -59,13 +59,23 @@ class Graph:
     models: dict[str, np.ndarray] = field(default_factory=dict)   # rigid nodes: fitted shape, node frame
 
 
+def base_label(name: str) -> str:
+    """The label behind a node id: 'cucumber.2' (a ground-truth piece) and 'pizza_8' (a track) name their body's label."""
+    head = name.split(".")[0]
+    stem, _, tail = head.rpartition("_")
+    return stem if stem and tail.isdigit() else head
+
+
 def link_pieces(obs: Observation, voxel: float) -> tuple[dict[str, str], dict[int, list[tuple[str, str]]]]:
-    """Parent of every object first seen after frame 0 whose points lie where another object was a frame earlier."""
+    """Parent of every object first seen after frame 0 whose points lie where an object of the same label was a
+    frame earlier (the label check keeps water that comes into view out of its carton from being a piece of it)."""
     parents, splits, seen = {}, {}, set(obs.clouds[0]) if obs.clouds else set()
     for t in range(1, obs.n_frames):
         for name in sorted(set(obs.clouds[t]) - seen):
             pts, best, best_f = obs.clouds[t][name], None, 0.5
             for other, prev in obs.clouds[t - 1].items():
+                if base_label(other) != base_label(name):
+                    continue
                 f = float(np.mean(cKDTree(prev).query(pts)[0] <= 2.5 * voxel))
                 if f > best_f:
                     best, best_f = other, f

@@ -80,3 +80,13 @@ def test_a_cut_makes_pieces_linked_to_their_parent():
     split_rows = [e for e in tables.edge_rows(g) if e["relation"] == "split"]
     assert {(e["src"], e["dst"], e["frame"]) for e in split_rows} == {("cucumber", "cucumber.1", 6), ("cucumber", "cucumber.2", 6)}
     assert {r["node"]: r["parent"] for r in tables.node_rows(g) if r["parent"]} == {"cucumber.1": "cucumber", "cucumber.2": "cucumber"}
+
+
+def test_an_object_coming_into_view_out_of_another_is_no_piece_of_it():
+    from psag.graph.build import base_label
+    frames = cutting_scene(6)
+    for t in range(3, 6):                       # 'water' appears where the cucumber is
+        frames[t]["water"] = frames[t]["cucumber"][::2] + [0.0, 0.0, 0.001]
+    g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
+    assert g.parents == {} and g.splits == {}
+    assert base_label("cucumber.2") == "cucumber" and base_label("pizza_8") == "pizza" and base_label("right_hand") == "right_hand"
