@@ -65,6 +65,8 @@ stages:
     deps:
       - data/corpus
       - data/shapes
+      - data/perceive   # read when graph.source is depth (the per-video cache keys only the source in force)
+      - data/depth
       - psag/graph
       - psag/shapes
       - psag/contracts
