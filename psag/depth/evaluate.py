@@ -30,6 +30,7 @@ def pose_errors(world_from_camera: np.ndarray, gt: GroundTruth) -> dict:
     R = np.einsum("tji,tjk->tik", G[:, :3, :3], E[:, :3, :3])
     ang = np.degrees(np.arccos(np.clip((np.trace(R, axis1=1, axis2=2) - 1) / 2, -1, 1)))
     X = backproject(gt.depth[0], gt.K)[np.isin(gt.instance[0], sorted(gt.static_ids()))]
+    X = X[np.random.default_rng(0).permutation(len(X))[:5000]]      # a fixed sample is plenty for a mean
 
     def land(T):
         Ti = np.linalg.inv(T)

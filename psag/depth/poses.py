@@ -15,10 +15,19 @@ import numpy as np
 from psag.perception.geometry import backproject, project
 
 
+PNP_POINTS = 3000          # correspondences behind one PnP (a random subset: RANSAC needs few)
+
+
+def _subset(n: int, k: int = PNP_POINTS) -> np.ndarray:
+    return np.random.default_rng(n).permutation(n)[:k] if n > k else np.arange(n)
+
+
 def _pnp(X: np.ndarray, y: np.ndarray, K: np.ndarray, ransac_px: float) -> np.ndarray | None:
     """cam_b_from_cam_a (4x4) from points X in a and their pixels y in b, or None."""
     if len(X) < 12:
         return None
+    keep = _subset(len(X))
+    X, y = X[keep], y[keep]
     ok, rvec, tvec, inliers = cv2.solvePnPRansac(X.astype(np.float64), y.astype(np.float64), K, None,
                                                  reprojectionError=ransac_px, iterationsCount=200,
                                                  confidence=0.999, flags=cv2.SOLVEPNP_EPNP)
@@ -51,10 +60,12 @@ def keyframe_poses(depth: np.ndarray, K: np.ndarray, rgb: np.ndarray, instance: 
             y = np.stack([u + f[..., 0], v + f[..., 1]], -1)
             inside = (y[..., 0] >= 0) & (y[..., 0] <= Wd - 1) & (y[..., 1] >= 0) & (y[..., 1] <= H - 1)
             cand = inside & ~np.isin(instance[key], always)
-            X = backproject(depth[key], K)
-            M = _pnp(X[cand], y[cand], K, ransac_px)
+            Xc, yc = backproject(depth[key], K)[cand], y[cand]
+            sub = _subset(len(Xc))
+            Xc, yc = Xc[sub], yc[sub]
+            M = _pnp(Xc, yc, K, ransac_px)
             good = M is not None and np.mean(np.linalg.norm(
-                project(X[cand] @ M[:3, :3].T + M[:3, 3], K) - y[cand], axis=-1) < ransac_px) >= min_inliers
+                project(Xc @ M[:3, :3].T + M[:3, 3], K) - yc, axis=-1) < ransac_px) >= min_inliers
             if good or key == t - 1 or attempt:
                 break
             key = t - 1                       # too little left in common with the keyframe: move it on

@@ -30,7 +30,7 @@ def instance_rgb(ids: np.ndarray) -> np.ndarray:
 def save_figure(fig, path: pathlib.Path) -> pathlib.Path:
     path = pathlib.Path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
+        fig.savefig(tmp, format="png", dpi=80)
     import matplotlib.pyplot as plt
     plt.close(fig)
     return path
