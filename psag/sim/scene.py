@@ -79,6 +79,10 @@ class Collider:
     # return particles that end a substep inside the collider to its surface: needed for solids
     # thinner than about two cells (blades, wheels); it makes losses only piecewise smooth
     push_out: bool = True
+    # grid nodes deeper than SimConfig.stick_depth inside move rigidly with the collider: this keeps
+    # material out of thin walls and concave corners (containers), but drags what slides along a
+    # thin tool; a blade that parts material usually wants stick=False and push_out=True
+    stick: bool = True
 
     def __post_init__(self) -> None:
         shapes = tuple(self.shapes) if not isinstance(self.shapes, Shape) else (self.shapes,)

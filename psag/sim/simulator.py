@@ -164,7 +164,8 @@ class Simulator:
                 self._shape_list.append(s)
                 self._shapes.append(dict(c=c_idx, xf=K.wp_transform(s.pos, s.quat), kind=K.shape_kind(s),
                                          a=wp.vec4(*s.params), vol=vol, vlo=vlo, vinv=vinv,
-                                         friction=float(c.friction), push_out=bool(c.push_out)))
+                                         friction=float(c.friction), push_out=bool(c.push_out),
+                                         stick_depth=self._stick_depth if c.stick else 0.0))
         self._pushers = [s for s in self._shapes if s["push_out"]]
 
     def _write_pose_row(self, poses: wp.array, row: int, host: np.ndarray) -> None:
@@ -192,7 +193,7 @@ class Simulator:
             wp.launch(K.collide, dim=self.grid_shape, device=d,
                       inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, row,
                               step_row, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
-                              s["friction"], self._softness, self._stick_depth, boxes[k][0], boxes[k][1],
+                              s["friction"], self._softness, s["stick_depth"], boxes[k][0], boxes[k][1],
                               acc.impulse, acc.ang, acc.work])
         wp.launch(K.walls, dim=self.grid_shape, device=d,
                   inputs=[grid.v[-2], cfg.bound, cfg.wall_friction, grid.v[-1]])

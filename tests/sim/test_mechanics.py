@@ -71,7 +71,7 @@ def test_knife_pushed_through_dough_leaves_two_pieces(small_box):
     c, s8 = np.cos(np.pi / 8), np.sin(np.pi / 8)
     knife = sim.Collider("knife", [sim.Shape.box((0.005, 0.04, 0.03)),
                                    sim.Shape.box((0.0035, 0.04, 0.0035), pos=(0, 0, -0.03), quat=(c, 0, s8, 0))],
-                         pos=(0.1, 0.1, floor + 0.068), friction=0.2)
+                         pos=(0.1, 0.1, floor + 0.068), friction=0.2, stick=False)
     s = sim.Simulator(sim.Scene(cfg, [dough], [knife]))
     _, n_before = obs.components(s.state(), "dough", radius=0.75 * cfg.dx)
     assert n_before == 1
