@@ -67,8 +67,8 @@ def write_percept(p: Percept, out_dir: pathlib.Path) -> dict[str, str]:
     attrs = {"video": p.video.video_id, "backend": p.backend, "prompt": list(p.video.labels), "fps": p.video.fps,
              "tracks": {str(k): v for k, v in p.tracks.labels.items()}, "intrinsics": intr,
              "camera_convention": "OpenCV (x right, y down, z forward)"}
-    if p.weights_dir is not None:
-        attrs["models_weights_dir"] = str(pathlib.Path(p.weights_dir).resolve())
+    # the same keys for every backend; the depth stage fine-tunes the weights named here (models only)
+    attrs["models_weights_dir"] = str(pathlib.Path(p.weights_dir).resolve()) if p.weights_dir is not None else None
     points = np.stack([backproject(d, K) for d in p.depth]).astype(np.float32)
     with atomic_zarr(out_dir / "percept.zarr", attrs) as g:
         write_frames(g, "rgb", np.stack(p.video.frames), ("frame", "y", "x", "c"), "1")
