@@ -46,3 +46,14 @@ def test_per_video_outputs_persist_and_metrics_are_in_git():
     assert metrics["reports/metrics/corpus.json"]["cache"] is False
     plots = {k: v for p in spec["plots"] for k, v in p.items()}
     assert all(v["persist"] and v["cache"] is False for v in plots.values())
+
+
+def test_dvc_ignores_temporaries_of_atomic_writes():
+    import fnmatch
+
+    from psag.contracts.atomic import _temp_sibling
+    patterns = [line.strip() for line in (ROOT / ".dvcignore").read_text().splitlines()
+                if line.strip() and not line.startswith("#")]
+    tmp = _temp_sibling(pathlib.Path("data/corpus/v/gt.zarr")).name
+    assert any(fnmatch.fnmatch(tmp, p) for p in patterns), tmp
+    assert not any(fnmatch.fnmatch("gt.zarr", p) for p in patterns)
