@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -320,13 +321,15 @@ class Simulator:
         return self.collider_names.index(name)
 
     # ------------------------------------------------------------------------ rollouts
-    def rollout(self, twists, grad: bool = False, record=None, segment: int = 32, progress: bool = False) -> Rollout:
+    def rollout(self, twists, grad: bool = False, record=None, segment: int = 32, progress: bool = False,
+                keep_in_memory: int = 64) -> Rollout:
         """Run T action steps with twists (T, n_tools, 6).
 
         ``record``: action steps whose end state is returned (default: the last). With
         ``grad=True`` the rollout keeps what :meth:`backward` needs: the particle state every
         ``segment`` substeps (host memory) and the twist and pose histories; the backward pass
-        re-simulates one segment at a time, so memory does not grow with the substep count.
+        re-simulates one segment at a time, so memory does not grow with the substep count:
+        past ``keep_in_memory`` checkpoints, the rest go to a temporary folder on disk.
         """
         tw = np.asarray(twists, np.float64)
         if tw.ndim != 3:
@@ -357,7 +360,8 @@ class Simulator:
         twists_wp = wp.array(table, dtype=wp.spatial_vector, device=d, requires_grad=True)
         poses_wp = wp.zeros((N + 1, max(self.n_col, 1)), dtype=wp.transform, device=d, requires_grad=True)
         self._write_pose_row(poses_wp, 0, self._pose_host)
-        checkpoints = {0: self._states[0].to_host()}
+        checkpoints = _Checkpoints(keep_in_memory)
+        checkpoints[0] = self._states[0].to_host()
         initial_pose = self._pose_host.copy()
         step_boxes = []
         for k in range(T):
@@ -494,6 +498,33 @@ def _from_wp_pose(rows: np.ndarray) -> np.ndarray:
     out[:, 3] = rows[:, 6]
     out[:, 4:7] = rows[:, 3:6]
     return out
+
+
+class _Checkpoints:
+    """Particle states at segment starts: the first ``keep`` in memory, later ones in .npz files
+    of a temporary folder (removed with the rollout), so a long rollout's memory stays flat."""
+
+    def __init__(self, keep: int):
+        self.keep, self._mem, self._dir = keep, {}, None
+
+    def __setitem__(self, substep: int, state: dict) -> None:
+        if len(self._mem) < self.keep:
+            self._mem[substep] = state
+            return
+        if self._dir is None:
+            import tempfile
+
+            self._dir = tempfile.TemporaryDirectory(prefix="psag-mpm-checkpoints-")
+        np.savez(f"{self._dir.name}/{substep}.npz", **state)
+
+    def __getitem__(self, substep: int) -> dict:
+        if substep in self._mem:
+            return self._mem[substep]
+        with np.load(f"{self._dir.name}/{substep}.npz") as f:
+            return {k: f[k] for k in f.files}
+
+    def __len__(self) -> int:
+        return len(self._mem) + (len(os.listdir(self._dir.name)) if self._dir else 0)
 
 
 class _NoBar:

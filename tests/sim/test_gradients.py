@@ -32,7 +32,8 @@ def _loss(twists=TWISTS, **kw):
 @pytest.fixture(scope="module")
 def grads():
     s = sim.Simulator(_scene())
-    r = s.rollout(TWISTS, grad=True, record=[2, T - 1], segment=SEGMENT)
+    # two checkpoints in memory, the other two spilled to disk: both paths are exercised
+    r = s.rollout(TWISTS, grad=True, record=[2, T - 1], segment=SEGMENT, keep_in_memory=2)
     assert r.wrench[:, 0, 2].max() > 1.0  # the press really loads the dough
     w = WEIGHTS[: s.n]
     return s.backward(r, {T - 1: {"x": w}, 2: {"x": 0.5 * w}})
