@@ -33,7 +33,7 @@ export PYTHONPATH=/tmp/p102:$S
 case "${1:-}" in
 gpu)
   [ $have_warp = 1 ] || exit 5
-  timeout 560 $B --devices cuda:0 --gpu-sizes twin,48,96,128 --peer none --memory cuda:0:48:1000,5000,10000 \
+  timeout 560 $B --devices cuda:0 --gpu-sizes twin,48,96,128 --repeat 2 --peer none --memory cuda:0:48:1000,5000,10000 \
     --json "$OUT/gpu.json" 2>&1 | tee "$OUT/gpu.log"
   ;;
 peer)

@@ -299,7 +299,7 @@ def _nvidia_smi_used():
         return None
 
 
-def run_child(args: list[str], sample_gpu: bool = False, timeout: float = 900) -> dict:
+def run_child(args: list[str], sample_gpu: bool = False, timeout: float = 900.0) -> dict:
     """Run this script as a child (--_child ...), return the JSON on its last stdout line."""
     peak, stop = [None], threading.Event()
 
@@ -318,6 +318,8 @@ def run_child(args: list[str], sample_gpu: bool = False, timeout: float = 900) -
     try:
         p = subprocess.run([sys.executable, os.path.abspath(__file__), "--_child", *args], capture_output=True,
                            text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timed out after {timeout:.0f} s (--child-timeout)"}
     finally:
         stop.set()
         if th:
@@ -501,6 +503,7 @@ def main() -> None:
                     help="DEVICE:SIZE:L1,L2,... peak memory of rollout(grad=True)+backward per length L (substeps)")
     ap.add_argument("--profile", default=None, help="SIZE: CPU seconds per kernel, forward and backward (on --devices' first)")
     ap.add_argument("--json", default=None, help="write all results here (rewritten after each part)")
+    ap.add_argument("--child-timeout", type=float, default=900.0, help="seconds for each peer or memory process")
     ap.add_argument("--_child", nargs="+", help=argparse.SUPPRESS)
     a = ap.parse_args()
 
@@ -588,7 +591,8 @@ def main() -> None:
                 m = dough_material()
                 np.savez(pts_files[size], x=block_points(SIZES[size]), density=m.density,
                          mu=m.mu, lam=m.lam, yield_stress=m.yield_stress, friction=m.friction)
-            r = run_child(["peer", size, arch, str(threads), str(substeps), str(repeat), pts_files[size]])
+            r = run_child(["peer", size, arch, str(threads), str(substeps), str(repeat), pts_files[size]],
+                          timeout=a.child_timeout)
             r.setdefault("size", size)
             r["arch"], r["threads"] = arch, r.get("threads", threads)
             results["peer"].append(r)
@@ -618,7 +622,7 @@ def main() -> None:
         dev = ":".join(parts[:-2])
         size, lengths = parts[-2], [int(v) for v in parts[-1].split(",")]
         for L in lengths:
-            r = run_child(["mem", dev, size, str(L)], sample_gpu=dev != "cpu")
+            r = run_child(["mem", dev, size, str(L)], sample_gpu=dev != "cpu", timeout=a.child_timeout)
             r.setdefault("device", dev)
             r.setdefault("size", size)
             r.setdefault("substeps", L)
