@@ -135,6 +135,13 @@ def coulomb(vrel: wp.vec3, n: wp.vec3, mu: float) -> wp.vec3:
 
 # ------------------------------------------------------------------------------ constitutive
 @wp.func
+def hencky(s: wp.vec3) -> wp.vec3:
+    """Principal Hencky (log) strains from singular values, clamped against collapse."""
+    return wp.vec3(wp.log(wp.max(s[0], MIN_STRETCH)), wp.log(wp.max(s[1], MIN_STRETCH)),
+                   wp.log(wp.max(s[2], MIN_STRETCH)))
+
+
+@wp.func
 def kirchhoff(model: int, F: wp.mat33, C: wp.mat33, mu: float, lam: float, visc: float) -> wp.mat33:
     tau = zero33()
     if model == FLUID:
@@ -145,8 +152,7 @@ def kirchhoff(model: int, F: wp.mat33, C: wp.mat33, mu: float, lam: float, visc:
         s = wp.vec3()
         V = wp.mat33()
         wp.svd3(F, U, s, V)
-        e = wp.vec3(wp.log(wp.max(s[0], MIN_STRETCH)), wp.log(wp.max(s[1], MIN_STRETCH)),
-                    wp.log(wp.max(s[2], MIN_STRETCH)))
+        e = hencky(s)
         tr = e[0] + e[1] + e[2]
         d = 2.0 * mu * e + wp.vec3(lam * tr, lam * tr, lam * tr)
         tau = U * wp.diag(d) * wp.transpose(U)
@@ -175,8 +181,7 @@ def plastic_return(model: int, Ft: wp.mat33, mu: float, lam: float, ys: float, a
         s = wp.vec3()
         V = wp.mat33()
         wp.svd3(Ft, U, s, V)
-        e = wp.vec3(wp.log(wp.max(s[0], MIN_STRETCH)), wp.log(wp.max(s[1], MIN_STRETCH)),
-                    wp.log(wp.max(s[2], MIN_STRETCH)))
+        e = hencky(s)
         tr = e[0] + e[1] + e[2]
         eh = e - wp.vec3(tr / 3.0, tr / 3.0, tr / 3.0)
         en = wp.length(eh)
