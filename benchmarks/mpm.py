@@ -276,18 +276,33 @@ def mem_child(device: str, size: str, substeps: int) -> dict:
     r = s.rollout(twist_schedule(T), grad=True, segment=SEGMENT)
     _sync(device)
     t1 = time.perf_counter()
+    ck = _checkpoint_sizes(r._tape["checkpoints"])
     g = s.backward(r, {T - 1: {"x": w}})
     _sync(device)
     t2 = time.perf_counter()
     status = open("/proc/self/status").read()
     kb = {k: int(line.split()[1]) for line in status.splitlines() for k in ("VmHWM", "VmRSS") if line.startswith(k + ":")}
-    out = dict(device=device, size=size, particles=s.n, substeps=T * SUBSTEPS, checkpoints=len(r._tape["checkpoints"]),
-               checkpoint_mib=sum(a.nbytes for c in r._tape["checkpoints"].values() for a in c.values()) / 2**20,
+    out = dict(device=device, size=size, particles=s.n, substeps=T * SUBSTEPS, **ck,
                vmhwm_mib=kb["VmHWM"] / 1024, vmrss_mib=kb["VmRSS"] / 1024, rollout_s=t1 - t0, backward_s=t2 - t1,
                grads_finite=bool(np.isfinite(g.twists).all()))
     if device != "cpu":
         out["device_used_mib"] = (free0 - wp.get_device(device).free_memory) / 2**20
     return out
+
+
+def _checkpoint_sizes(cps) -> dict:
+    """Checkpoints of a grad rollout: how many, MiB held in memory, MiB spilled to disk (psag/sim from
+    96e39e1 keeps the first ones in memory and writes later ones to a temporary folder)."""
+    try:
+        mem = getattr(cps, "_mem", cps)  # a plain dict before 96e39e1
+        out = dict(checkpoints=len(cps),
+                   checkpoint_mib=sum(a.nbytes for c in mem.values() for a in c.values()) / 2**20)
+        d = getattr(cps, "_dir", None)
+        if d is not None:
+            out["checkpoint_disk_mib"] = sum(e.stat().st_size for e in os.scandir(d.name)) / 2**20
+        return out
+    except Exception as e:  # noqa: BLE001
+        return dict(checkpoints=None, checkpoint_mib=None, checkpoint_error=f"{type(e).__name__}: {e}")
 
 
 def _nvidia_smi_used():
@@ -634,8 +649,9 @@ def main() -> None:
             extra = ""
             if "device_used_mib" in r:
                 extra = f", device pool {r['device_used_mib']:.0f} MiB, nvidia-smi peak {r.get('nvidia_smi_peak_mib')} MiB"
+            disk = f", {r['checkpoint_disk_mib']:.0f} MiB on disk" if "checkpoint_disk_mib" in r else ""
             print(f"memory {dev:7s} {size:>4s} n={r['particles']} L={r['substeps']}: VmHWM {r['vmhwm_mib']:.0f} MiB "
-                  f"(checkpoints {r['checkpoint_mib']:.0f} MiB in {r['checkpoints']}){extra}; "
+                  f"(checkpoints: {r['checkpoints']}, {r['checkpoint_mib'] or 0:.0f} MiB in memory{disk}){extra}; "
                   f"rollout {r['rollout_s']:.1f} s + backward {r['backward_s']:.1f} s", flush=True)
     save()
 

@@ -9,7 +9,7 @@ The engine (psag/sim) is used unchanged everywhere else; on warp 1.0.2 it fails 
   2. ``wp.isnan`` / ``wp.isinf`` do not exist in 1.0.2 kernels (state_health): replaced by
      comparisons that are false for NaN and inf (``not (s <= 1e30)``), the same test without
      fast-math, which warp does not enable.
-Each edit must match exactly once, or this script fails.
+Each edit is applied where its text is found (at most once); psag/sim from 3524110 on needs neither.
 """
 import shutil
 import sys
@@ -30,12 +30,17 @@ def main(dst: str) -> None:
     shutil.copytree(root / "psag", out / "psag", ignore=shutil.ignore_patterns("__pycache__"))
     k = out / "psag" / "sim" / "kernels.py"
     src = k.read_text()
+    done = 0
     for old, new in EDITS:
-        if src.count(old) != 1:
-            sys.exit(f"warp102_psag: expected one {old!r} in psag/sim/kernels.py, found {src.count(old)}")
+        n = src.count(old)
+        if n > 1:
+            sys.exit(f"warp102_psag: expected at most one {old!r} in psag/sim/kernels.py, found {n}")
+        if n == 0:  # psag/sim already compiles on 1.0.2 here (fixed upstream in 3524110)
+            continue
         src = src.replace(old, new)
+        done += 1
     k.write_text(src)
-    print(f"warp102_psag: patched copy of psag at {out / 'psag'} ({len(EDITS)} edits in sim/kernels.py)")
+    print(f"warp102_psag: copy of psag at {out / 'psag'} ({done} of {len(EDITS)} edits needed in sim/kernels.py)")
 
 
 if __name__ == "__main__":
