@@ -53,7 +53,7 @@ def _downsample(points: np.ndarray, voxel: float) -> np.ndarray:
 
 
 def clouds_of_frame(depth: np.ndarray, instance: np.ndarray, K: np.ndarray, world_from_camera: np.ndarray,
-                    names: dict[int, str], voxel: float, min_points: int) -> dict[str, np.ndarray]:
+                    names: dict[int, str], voxel: float, min_points: int, denoise: bool = False) -> dict[str, np.ndarray]:
     """name -> downsampled world points of every named mask id with at least `min_points` valid pixels."""
     P = backproject(depth, K, world_from_camera)
     valid = np.isfinite(depth) & (depth > 0)
@@ -62,6 +62,10 @@ def clouds_of_frame(depth: np.ndarray, instance: np.ndarray, K: np.ndarray, worl
         sel = valid & (instance == mid)
         if sel.sum() >= min_points:
             pts = _downsample(P[sel], voxel)
+            if denoise and len(pts) > 20:
+                # estimated depth bleeds across object edges: its "flying" points would inflate boxes
+                pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+                pts = np.asarray(pcd.remove_statistical_outlier(nb_neighbors=16, std_ratio=2.0)[0].points)
             if len(pts) >= min(min_points, 4):
                 out[name] = pts
     return out
@@ -90,8 +94,12 @@ def _read(path: pathlib.Path, name: str, dims=None):
 
 
 def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: float, min_points: int,
-                     depth_dir: pathlib.Path | None = None, perceive_dir: pathlib.Path | None = None) -> Observation:
-    """The point clouds of one video from the chosen source (a missing or malformed input names itself)."""
+                     depth_dir: pathlib.Path | None = None, perceive_dir: pathlib.Path | None = None,
+                     denoise: bool | None = None) -> Observation:
+    """The point clouds of one video from the chosen source (a missing or malformed input names itself).
+
+    ``denoise`` (default: for the depth source) drops each cloud's statistical outliers.
+    """
     import zarr
 
     gt_path = corpus_dir / "gt.zarr"
@@ -136,5 +144,6 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
         raise GraphError(f"video {video!r}: depth, masks, intrinsics and camera poses disagree on the frame count "
                          f"({n}, {len(instance)}, {len(K)}, {len(T)})")
     clouds = [clouds_of_frame(depth[f].astype(float), instance[f], K[f].astype(float), T[f].astype(float),
-                              names, voxel, min_points) for f in range(n)]
+                              names, voxel, min_points, denoise=source == "depth" if denoise is None else denoise)
+              for f in range(n)]
     return Observation(video, times, names, clouds, K.astype(float), T.astype(float), instance)

@@ -35,7 +35,7 @@ def _scene(tmp_path):
 def test_depth_source_with_true_depth_matches_the_ground_truth_source(tmp_path):
     corpus = _scene(tmp_path)
     a = load_observation("v", "gt", corpus, 0.002, 5)
-    b = load_observation("v", "depth", corpus, 0.002, 5)
+    b = load_observation("v", "depth", corpus, 0.002, 5, denoise=False)
     assert set(b.names.values()) == {"knife", "hand"}
     for t in range(3):
         np.testing.assert_allclose(b.clouds[t]["knife"], a.clouds[t]["knife"], atol=1e-6)
@@ -52,3 +52,20 @@ def test_missing_depth_output_is_an_error_naming_the_stage(tmp_path):
 
 def test_tracks_sharing_a_label_get_distinct_names():
     assert track_names({1: "hand", 2: "knife", 3: "hand"}) == {1: "hand_1", 2: "knife", 3: "hand_3"}
+
+
+def test_depth_source_denoising_drops_flying_points(tmp_path):
+    import zarr
+
+    corpus = _scene(tmp_path)
+    clean = load_observation("v", "depth", corpus, 0.002, 5, denoise=False)
+    # estimated depth bleeding across an edge: three pixels of the knife land 0.5 m behind it
+    arr = zarr.open_array(str(tmp_path / "data" / "depth" / "v" / "depth.zarr" / "depth"), mode="r+")
+    frame = np.asarray(arr[0])
+    frame[2, 3:6] += 0.5
+    arr[0] = frame
+    noisy = load_observation("v", "depth", corpus, 0.002, 5, denoise=False)
+    cleaned = load_observation("v", "depth", corpus, 0.002, 5)
+    name = next(k for k in clean.clouds[0] if "knife" in k)
+    far = lambda pts: int((pts[:, 2] > clean.clouds[0][name][:, 2].max() + 0.2).sum())
+    assert far(noisy.clouds[0][name]) == 3 and far(cleaned.clouds[0][name]) == 0
