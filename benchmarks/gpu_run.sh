@@ -28,8 +28,8 @@ have_warp=0; [ -f "$S/warp/bin/warp.so" ] && have_warp=1
 have_clang=0; [ -f "$S/warp/bin/warp-clang.so" ] && have_clang=1
 have_ti=0; [ -d "$S/taichi" ] && have_ti=1
 echo "present: warp $have_warp, warp-clang $have_clang, taichi $have_ti"
-if [ $have_warp = 1 ]; then python3 benchmarks/warp102_psag.py /tmp/p102 || exit 4; fi
-export PYTHONPATH=/tmp/p102:$S
+# the engine compiles unchanged on warp 1.0.2: the checkout itself goes on the path
+export PYTHONPATH=$PWD:$S
 case "${1:-}" in
 gpu)
   [ $have_warp = 1 ] || exit 5
