@@ -178,11 +178,10 @@ class Simulator:
 
     # ------------------------------------------------------------------------- one substep
     def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, row: int, step_row: int,
-                 acc: _Accum, boxes, clear: bool = True) -> None:
+                 acc: _Accum, boxes) -> None:
         """One substep; ``boxes``: per shape, the grid-index box it can reach in this action step."""
         cfg, d = self.cfg, self.device
-        if clear:
-            grid.clear()
+        grid.clear()
         p = self.p
         wp.launch(K.p2g, dim=self.n, device=d,
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
@@ -282,8 +281,8 @@ class Simulator:
         ang = acc.ang.numpy()[: self.n_col]
         return StepResult(np.concatenate([imp, ang], 1).astype(np.float64) / T, acc.work.numpy()[: self.n_col].astype(np.float64))
 
-    def _finish_step(self, twist_table: np.ndarray, state: DeviceState | None = None) -> None:
-        state = state or self._states[0]
+    def _finish_step(self, twist_table: np.ndarray) -> None:
+        state = self._states[0]
         self._health.zero_()
         wp.launch(K.state_health, dim=self.n, inputs=[state.x, state.v, self._health], device=self.device)
         vmax, n_bad = self._health.numpy()
@@ -362,7 +361,6 @@ class Simulator:
         self._write_pose_row(poses_wp, 0, self._pose_host)
         checkpoints = _Checkpoints(keep_in_memory)
         checkpoints[0] = self._states[0].to_host()
-        initial_pose = self._pose_host.copy()
         step_boxes = []
         for k in range(T):
             self._acc.zero()
@@ -385,7 +383,7 @@ class Simulator:
         bar.close()
         self._write_pose_row(self._poses, 0, self._pose_host)
         tape = dict(twists=twists_wp, poses=poses_wp, checkpoints=checkpoints, segment=segment, T=T,
-                    initial_pose=initial_pose, record=record, boxes=step_boxes)
+                    record=record, boxes=step_boxes)
         return Rollout(wrench, work, poses_out, states, grad=True, _tape=tape)
 
     def backward(self, rollout: Rollout, state_grads: dict[int, dict[str, np.ndarray]],
