@@ -17,12 +17,13 @@ from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts
 from psag.graph.errors import GraphError
 from psag.graph.fit import fit_rigid, principal_pose, scaled_model
-from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion
+from psag.graph.hierarchy import Hierarchy, build_hierarchy, is_dynamic, persistent_frames
 from psag.graph.points import Observation
 from psag.graph.subtasks import Subtask, split_subtasks
 
 
 FIT_POINTS = 600      # ICP sees at most this many observed points (evenly spread): enough for a pose
+SEEN_QUANTILE = 0.8   # rigid shapes are sized to this quantile of the per-frame extents (occlusion shrinks, noise grows them)
 
 
 def _thin(points: np.ndarray, n: int) -> np.ndarray:
@@ -106,10 +107,20 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         for c in cs:
             if c.contact:
                 contact_frames.setdefault(frozenset((c.src, c.dst)), set()).add(t)
-    # dynamic objects pass interaction on: those whose points move or deform, and bodies that split
-    dynamic = {n for n in names if cloud_motion([c[n] for c in obs.clouds if n in c]) > cfg.motion_threshold_m}
+    # dynamic objects pass interaction on: those whose points move or deform beyond their own jitter,
+    # and bodies that split; only contacts lasting a few frames carry interaction
+    dynamic = {n for n in names if is_dynamic([c[n] for c in obs.clouds if n in c], cfg.motion_threshold_m,
+                                              cfg.motion_noise_factor)}
     dynamic |= set(parents) | set(parents.values())
-    hier = build_hierarchy(names, hands, contact_frames, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents})
+    # persistence is judged per pair of bodies: a contact with the cucumber that goes on with its pieces lasts
+    body = lambda n: root_of(n, parents)
+    by_body: dict[frozenset, set[int]] = {}
+    for p, f in contact_frames.items():
+        by_body.setdefault(frozenset(body(n) for n in p), set()).update(f)
+    runs = {q: persistent_frames(f, cfg.contact_min_frames) for q, f in by_body.items()}
+    lasting = {p: f & runs[frozenset(body(n) for n in p)] for p, f in contact_frames.items()}
+    lasting = {p: f for p, f in lasting.items() if f}
+    hier = build_hierarchy(names, hands, lasting, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents})
     for child, parent in sorted(parents.items()):       # pieces of a kept object are kept, as their parent
         root = root_of(child, parents)
         if root in hier.levels and child not in hier.levels:
@@ -144,7 +155,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         r = shapes.get(root_of(n, parents))
         rigid = r is not None and not r.deformable and n not in parents
         if rigid:
-            seen = np.max([principal_pose(obs.clouds[t][n])[2] for t in frames], axis=0)
+            # the largest extents seen, robustly: a high quantile over frames, not one noisy frame's max
+            seen = np.quantile([principal_pose(obs.clouds[t][n])[2] for t in frames], SEEN_QUANTILE, axis=0)
             model = scaled_model(r.points, seen)
             models[n] = model
             prev = None

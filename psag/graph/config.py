@@ -33,12 +33,17 @@ class EncoderConfig:
     batch: int = 64
     lr: float = 2.0e-3
     noise_m: float = 0.002        # Gaussian noise on training points
+    depth_noise_m: float = 0.0    # perceived-depth noise along the viewing rays: std up to this per view
+    outlier_fraction: float = 0.0 # share of training points thrown 3x depth_noise_m along their ray
     seed: int = 0
     threads: int = 1              # torch threads (the machine is shared; one is faster under load)
 
     def __post_init__(self) -> None:
         if self.points < 32 or self.embed_dim < 4 or self.epochs < 1 or self.views_per_shape < 1:
             raise ValueError("encoder.points >= 32, embed_dim >= 4, epochs >= 1, views_per_shape >= 1")
+        if not (self.depth_noise_m >= 0 and 0 <= self.outlier_fraction < 1):
+            raise ValueError(f"encoder.depth_noise_m must be >= 0 and outlier_fraction in [0, 1), got "
+                             f"{self.depth_noise_m}, {self.outlier_fraction}")
 
 
 @dataclass(frozen=True)
@@ -46,7 +51,10 @@ class GraphConfig:
     source: Literal["gt", "depth"] = "gt"
     levels: int = 3               # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
     contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch
-    motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic
+    motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic ...
+    motion_noise_factor: float = 9.0      # ... and more than this many times its frame-to-frame jitter
+    contact_min_frames: int = 3           # a contact carries interaction only if it lasts this many frames
+    support_label: str = "table"          # perceived track whose plane anchors the depth source ("" = none)
     region_sigma_m: float = 0.004         # Gaussian that smooths the contact region over dst's points
     region_cutoff: float = 0.2            # region = dst points whose smoothed weight exceeds this
     voxel_m: float = 0.003                # point clouds are voxel-downsampled to this
@@ -71,3 +79,6 @@ class GraphConfig:
             raise ValueError(f"region_cutoff must lie in (0, 1), got {self.region_cutoff}")
         if self.min_points < 4 or self.min_subtask_frames < 1 or self.retrieval_frames < 1 or self.key_frames < 1:
             raise ValueError("min_points >= 4, min_subtask_frames >= 1, retrieval_frames >= 1, key_frames >= 1")
+        if not (self.motion_noise_factor >= 0 and math.isfinite(self.motion_noise_factor)) or self.contact_min_frames < 1:
+            raise ValueError(f"motion_noise_factor must be >= 0 and contact_min_frames >= 1, got "
+                             f"{self.motion_noise_factor}, {self.contact_min_frames}")

@@ -1,8 +1,8 @@
 """Node poses: oriented bounding box (open3d), the retrieved shape sized and oriented to it, ICP refinement.
 
 A rigid node's pose is the pose of its retrieved library shape's category frame in the world: the
-shape is scaled per axis to the box extents seen over the video (the largest seen, since occlusion
-only shrinks them), every right-handed axis-sign choice that maps its box onto the observed box
+shape is scaled per axis to the box extents seen over the video (near the largest seen, since
+occlusion only shrinks them: a high quantile over frames, since noise grows them), every right-handed axis-sign choice that maps its box onto the observed box
 is tried, each refined by point-to-plane ICP (open3d) of the observed points onto the shape (the
 observed side is partial, so correspondences run from the observation to the model), and the one
 with the smallest mean residual is kept; from the second frame on the previous pose is a candidate

@@ -8,6 +8,12 @@ is kept when reached but stops the propagation, so the table the hand brushes ag
 pull in every distractor standing on it, while the water poured into the cup and the dough
 spreading on the board do reach their receptacle. Objects beyond `levels` or never reached are
 distractors and are dropped.
+Perceived clouds jitter from frame to frame (depth noise, residual scale drift): a still object's
+points "move" by centimetres. `is_dynamic` therefore judges motion against the object's own noise
+floor (`frame_jitter`: how much its centroid jitters about a smooth track) times a factor: a jittering
+mug stays still, a knife carried across the board does not. And only contacts that persist for a
+few consecutive frames (`persistent_frames`) carry interaction: a noisy cloud brushing its
+neighbour for one frame does not pull it in.
 Roles (pieces count as their body): the tool is the level-1 object the hands touch longest; the
 object is the one the tool touches longest, a dynamic one first (the water, not the table the
 carton stood on); the receptacle is the kept object the object touches
@@ -49,6 +55,36 @@ def cloud_motion(frames: list[np.ndarray], quantile: float = 0.75) -> float:
         fwd = np.quantile(first.query(p)[0], quantile)
         back = np.quantile(cKDTree(p).query(frames[0])[0], quantile)
         out = max(out, float(min(fwd, back)))
+    return out
+
+
+def frame_jitter(frames: list[np.ndarray]) -> float:
+    """The noise floor of a cloud's motion: the median second difference of its centroid track over
+    sqrt(6) (the std of white noise on each frame's centroid). Steady or smoothly changing motion has
+    none, so a moving object keeps its motion; a still one's jitter comes out whole."""
+    frames = [f for f in frames if f is not None and len(f)]
+    if len(frames) < 3:
+        return 0.0
+    c = np.array([f.mean(0) for f in frames])
+    return float(np.median(np.linalg.norm(c[2:] - 2 * c[1:-1] + c[:-2], axis=1)) / np.sqrt(6))
+
+
+def is_dynamic(frames: list[np.ndarray], threshold: float, noise_factor: float) -> bool:
+    """Moves or deforms: its motion exceeds both `threshold` and `noise_factor` times its frame jitter."""
+    m = cloud_motion(frames)
+    return m > threshold and m > noise_factor * frame_jitter(frames)
+
+
+def persistent_frames(frames: set[int], min_run: int) -> set[int]:
+    """The frames of `frames` that belong to a run of at least `min_run` consecutive frames."""
+    out, run = set(), []
+    for t in sorted(frames) + [None]:
+        if run and (t is None or t != run[-1] + 1):
+            if len(run) >= min_run:
+                out.update(run)
+            run = []
+        if t is not None:
+            run.append(t)
     return out
 
 

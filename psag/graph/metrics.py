@@ -11,9 +11,12 @@
 - subtask boundary error (frames): the same splitting rule on the true contacts, mean distance of
   each true boundary to the nearest estimated one;
 - fraction of distractors kept: objects of role `other` in the corpus's evaluation roles.
-With perceived input (source `depth`) the estimate lives in camera 0's frame under track names: for
-evaluation only, it is mapped to the corpus world by the true pose of camera 0 and each node is
-named after the true object whose mask covers most of its pixels.
+With perceived input (source `depth`) the estimate lives in its own world under track names: for
+evaluation only, it is mapped to the corpus world and each node is named after the true object
+whose mask covers most of its pixels. An anchored estimate (z-up, table at z = 0, as the corpus)
+is mapped by the turn about z and the shift in the table plane that put its camera 0 where the true
+one is (seen from above: position and heading), so its height and tilt are measured too; an
+unanchored one (camera 0's frame) by the true pose of camera 0.
 """
 from __future__ import annotations
 
@@ -49,13 +52,25 @@ def true_surfaces(meta: dict) -> dict[str, np.ndarray]:
     return {k: sample_surface(g.mesh, 1024, 0)[0] for k, g in build_objects(spec, p["seed"]).items()}
 
 
+def plane_alignment(W_est: np.ndarray, W_true: np.ndarray) -> np.ndarray:
+    """The turn about z and shift in xy taking camera pose W_est's position and heading (its optical axis
+    seen from above) onto W_true's, both in z-up worlds sharing the plane z = 0."""
+    heading = lambda W: np.arctan2(W[1, 2], W[0, 2])
+    a = heading(W_true) - heading(W_est)
+    A = np.eye(4)
+    A[:2, :2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+    A[:2, 3] = W_true[:2, 3] - A[:2, :2] @ W_est[:2, 3]
+    return A
+
+
 def gt_alignment(obs, corpus_dir: pathlib.Path) -> tuple[np.ndarray, dict[str, str]]:
     """For perceived input: the map from its world (camera 0) to the corpus world, and node -> true object
     (the true instance covering most of the node's pixels over the video). Evaluation only."""
     import zarr
     g = zarr.open_group(str(corpus_dir / "gt.zarr"), mode="r")
     W_gt = np.asarray(g["world_from_camera"][0], float)
-    align = W_gt @ np.linalg.inv(obs.world_from_camera[0])
+    align = plane_alignment(obs.world_from_camera[0], W_gt) if getattr(obs, "anchored", False) \
+        else W_gt @ np.linalg.inv(obs.world_from_camera[0])
     gt_inst = np.asarray(g["instance"][...])
     gt_names = {int(k): v for k, v in g.attrs["labels"].items()}
     names = {}

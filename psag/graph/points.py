@@ -6,6 +6,9 @@ with its intrinsics, world_from_camera: its world is camera 0's frame) and the p
 data/perceive/<video>/percept.zarr (instance masks, track labels in the `tracks` attribute; a
 label held by several tracks names them label_<track>). Both give the same Observation, so everything downstream
 is blind to where the points came from.
+Perceived depth is anchored on the table (psag.graph.anchor: per-frame scale from the table plane,
+a z-up world with the table at z = 0) when a track carries the support label, and its clouds are
+made robust (psag.graph.clean: mask borders and depth edges out, outliers and stray clusters out).
 """
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ import numpy as np
 import open3d as o3d
 
 from psag.contracts import ContractError, open_frames
+from psag.graph.clean import reliable_pixels, robust_cloud
 from psag.graph.errors import GraphError
 
 
@@ -28,6 +32,8 @@ class Observation:
     K: np.ndarray                           # (T,3,3)
     world_from_camera: np.ndarray           # (T,4,4)
     instance: np.ndarray                    # (T,H,W) mask ids, for pictures
+    anchored: bool = False                  # world is z-up with the table at z = 0 (perceived input, anchored)
+    depth_scale: np.ndarray | None = None   # (T,) per-frame scale the anchoring divided the depth by
 
     @property
     def n_frames(self) -> int:
@@ -54,18 +60,21 @@ def _downsample(points: np.ndarray, voxel: float) -> np.ndarray:
 
 def clouds_of_frame(depth: np.ndarray, instance: np.ndarray, K: np.ndarray, world_from_camera: np.ndarray,
                     names: dict[int, str], voxel: float, min_points: int, denoise: bool = False) -> dict[str, np.ndarray]:
-    """name -> downsampled world points of every named mask id with at least `min_points` valid pixels."""
+    """name -> downsampled world points of every named mask id with at least `min_points` valid pixels.
+
+    ``denoise`` (perceived input): only reliable pixels (off mask borders and depth edges), and
+    each cloud without its outliers and stray clusters (psag.graph.clean)."""
     P = backproject(depth, K, world_from_camera)
     valid = np.isfinite(depth) & (depth > 0)
+    if denoise:
+        valid &= reliable_pixels(depth, instance)
     out = {}
     for mid, name in names.items():
         sel = valid & (instance == mid)
         if sel.sum() >= min_points:
             pts = _downsample(P[sel], voxel)
-            if denoise and len(pts) > 20:
-                # estimated depth bleeds across object edges: its "flying" points would inflate boxes
-                pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
-                pts = np.asarray(pcd.remove_statistical_outlier(nb_neighbors=16, std_ratio=2.0)[0].points)
+            if denoise:
+                pts = robust_cloud(pts, voxel)
             if len(pts) >= min(min_points, 4):
                 out[name] = pts
     return out
@@ -95,10 +104,11 @@ def _read(path: pathlib.Path, name: str, dims=None):
 
 def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: float, min_points: int,
                      depth_dir: pathlib.Path | None = None, perceive_dir: pathlib.Path | None = None,
-                     denoise: bool | None = None) -> Observation:
+                     denoise: bool | None = None, support_label: str | None = "table") -> Observation:
     """The point clouds of one video from the chosen source (a missing or malformed input names itself).
 
-    ``denoise`` (default: for the depth source) drops each cloud's statistical outliers.
+    ``denoise`` (default: for the depth source) keeps only robust clouds (psag.graph.clean);
+    ``support_label``: the perceived track whose plane anchors the depth source (None: not anchored).
     """
     import zarr
 
@@ -137,6 +147,17 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
                              f"corpus video {n_video}: the perception outputs are stale; re-run perceive and depth")
     else:
         raise GraphError(f"video {video!r}: unknown graph.source {source!r} (gt or depth)")
+    anchored, scale = False, None
+    if source == "depth" and support_label:
+        support = [k for k, v in names.items() if base_name(v) == support_label]
+        if support:
+            from psag.graph.anchor import anchor_on_table
+            try:
+                a = anchor_on_table(depth.astype(float), K.astype(float), T.astype(float), np.isin(instance, support))
+            except GraphError as exc:
+                raise GraphError(f"video {video!r}: {exc}") from None
+            depth = depth / a.scale[:, None, None].astype(depth.dtype)
+            T, anchored, scale = a.world_from_camera, True, a.scale
     n = len(depth)
     if len(times) != n:
         times = np.arange(n) / float(gt_attrs.get("fps", 1.0))
@@ -146,4 +167,10 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
     clouds = [clouds_of_frame(depth[f].astype(float), instance[f], K[f].astype(float), T[f].astype(float),
                               names, voxel, min_points, denoise=source == "depth" if denoise is None else denoise)
               for f in range(n)]
-    return Observation(video, times, names, clouds, K.astype(float), T.astype(float), instance)
+    return Observation(video, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale)
+
+
+def base_name(name: str) -> str:
+    """A track's label without its _<track> suffix ('table_5' -> 'table')."""
+    stem, _, tail = name.rpartition("_")
+    return stem if stem and tail.isdigit() else name

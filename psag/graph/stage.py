@@ -47,7 +47,8 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
     t0 = time.perf_counter()
     corpus_dir = root / "data" / "corpus" / video
     obs = load_observation(video, cfg.source, corpus_dir, cfg.voxel_m, cfg.min_points,
-                           root / "data" / "depth" / video, root / "data" / "perceive" / video)
+                           root / "data" / "depth" / video, root / "data" / "perceive" / video,
+                           support_label=cfg.support_label or None)
     retriever = Retriever.load(root / cfg.shapes_dir)
     g = build_graph(obs, cfg, retriever, progress)
     t_build = time.perf_counter() - t0

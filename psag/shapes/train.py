@@ -19,32 +19,37 @@ from psag.contracts import atomic_path, write_json
 from psag.graph.config import GraphConfig
 from psag.shapes.encoder import PointNet2Encoder
 from psag.shapes.library import CATEGORIES, Shape, corpus_surfaces, generate
-from psag.shapes.views import canonical, partial_view
+from psag.shapes.views import canonical, partial_view, perceived_noise
 
 
-def view_pool(shapes: list[Shape], views: int, rng, n: int) -> tuple[list[np.ndarray], np.ndarray]:
-    """`views` partial views of every shape (noise-free, 2n points each) and the shape index of each."""
+def view_pool(shapes: list[Shape], views: int, rng, n: int) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray]:
+    """`views` partial views of every shape (noise-free, 2n points each, with their viewpoint) and the
+    shape index of each."""
     pool, lab = [], []
     for i, s in enumerate(tqdm(shapes, desc="shapes: partial views", leave=False)):
         for _ in range(views):
-            pool.append(partial_view(s.points, rng, 0.0, 2 * n))
+            pool.append(partial_view(s.points, rng, 0.0, 2 * n, with_eye=True))
             lab.append(i)
     return pool, np.asarray(lab)
 
 
-def jittered(pool: list[np.ndarray], rng, noise: float, n: int):
-    """Canonical clouds of the pool's views, each resampled to n points with fresh Gaussian noise."""
+def jittered(pool: list[tuple[np.ndarray, np.ndarray]], rng, noise: float, n: int, depth_noise: float = 0.0,
+             outlier_fraction: float = 0.0):
+    """Canonical clouds of the pool's views, each resampled to n points with fresh Gaussian noise and, with
+    depth_noise, perceived-depth noise along the viewing rays (psag.shapes.views.perceived_noise)."""
     xyz, ext = [], []
-    for v in pool:
-        pts = v[rng.choice(len(v), n, replace=False)] + rng.normal(scale=noise, size=(n, 3))
+    for v, eye in pool:
+        pts = v[rng.choice(len(v), n, replace=False)]
+        pts = perceived_noise(pts, eye, rng, depth_noise, outlier_fraction) + rng.normal(scale=noise, size=(n, 3))
         c, e = canonical(pts)
         xyz.append(c), ext.append(e)
     return torch.from_numpy(np.stack(xyz)), torch.from_numpy(np.stack(ext))
 
 
-def view_batch(shapes: list[Shape], views: int, rng, noise: float, n: int):
+def view_batch(shapes: list[Shape], views: int, rng, noise: float, n: int, depth_noise: float = 0.0,
+               outlier_fraction: float = 0.0):
     pool, lab = view_pool(shapes, views, rng, n)
-    xyz, ext = jittered(pool, rng, noise, n)
+    xyz, ext = jittered(pool, rng, noise, n, depth_noise, outlier_fraction)
     return xyz, ext, lab
 
 
@@ -73,7 +78,7 @@ def train(cfg: GraphConfig, corpus_videos: dict, out_dir: pathlib.Path, progress
     pool, idx = view_pool(shapes, e.views_per_shape, rng, e.points)
     bar = tqdm(range(e.epochs), desc="shapes: train encoder", disable=not progress)
     for _ in bar:
-        xyz, ext = jittered(pool, rng, e.noise_m, e.points)
+        xyz, ext = jittered(pool, rng, e.noise_m, e.points, e.depth_noise_m, e.outlier_fraction)
         y = torch.from_numpy(cats[idx])
         order = torch.randperm(len(y))
         total = 0.0
@@ -93,11 +98,11 @@ def train(cfg: GraphConfig, corpus_videos: dict, out_dir: pathlib.Path, progress
     # library embeddings from fresh views; held-out accuracy from yet other views (nearest shape's category)
     ref_rng, test_rng = np.random.default_rng([e.seed, 2]), np.random.default_rng([e.seed, 3])
     with torch.no_grad():
-        xyz, ext, idx = view_batch(shapes, 4, ref_rng, e.noise_m, e.points)
+        xyz, ext, idx = view_batch(shapes, 4, ref_rng, e.noise_m, e.points, e.depth_noise_m, e.outlier_fraction)
         z = model.embed(xyz, ext).numpy()
         emb = np.stack([z[idx == i].mean(0) for i in range(len(shapes))])
         emb /= np.linalg.norm(emb, axis=1, keepdims=True)
-        xyz, ext, idx = view_batch(shapes, 2, test_rng, e.noise_m, e.points)
+        xyz, ext, idx = view_batch(shapes, 2, test_rng, e.noise_m, e.points, e.depth_noise_m, e.outlier_fraction)
         zt = model.embed(xyz, ext).numpy()
     nearest = np.argmax(zt @ emb.T, axis=1)
     held_out = float(np.mean(cats[nearest] == cats[idx]))

@@ -2,7 +2,10 @@
 
 A view keeps the surface points seen from a random viewpoint, not hidden behind others (open3d's
 hidden point removal), crops a random slab away as an occluder would, thins them as the stage's
-voxel grid does, adds Gaussian noise and resamples to a fixed count. `canonical` puts any cloud (a view or an observation) in its
+voxel grid does, adds Gaussian noise and resamples to a fixed count. `perceived_noise` makes a view
+look like what perceived depth gives: noise along the viewing rays (monocular depth errs in range,
+not sideways) of a strength drawn per view, and a few points far off along their ray (the flying
+points the stage's cleaning leaves). `canonical` puts any cloud (a view or an observation) in its
 principal frame, unit radius, with its log extents as the size cue the encoder also gets.
 """
 from __future__ import annotations
@@ -11,9 +14,10 @@ import numpy as np
 import open3d as o3d
 
 
-def partial_view(points: np.ndarray, rng: np.random.Generator, noise: float, n_out: int) -> np.ndarray:
-    """One partial view of a shape, in the shape's frame. Most views look from above (objects stand in
-    their category frame, z up, and the camera looks down at the table), the rest from anywhere."""
+def partial_view(points: np.ndarray, rng: np.random.Generator, noise: float, n_out: int, with_eye: bool = False):
+    """One partial view of a shape, in the shape's frame (and the viewpoint, with_eye). Most views look
+    from above (objects stand in their category frame, z up, and the camera looks down at the table),
+    the rest from anywhere."""
     p = points
     radius = float(np.linalg.norm(p - p.mean(0), axis=1).max())
     d = rng.normal(size=3)
@@ -34,7 +38,22 @@ def partial_view(points: np.ndarray, rng: np.random.Generator, noise: float, n_o
     thinned = np.asarray(pcd.voxel_down_sample(float(rng.uniform(0.002, 0.005))).points)
     vis = thinned if len(thinned) >= 16 else vis
     vis = vis + rng.normal(scale=noise, size=vis.shape)
-    return resample(vis, n_out, rng)
+    out = resample(vis, n_out, rng)
+    return (out, eye) if with_eye else out
+
+
+def perceived_noise(points: np.ndarray, eye: np.ndarray, rng: np.random.Generator, depth_noise: float,
+                    outlier_fraction: float) -> np.ndarray:
+    """Points moved along their viewing rays from `eye`: Gaussian of a std drawn uniformly in [0, depth_noise]
+    (clean and noisy views both), and `outlier_fraction` of them by three times depth_noise."""
+    if depth_noise <= 0:
+        return points
+    ray = points - eye
+    ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-12)
+    along = rng.normal(scale=rng.uniform(0, depth_noise), size=len(points))
+    out = rng.uniform(size=len(points)) < outlier_fraction
+    along[out] = rng.normal(scale=3 * depth_noise, size=int(out.sum()))
+    return points + along[:, None] * ray
 
 
 def resample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -64,6 +64,8 @@ def test_a_deforming_object_passes_interaction_on_to_its_support():
         squashed[:, 2] = 0.015 + (squashed[:, 2] - 0.015) * 0.6
         squashed[:, 0] *= 1.3
         frames[t]["cucumber"] = squashed
+        for pressing in ("knife", "right_hand"):        # the knife follows the top down (contact lasts)
+            frames[t][pressing] = frames[t][pressing] - [0.0, 0.0, 0.016]
     cfg = GraphConfig(contact_threshold_m=0.005, levels=3)
     g = build_graph(observation(frames), cfg, exact_retriever(), progress=False)
     assert g.hierarchy.levels.get("board") == 3 and g.hierarchy.roles["board"] == "receptacle"
@@ -75,3 +77,41 @@ def test_the_object_is_the_dynamic_partner_of_the_tool_before_a_longer_still_one
           frozenset(("carton", "water")): {6, 7}, frozenset(("water", "cup")): {8, 9}}
     h = build_hierarchy(["h", "carton", "table", "water", "cup"], ["h"], cf, dynamic={"carton", "water"}, max_level=3)
     assert h.roles == {"h": "hand", "carton": "tool", "water": "object", "cup": "receptacle", "table": "other"}
+
+
+def test_only_contacts_lasting_a_few_frames_persist():
+    from psag.graph.hierarchy import persistent_frames
+    assert persistent_frames({1, 2, 3, 7, 9, 10}, 2) == {1, 2, 3, 9, 10}
+    assert persistent_frames({1, 2, 3, 7, 9, 10}, 3) == {1, 2, 3}
+    assert persistent_frames({4}, 1) == {4} and persistent_frames(set(), 3) == set()
+
+
+def test_a_jittering_still_object_is_still_and_a_carried_one_moves():
+    from psag.graph.hierarchy import cloud_motion, frame_jitter, is_dynamic
+    from tests.graph.scenes import box_points
+    rng = np.random.default_rng(0)
+    box = box_points((0, 0, 0), (0.06, 0.06, 0.09))
+    # perceived depth: every frame's cloud is off by ~1 cm (residual scale drift), the same for both
+    jitter = rng.normal(scale=0.01, size=(40, 3))
+    still = [box + j for j in jitter]
+    carried = [box + j + [0.004 * t, 0, 0] for t, j in enumerate(jitter)]     # 16 cm across the clip
+    assert cloud_motion(still) > 0.005                                         # a plain threshold is fooled
+    assert 0.005 < frame_jitter(still) < 0.02 and abs(frame_jitter(carried) - frame_jitter(still)) < 1e-9
+    assert not is_dynamic(still, 0.005, 9.0)
+    assert is_dynamic(carried, 0.005, 9.0)
+    # without noise the factor changes nothing: a steady motion has no jitter
+    assert frame_jitter([box + [0.004 * t, 0, 0] for t in range(10)]) < 1e-9
+
+
+def test_a_one_frame_brush_of_the_hand_against_a_distractor_pulls_nothing_in():
+    frames = cutting_scene()
+    for t, f in enumerate(frames):                      # the mug moves (is dynamic) and the hand brushes it at frame 1
+        f["mug"] = f["mug"] + [0.0, 0.0, 0.002 * t]
+    lo = frames[1]["right_hand"].min(0)
+    frames[1]["mug"] = frames[1]["mug"] - frames[1]["mug"].min(0) + lo + [0.061, 0.0, 0.0]   # 1 mm from the hand
+    cfg = GraphConfig(contact_threshold_m=0.005, levels=3, contact_min_frames=3)
+    g = build_graph(observation(frames), cfg, exact_retriever(), progress=False)
+    assert "mug" not in g.hierarchy.levels and g.hierarchy.levels["cucumber"] == 2
+    kept = build_graph(observation(frames), GraphConfig(contact_threshold_m=0.005, levels=3, contact_min_frames=1),
+                       exact_retriever(), progress=False)
+    assert kept.hierarchy.levels.get("mug") == 1                       # what a single frame would have done

@@ -1,6 +1,8 @@
 """Metrics against ground truth: a graph scored against itself is perfect; a shifted one shows the shift."""
 import json
 
+import numpy as np
+
 import pytest
 
 from psag.contracts import EDGES, NODES
@@ -53,3 +55,20 @@ def test_orientation_error_ignores_the_box_sign_flips_only():
     R = Rotation.from_rotvec([0.3, 0.2, -0.1]).as_matrix()
     assert metrics.angle_deg(R, R @ np.diag([-1, -1, 1])) == pytest.approx(0.0, abs=1e-4)   # arccos near 1
     assert metrics.angle_deg(R, R @ Rotation.from_rotvec([0, 0, np.radians(10)]).as_matrix()) == pytest.approx(10.0, abs=1e-6)
+
+
+def test_plane_alignment_undoes_a_turn_about_z_and_a_shift_in_the_plane():
+    from scipy.spatial.transform import Rotation
+    from psag.graph.metrics import plane_alignment
+    W_true = np.eye(4)
+    W_true[:3, :3] = Rotation.from_euler("xz", [-120, 30], degrees=True).as_matrix()
+    W_true[:3, 3] = [0.1, -0.5, 0.45]
+    M = np.eye(4)                                              # the estimate's world: turned 70 deg, shifted
+    M[:3, :3] = Rotation.from_euler("z", 70, degrees=True).as_matrix()
+    M[:3, 3] = [0.3, 0.2, 0.0]
+    W_est = M @ W_true
+    np.testing.assert_allclose(plane_alignment(W_est, W_true) @ W_est, W_true, atol=1e-9)
+    # a wrong height is not hidden: only the turn about z and the shift in xy are undone
+    W_high = W_est.copy()
+    W_high[2, 3] += 0.05
+    assert (plane_alignment(W_high, W_true) @ W_high)[2, 3] == pytest.approx(0.5)

@@ -39,3 +39,16 @@ def test_embedding_is_invariant_to_a_rigid_motion_of_the_cloud():
     a = embed_clouds(model, [pts], 128, seed=5)
     b = embed_clouds(model, [pts @ R.T + [1.0, -2.0, 0.5]], 128, seed=5)
     np.testing.assert_allclose(a, b, atol=1e-4)
+
+
+def test_perceived_noise_moves_points_along_their_viewing_rays_only():
+    from psag.shapes.views import perceived_noise
+    rng = np.random.default_rng(0)
+    pts = make_shape("mug", 11, 512).points
+    eye = np.array([0.0, -0.4, 0.5])
+    moved = perceived_noise(pts, eye, rng, 0.006, 0.05)
+    d, ray = moved - pts, pts - eye
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    np.testing.assert_allclose(np.cross(d, ray), 0.0, atol=1e-12)      # range error, never sideways
+    assert 0 < np.abs(d @ np.ones(3)).max() and np.abs((d * ray).sum(1)).max() < 0.006 * 3 * 6
+    np.testing.assert_array_equal(perceived_noise(pts, eye, rng, 0.0, 0.05), pts)
