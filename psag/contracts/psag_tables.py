@@ -1,4 +1,4 @@
-"""The PSAG tables (DESIGN.md, Data products): nodes, edges, subtasks, version 1.
+"""The PSAG tables (DESIGN.md, Data products): nodes v2, edges v1, subtasks v2.
 
 Frames and units: SI, world z-up; positions in m; quaternions (w, x, y, z), unit norm.
 nodes: one row per (frame, node). `pos/quat_receptacle` is the node's pose in the frame of its
@@ -6,21 +6,32 @@ nodes: one row per (frame, node). `pos/quat_receptacle` is the node's pose in th
   principal axes (m); `size_nunocs` the same extents divided by the largest one (the per-axis
   proportions that NUNOCS normalizes away). A piece made by a cut is a new node with `parent` set.
   `level` is the interaction level from the hand (0 = the hand, 1 = touched by it, ...; null =
-  never interacts).
+  never interacts). v2: `shape_category`, `shape_index` (row of the shape library, data/shapes/
+  <profile>/library.npz, that the graph stage retrieved and fitted) and `shape_similarity` (cosine
+  of the embeddings); null where no shape is retrieved (hands, ground truth).
 edges: one row per (frame, src, dst, relation). `min_distance` < 0 means penetration. Closest points
   in world and in each node's NUNOCS box ([0, 1]^3 along its principal axes). `contact_points` is
   the contact region on dst (world). `force`/`torque` are exerted by src on dst in the world frame,
   torque about dst's origin; they exist from v1 and are null until the `ground` stage fills them.
 subtasks: one row per subtask, frames [start_frame, end_frame), with the constraint change that
-  starts it (`trigger`) and the edge it concerns (`src`, `dst`), which are null for `start`.
+  starts it (`trigger`) and the edge it concerns (`src`, `dst`), which are null for `start`. v2: its
+  goal, the relations the next subtask starts with: `goal_frame` and `goal_contacts`, the pairs of
+  nodes in contact there.
+Reading a v1 nodes or subtasks file gives the v2 table with the new columns null; any other
+version is refused, naming it.
 """
 from __future__ import annotations
+
+import dataclasses
+import os
+import pathlib
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
+import pyarrow.parquet as pq
 
-from .tables import TableContract
+from .tables import VERSION_KEY, TableContract
 
 VEC3 = pa.list_(pa.float64(), 3)
 QUAT = pa.list_(pa.float64(), 4)
@@ -55,9 +66,29 @@ def _frames_ordered(table: pa.Table):
     return None
 
 
-NODES = TableContract(
-    name="nodes", version=1,
-    fields=(
+@dataclasses.dataclass(frozen=True)
+class UpgradingContract(TableContract):
+    """A contract that also reads files of its previous version: validated as that version, then given
+    the columns added since (all nullable) as nulls."""
+    previous: TableContract | None = None
+
+    def read(self, path: str | os.PathLike) -> pa.Table:
+        path = pathlib.Path(path)
+        if self.previous is not None and path.is_file():
+            try:
+                version = ((pq.read_schema(path).metadata or {}).get(VERSION_KEY, b"")).decode()
+            except (pa.ArrowInvalid, OSError):
+                version = None                      # not Parquet: the plain reader names the problem
+            if version == str(self.previous.version):
+                old = self.previous.read(path)
+                for f in self.fields:
+                    if f.name not in old.column_names:
+                        old = old.append_column(f, pa.nulls(len(old), f.type))
+                return self.validate(old.select([f.name for f in self.fields]).cast(self.schema), str(path))
+        return super().read(path)
+
+
+NODE_FIELDS_V1 = (
         _f("frame", pa.int32()), _f("time", pa.float64(), doc="s"),
         _f("node", pa.string(), doc="node id, stable over frames"),
         _f("label", pa.string(), doc="category, e.g. avocado, knife"),
@@ -71,10 +102,17 @@ NODES = TableContract(
         _f("scale", VEC3, doc="extent along the principal axes, m"),
         _f("size_nunocs", VEC3, nullable=True, doc="scale / max(scale)"),
         _f("n_points", pa.int32(), nullable=True, doc="points or particles behind the estimate"),
-    ),
-    allowed={"role": ROLES},
-    checks=(_unit_quaternions("quat_world", "quat_receptacle"),),
 )
+_NODE_CHECKS = dict(allowed={"role": ROLES}, checks=(_unit_quaternions("quat_world", "quat_receptacle"),))
+NODES_V1 = TableContract(name="nodes", version=1, fields=NODE_FIELDS_V1, **_NODE_CHECKS)
+NODES = UpgradingContract(
+    name="nodes", version=2,
+    fields=NODE_FIELDS_V1 + (
+        _f("shape_category", pa.string(), nullable=True, doc="category of the retrieved library shape"),
+        _f("shape_index", pa.int32(), nullable=True, doc="row of the shape library fitted to the node"),
+        _f("shape_similarity", pa.float64(), nullable=True, doc="cosine of the embeddings, retrieval"),
+    ),
+    previous=NODES_V1, **_NODE_CHECKS)
 
 EDGES = TableContract(
     name="edges", version=1,
@@ -97,18 +135,23 @@ EDGES = TableContract(
     allowed={"relation": RELATIONS},
 )
 
-SUBTASKS = TableContract(
-    name="subtasks", version=1,
-    fields=(
-        _f("subtask", pa.int32(), doc="index in time order"),
-        _f("start_frame", pa.int32()), _f("end_frame", pa.int32(), doc="exclusive"),
-        _f("t_start", pa.float64(), doc="s"), _f("t_end", pa.float64(), doc="s"),
-        _f("label", pa.string(), doc="e.g. approach, cut, pour"),
-        _f("trigger", pa.string(), doc="start | contact_made | contact_broken | split"),
-        _f("src", pa.string(), nullable=True), _f("dst", pa.string(), nullable=True),
-    ),
-    allowed={"trigger": TRIGGERS},
-    checks=(_frames_ordered,),
+SUBTASK_FIELDS_V1 = (
+    _f("subtask", pa.int32(), doc="index in time order"),
+    _f("start_frame", pa.int32()), _f("end_frame", pa.int32(), doc="exclusive"),
+    _f("t_start", pa.float64(), doc="s"), _f("t_end", pa.float64(), doc="s"),
+    _f("label", pa.string(), doc="e.g. approach, cut, pour"),
+    _f("trigger", pa.string(), doc="start | contact_made | contact_broken | split"),
+    _f("src", pa.string(), nullable=True), _f("dst", pa.string(), nullable=True),
 )
+_SUBTASK_CHECKS = dict(allowed={"trigger": TRIGGERS}, checks=(_frames_ordered,))
+SUBTASKS_V1 = TableContract(name="subtasks", version=1, fields=SUBTASK_FIELDS_V1, **_SUBTASK_CHECKS)
+SUBTASKS = UpgradingContract(
+    name="subtasks", version=2,
+    fields=SUBTASK_FIELDS_V1 + (
+        _f("goal_frame", pa.int32(), nullable=True, doc="frame whose relations are the goal"),
+        _f("goal_contacts", pa.list_(pa.list_(pa.string(), 2)), nullable=True,
+           doc="goal: the node pairs in contact at goal_frame"),
+    ),
+    previous=SUBTASKS_V1, **_SUBTASK_CHECKS)
 
 TABLES = {c.name: c for c in (NODES, EDGES, SUBTASKS)}

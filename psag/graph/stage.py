@@ -1,8 +1,8 @@
 """The graph stage's interface to the spine: list, cache key, run one video, summarize.
 
 run_video writes data/graph/<video>/: nodes.parquet, edges.parquet, subtasks.parquet (the PSAG
-contracts), goals.json (each subtask's goal relations: the subtasks table has no column for
-them), metrics.json (against the corpus's ground truth); and reports/graph/<video>_graph.png (the
+contracts; nodes carry the retrieved shape, subtasks their goal relations), metrics.json (against
+the corpus's ground truth); and reports/graph/<video>_graph.png (the
 graph over the video at key frames) and <video>_contacts.png (the contact timeline).
 """
 from __future__ import annotations
@@ -54,11 +54,13 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
     t_build = time.perf_counter() - t0
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"nodes": out_dir / "nodes.parquet", "edges": out_dir / "edges.parquet",
-             "subtasks": out_dir / "subtasks.parquet", "goals": out_dir / "goals.json", "metrics": out_dir / "metrics.json"}
+             "subtasks": out_dir / "subtasks.parquet", "metrics": out_dir / "metrics.json"}
     NODES.write(tables.node_rows(g), paths["nodes"])
     EDGES.write(tables.edge_rows(g), paths["edges"])
     SUBTASKS.write(tables.subtask_rows(g), paths["subtasks"])
-    write_json(paths["goals"], tables.goals(g))
+    stale = out_dir / "goals.json"             # written by earlier versions, before subtasks carried the goals
+    if stale.exists():
+        stale.unlink()
     align, rename = metrics.gt_alignment(obs, corpus_dir) if cfg.source == "depth" else (None, None)
     m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames, align, rename)
     m.update(source=cfg.source, build_seconds=round(t_build, 2),

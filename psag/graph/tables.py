@@ -1,4 +1,7 @@
-"""A Graph as rows of the PSAG Parquet contracts (psag.contracts NODES, EDGES, SUBTASKS) and goal relations.
+"""A Graph as rows of the PSAG Parquet contracts (psag.contracts NODES v2, EDGES, SUBTASKS v2).
+
+Nodes carry the library shape retrieved for their body (pieces share their parent's); subtasks
+carry their goal, the contacts the next subtask starts with.
 
 Poses in the receptacle frame use the receptacle node's pose of the same frame (null where the
 receptacle is not seen). NUNOCS coordinates of a closest point are its position in the node's box
@@ -21,13 +24,16 @@ def node_rows(g: Graph) -> list[dict]:
     rec = g.hierarchy.receptacle
     rows = []
     for n in sorted(g.states):
+        r = g.retrieval.get(n)
+        shape = dict(shape_category=r["category"], shape_index=int(r["library_index"]),
+                     shape_similarity=float(r["similarity"])) if r else {}
         for t, s in sorted(g.states[n].items()):
             row = dict(frame=t, time=float(g.times[t]), node=n, label=g.labels[n], role=g.hierarchy.roles[n],
                        level=g.hierarchy.levels[n], parent=g.parents.get(n), pos_world=s.T[:3, 3].tolist(),
                        quat_world=quat(s.T[:3, :3]).tolist(), receptacle=None, pos_receptacle=None,
                        quat_receptacle=None, scale=s.scale.tolist(),
                        size_nunocs=(s.scale / s.scale.max()).tolist() if s.scale.max() > 0 else None,
-                       n_points=int(s.n_points))
+                       n_points=int(s.n_points), **shape)
             rs = g.states.get(rec, {}).get(t) if rec else None
             if rs is not None:
                 T = np.linalg.inv(rs.T) @ s.T
@@ -61,10 +67,5 @@ def subtask_rows(g: Graph) -> list[dict]:
     dt = float(g.times[1] - g.times[0]) if n > 1 else 0.0
     return [dict(subtask=s.index, start_frame=s.start, end_frame=s.end, t_start=float(g.times[s.start]),
                  t_end=float(g.times[s.end]) if s.end < n else float(g.times[-1]) + dt, label=s.label,
-                 trigger=s.trigger, src=s.src, dst=s.dst) for s in g.subtasks]
-
-
-def goals(g: Graph) -> list[dict]:
-    """Per subtask, the relations the next subtask starts with (the subtasks table has no goal column)."""
-    return [{"subtask": s.index, "goal_frame": min(s.end, len(g.times) - 1),
-             "contacts": [list(p) for p in s.goal]} for s in g.subtasks]
+                 trigger=s.trigger, src=s.src, dst=s.dst, goal_frame=min(s.end, n - 1),
+                 goal_contacts=sorted(sorted(p) for p in s.goal)) for s in g.subtasks]

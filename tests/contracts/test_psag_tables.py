@@ -37,7 +37,8 @@ def test_nodes_round_trip(tmp_path):
     np.testing.assert_allclose(np.array(table.column("pos_world").to_pylist()), nodes_rows()["pos_world"])
     assert table.column("size_nunocs").null_count == 3  # optional column left out: null
     meta = pq.read_schema(path).metadata
-    assert meta[b"psag.table"] == b"nodes" and meta[b"psag.version"] == b"1"
+    assert meta[b"psag.table"] == b"nodes" and meta[b"psag.version"] == b"2"
+    assert table.column("shape_index").null_count == 3  # no shape retrieved: null
 
 
 def test_edges_force_columns_exist_and_are_null_until_grounding(tmp_path):
@@ -67,7 +68,7 @@ def raw_nodes(tmp_path, mutate, metadata=None):
     (lambda t: t.drop_columns(["scale"]), None, "missing column 'scale'"),
     (lambda t: t.set_column(0, "frame", pa.array([0.0, 0.0, 1.0])), None, "column 'frame' has type double"),
     (lambda t: t.append_column("colour", pa.array(["r", "g", "b"])), None, "unexpected column 'colour'"),
-    (lambda t: t, {b"psag.table": b"nodes", b"psag.version": b"2"}, "schema version 2, this code reads version 1"),
+    (lambda t: t, {b"psag.table": b"nodes", b"psag.version": b"3"}, "schema version 3, this code reads version 2"),
     (lambda t: t, {b"psag.table": b"edges", b"psag.version": b"1"}, "holds table 'edges'"),
     (lambda t: t, {}, "holds table '<unlabelled>'"),
     (lambda t: t.set_column(4, pa.field("role", pa.string()), pa.array(["hand", "cup", None])),
@@ -95,7 +96,7 @@ def test_non_unit_quaternion_is_refused_on_write(tmp_path):
 def test_write_refuses_unknown_columns_and_bad_rows(tmp_path):
     rows = nodes_rows()
     rows["colour"] = ["r", "g", "b"]
-    with pytest.raises(ContractError, match="column 'colour' is not in nodes v1"):
+    with pytest.raises(ContractError, match="column 'colour' is not in nodes v2"):
         NODES.write(rows, tmp_path / "n.parquet")
     bad = edges_rows()
     bad[0]["closest_src"] = [0.0, 1.0]  # a 2-vector where a 3-vector belongs
@@ -119,3 +120,31 @@ def test_not_a_parquet_file(tmp_path):
     path.write_text("not parquet")
     with pytest.raises(ContractError, match="not a Parquet file"):
         NODES.read(path)
+
+
+def test_version_1_files_read_as_version_2_with_the_new_columns_null(tmp_path):
+    from psag.contracts.psag_tables import NODES_V1, SUBTASKS_V1
+    path = NODES_V1.write(nodes_rows(), tmp_path / "nodes_v1.parquet")
+    table = NODES.read(path)
+    assert table.schema.equals(NODES.schema, check_metadata=False)
+    assert table.column("node").to_pylist() == ["hand", "cup", "cup"]
+    assert all(table.column(c).null_count == 3 for c in ("shape_category", "shape_index", "shape_similarity"))
+    sub = [{"subtask": 0, "start_frame": 0, "end_frame": 10, "t_start": 0.0, "t_end": 0.66,
+            "label": "approach", "trigger": "start", "src": None, "dst": None}]
+    back = SUBTASKS.read(SUBTASKS_V1.write(sub, tmp_path / "sub_v1.parquet")).to_pylist()
+    assert back[0]["goal_frame"] is None and back[0]["goal_contacts"] is None and back[0]["end_frame"] == 10
+    # a broken v1 file is still named with its column
+    broken = NODES_V1.build(nodes_rows()).drop_columns(["scale"]).replace_schema_metadata(NODES_V1.schema.metadata)
+    pq.write_table(broken, tmp_path / "broken_v1.parquet")
+    with pytest.raises(ContractError, match=r"missing column 'scale' \(nodes v1\)"):
+        NODES.read(tmp_path / "broken_v1.parquet")
+
+
+def test_subtask_goals_round_trip(tmp_path):
+    rows = [{"subtask": 0, "start_frame": 0, "end_frame": 10, "t_start": 0.0, "t_end": 0.66, "label": "approach",
+             "trigger": "start", "src": None, "dst": None, "goal_frame": 10, "goal_contacts": [["hand", "knife"]]}]
+    back = SUBTASKS.read(SUBTASKS.write(rows, tmp_path / "s.parquet")).to_pylist()
+    assert back[0]["goal_contacts"] == [["hand", "knife"]] and back[0]["goal_frame"] == 10
+    rows[0]["goal_contacts"] = [["hand", "knife", "cup"]]              # a goal relation is a pair
+    with pytest.raises(ContractError, match="do not fit subtasks v2"):
+        SUBTASKS.write(rows, tmp_path / "s2.parquet")

@@ -46,6 +46,21 @@ def test_parquet_round_trips_through_the_schemas(tmp_path):
     assert all(e["force"] is None and e["torque"] is None for e in edges)
     kc = [e for e in edges if {e["src"], e["dst"]} == {"cucumber", "knife"} and e["contact"]]
     assert sorted({e["frame"] for e in kc}) == [4, 5, 6, 7]
+    # nodes carry their retrieved shape (the library's row: this retriever's library is sorted by category)
+    nodes = NODES.read(tmp_path / "nodes.parquet").to_pylist()
+    for r in nodes:
+        if r["node"] == "right_hand":
+            assert r["shape_category"] is None and r["shape_index"] is None
+        else:
+            assert r["shape_category"] == r["node"] and r["shape_index"] == ["board", "cucumber", "knife"].index(r["node"])
+            assert 0.0 < r["shape_similarity"] <= 1.0 + 1e-6
+    # subtasks carry their goal: the contacts at the first frame of the next subtask
+    subs = SUBTASKS.read(tmp_path / "subtasks.parquet").to_pylist()
+    truth = {t: {frozenset((e["src"], e["dst"])) for e in edges if e["frame"] == t and e["contact"]} for t in range(8)}
+    for s in subs:
+        assert s["goal_frame"] == min(s["end_frame"], 7)
+        assert {frozenset(p) for p in s["goal_contacts"]} == truth[s["goal_frame"]]
+    assert subs[0]["goal_contacts"] == [["knife", "right_hand"]]
 
 
 def test_receptacle_frame_poses_compose_back_to_world():
