@@ -56,8 +56,9 @@ graph:
   key_frames: 3
   shapes_dir: data/shapes/default   # the helper stage's output, one folder per profile
   library: {per_category: 12, seed: 7919, surface_points: 1024, min_corpus_chamfer_m: 0.001}
-  encoder: {points: 128, embed_dim: 64, epochs: 40, views_per_shape: 6, batch: 64, lr: 0.002, noise_m: 0.002,
-            seed: 0, threads: 1}
+  # trained on views like perceived depth gives (noise along the viewing rays, a few flying points): 5 min here
+  encoder: {points: 128, embed_dim: 64, epochs: 50, views_per_shape: 10, batch: 64, lr: 0.002, noise_m: 0.002,
+            depth_noise_m: 0.006, outlier_fraction: 0.05, seed: 0, threads: 1}
 
 perceive:
   backend: synthetic         # synthetic: corpus ground truth through the error model below; models: ZoeDepth + Grounding DINO + SAM

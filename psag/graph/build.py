@@ -18,7 +18,7 @@ from psag.graph.contacts import PairContact, frame_contacts
 from psag.graph.errors import GraphError
 from psag.graph.fit import fit_rigid, principal_pose, scaled_model
 from psag.graph.hierarchy import Hierarchy, build_hierarchy, is_dynamic, persistent_frames
-from psag.graph.points import Observation
+from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
 
 
@@ -111,6 +111,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     # and bodies that split; only contacts lasting a few frames carry interaction
     dynamic = {n for n in names if is_dynamic([c[n] for c in obs.clouds if n in c], cfg.motion_threshold_m,
                                               cfg.motion_noise_factor)}
+    if obs.anchored:    # the support the world is anchored on is still by construction: its jitter is the depth's
+        dynamic -= {n for n in names if base_name(n) == cfg.support_label}
     dynamic |= set(parents) | set(parents.values())
     # persistence is judged per pair of bodies: a contact with the cucumber that goes on with its pieces lasts
     body = lambda n: root_of(n, parents)

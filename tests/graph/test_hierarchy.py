@@ -115,3 +115,20 @@ def test_a_one_frame_brush_of_the_hand_against_a_distractor_pulls_nothing_in():
     kept = build_graph(observation(frames), GraphConfig(contact_threshold_m=0.005, levels=3, contact_min_frames=1),
                        exact_retriever(), progress=False)
     assert kept.hierarchy.levels.get("mug") == 1                       # what a single frame would have done
+
+
+def test_the_anchoring_support_passes_nothing_on_though_its_points_drift():
+    from tests.graph.scenes import box_points
+    table = box_points((-0.3, -0.3, -0.02), (0.3, 0.3, 0.0), 0.01)
+    mug = box_points((0.2, 0.2, 0.0), (0.26, 0.26, 0.09))
+    hand = box_points((-0.03, -0.02, 0.002), (0.03, 0.02, 0.022))        # resting on the table, 2 mm above
+    # perceived depth drifts the table and what stands on it by 2 mm a frame: a steady "motion"
+    frames = [{"table": table + [0, 0, 0.002 * t], "mug": mug + [0, 0, 0.002 * t], "hand": hand + [0, 0.01 * t, 0.002 * t]}
+              for t in range(8)]
+    cfg = GraphConfig(contact_threshold_m=0.005, levels=3)
+    loose = build_graph(observation(frames), cfg, exact_retriever(), progress=False).hierarchy
+    assert "table" in loose.dynamic and loose.levels.get("mug") == 2                 # the drift passes it on
+    obs = observation(frames)
+    obs.anchored = True                                                             # table = the world's z = 0
+    h = build_graph(obs, cfg, exact_retriever(), progress=False).hierarchy
+    assert "table" not in h.dynamic and h.levels == {"hand": 0, "table": 1}
