@@ -52,7 +52,7 @@ class GraphConfig:
     levels: int = 3               # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
     contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch
     motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic ...
-    motion_noise_factor: float = 9.0      # ... and more than this many times its frame-to-frame jitter
+    motion_noise_factor: float = 7.0      # ... and more than this many times its frame-to-frame jitter
     contact_min_frames: int = 3           # a contact carries interaction only if it lasts this many frames
     support_label: str = "table"          # perceived track whose plane anchors the depth source ("" = none)
     region_sigma_m: float = 0.004         # Gaussian that smooths the contact region over dst's points
