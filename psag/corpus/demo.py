@@ -49,10 +49,12 @@ class Recording:
     fps: float = 0.0
 
 
-def _hand_pose(world: World, hand, tool_pose: np.ndarray, t: float, p: Plan) -> tuple[np.ndarray, float]:
-    """World pose and finger closure of a hand at time t (reaching during the approach)."""
+def _hand_pose(world: World, hand, tool_pose: np.ndarray, t: float, p: Plan,
+               own_pose: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """World pose and finger closure of a hand at time t (reaching during the approach); a holding
+    hand the script moves (`own_pose`, its collider's pose) carries what it holds."""
     if hand.grasps is None:
-        return hand.pose, hand.closure
+        return (hand.pose if own_pose is None else own_pose), hand.closure
     g = world.geometry[hand.grasps].grasp
     grasp = tool_pose @ pose_matrix(g[0], g[1])
     a = 1.0 if p.approach_end <= 0 else float(np.clip(t / p.approach_end, 0, 1))
@@ -77,8 +79,8 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
     rec = Recording(world, p, times, cams, threshold=cfg.gt.contact_threshold_m, fps=fps)
     s = sim.Simulator(world.sim_scene, device=cfg.sim.device)
     tools = s.tool_names
-    if tools != [p.tool]:
-        raise CorpusError(f"video {video!r}: the script moves {p.tool!r} but the scene's tools are {tools}")
+    if sorted(tools) != sorted(p.movers):
+        raise CorpusError(f"video {video!r}: the script moves {p.movers} but the scene's tools are {tools}")
     rec.labels = {i: n for n, i in world.instance_ids.items()}
 
     def new_id(name: str) -> int:
@@ -107,10 +109,11 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
         if f > 0:
             t0 = time.perf_counter()
             for k in range(cfg.sim.steps_per_frame):
-                target = p.pose_at(times[f - 1] + (k + 1) * step_dt)
-                cur = pose_matrix(*s.tool_pose(p.tool))
+                tk = times[f - 1] + (k + 1) * step_dt
+                twists = np.stack([twist_towards(pose_matrix(*s.tool_pose(n)), p.pose_at(tk, n), step_dt)
+                                   for n in tools])
                 try:
-                    r = s.step(twist_towards(cur, target, step_dt)[None])
+                    r = s.step(twists)
                 except sim.SimulationDiverged as exc:
                     raise CorpusError(f"video {video!r}: simulation diverged at frame {f}: {exc}") from None
                 wrench += r.wrench / cfg.sim.steps_per_frame
@@ -118,7 +121,8 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
             rec.sim_seconds += time.perf_counter() - t0
         t0 = time.perf_counter()
         state = s.state()
-        poses = {n: (pose_matrix(*s.tool_pose(n)) if n in tools else spec.object(n).pose) for n in rigid_meshes}
+        tool_poses = {n: pose_matrix(*s.tool_pose(n)) for n in tools}
+        poses = {n: tool_poses.get(n, spec.object(n).pose) for n in rigid_meshes}
         ids = np.zeros(len(state.x), np.uint16)
         pieces: dict[str, tuple[G.Piece, str]] = {}
         for b, tr in trackers.items():
@@ -138,7 +142,7 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
         hand_meshes = {}
         for h in world.hands:
             tool_pose = poses.get(h.grasps, np.eye(4)) if h.grasps else None
-            hp, closure = _hand_pose(world, h, tool_pose, t, p)
+            hp, closure = _hand_pose(world, h, tool_pose, t, p, tool_poses.get(h.name))
             radius_g = world.geometry[h.grasps].grasp[2] if h.grasps else float(h.size.get("grasp_radius", 0.02))
             hm = hand_mesh(closure, radius_g)
             hand_meshes[h.name] = (hm, hp)
@@ -191,7 +195,8 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
         for ci, name in enumerate(s.collider_names):
             rec.wrench.append(dict(frame=f, time=float(t), collider=name, force=wrench[ci, :3].tolist(),
                                    torque=wrench[ci, 3:].tolist(), work=float(work[ci]),
-                                   origin=pose_of(poses[name])[0].tolist() if name in poses else [0.0, 0, 0]))
+                                   origin=pose_of(tool_poses.get(name, poses.get(name)))[0].tolist()
+                                   if name in poses or name in tool_poses else [0.0, 0, 0]))
         rec.gt_seconds += time.perf_counter() - t0
         bar.update(1)
     bar.close()

@@ -5,10 +5,15 @@ The first `approach` fraction of the clip holds the tool still while the hand re
 on it. `twist_towards` gives the world-frame twist (v of the tool origin, omega) that carries the
 tool's current pose to the next target in one action step, so the tool follows the plan without
 drift whatever the engine's integration error.
+
+Any script may end with `pull: {hand, offset, share}`: a holding hand (a kinematic collider that
+grips what it holds) pulls it by `offset` (m, world) over the last `share` of the clip, after the
+tool's own motion has finished; e.g. the avocado's halves are pulled apart off the pit once the
+knife has gone round it and out, as a person does.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -18,6 +23,22 @@ from psag.corpus.scene import SceneSpec
 from psag.corpus.transforms import pose_matrix
 
 
+def _interpolate(times: np.ndarray, poses: np.ndarray, t: float) -> np.ndarray:
+    """Pose at time t: smoothstep in position and slerp in rotation between keyframes (held
+    before the first and after the last)."""
+    t = float(np.clip(t, times[0], times[-1]))
+    k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2))
+    t0, t1 = times[k], times[k + 1]
+    a = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
+    s = a * a * (3 - 2 * a)
+    A, B = poses[k], poses[k + 1]
+    rots = Rotation.from_matrix(np.stack([A[:3, :3], B[:3, :3]]))
+    T = np.eye(4)
+    T[:3, :3] = Slerp([0, 1], rots)([s]).as_matrix()[0]
+    T[:3, 3] = (1 - s) * A[:3, 3] + s * B[:3, 3]
+    return T
+
+
 @dataclass
 class Plan:
     tool: str
@@ -25,20 +46,19 @@ class Plan:
     poses: np.ndarray             # (K,4,4)
     approach_end: float           # s
     phases: list[tuple[str, float, float]]   # (label, t0, t1) in s
+    # other kinematic colliders the script moves (a holding hand): name -> (times, poses)
+    others: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
-    def pose_at(self, t: float) -> np.ndarray:
-        """Pose at time t: smoothstep in position and slerp in rotation between keyframes."""
-        t = float(np.clip(t, self.times[0], self.times[-1]))
-        k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
-        t0, t1 = self.times[k], self.times[k + 1]
-        a = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
-        s = a * a * (3 - 2 * a)
-        A, B = self.poses[k], self.poses[k + 1]
-        rots = Rotation.from_matrix(np.stack([A[:3, :3], B[:3, :3]]))
-        T = np.eye(4)
-        T[:3, :3] = Slerp([0, 1], rots)([s]).as_matrix()[0]
-        T[:3, 3] = (1 - s) * A[:3, 3] + s * B[:3, 3]
-        return T
+    @property
+    def movers(self) -> list[str]:
+        return [self.tool, *self.others]
+
+    def pose_at(self, t: float, name: str | None = None) -> np.ndarray:
+        """Pose of the tool (or of the moved collider `name`) at time t."""
+        if name is None or name == self.tool:
+            return _interpolate(self.times, self.poses, t)
+        times, poses = self.others[name]
+        return _interpolate(times, poses, t)
 
 
 def twist_towards(current: np.ndarray, target: np.ndarray, duration: float) -> np.ndarray:
@@ -164,10 +184,40 @@ def plan(spec: SceneSpec, seconds: float, video: str) -> Plan:
     if tool is None or tool not in spec.names(physics="tool"):
         raise CorpusError(f"video {video!r}: script.tool {tool!r} must name a tool object of the scene")
     approach = float(s.pop("approach", 0.2))
+    pull = s.pop("pull", None)
     o = spec.object(tool)
     start = pose_matrix(o.pos, o.quat)
+    t_end, others = seconds, {}
+    if pull is not None:
+        hand, offset, share = _pull_params(spec, pull, tool, video)
+        t_end = seconds - share * (seconds - approach * seconds)
     try:
-        times, poses, phases = SCRIPTS[name](spec, s, start, approach * seconds, seconds)
+        times, poses, phases = SCRIPTS[name](spec, s, start, approach * seconds, t_end)
     except KeyError as exc:
         raise CorpusError(f"video {video!r}: script {name!r} needs parameter {exc}") from None
-    return Plan(tool, times, poses, approach * seconds, phases)
+    if pull is not None:
+        H = spec.object(hand).pose
+        # the pull ends a little before the clip does, so the last frames show the halves apart
+        t_done = t_end + 0.8 * (seconds - t_end)
+        P = _shifted(H, offset)
+        others[hand] = (np.array([0.0, t_end, t_done, seconds]), np.stack([H, H, P, P]))
+        phases.append(("pull", t_end, seconds))
+    return Plan(tool, times, poses, approach * seconds, phases, others)
+
+
+def _pull_params(spec: SceneSpec, pull, tool: str, video: str) -> tuple[str, np.ndarray, float]:
+    where = f"video {video!r}: script.pull"
+    if not isinstance(pull, dict) or set(pull) - {"hand", "offset", "share"} or "hand" not in pull or "offset" not in pull:
+        raise CorpusError(f"{where} must be {{hand: <name>, offset: [x, y, z], share: <fraction>}}, got {pull!r}")
+    hand = pull["hand"]
+    if hand == tool or hand not in spec.names(physics="tool") or spec.object(hand).kind != "hand" \
+            or spec.object(hand).grasps is not None:
+        raise CorpusError(f"{where}.hand {hand!r} must name a holding hand (kind hand, physics tool, grasping "
+                          f"no tool) other than the script's tool {tool!r}")
+    offset = np.asarray(pull["offset"], float)
+    share = float(pull.get("share", 0.2))
+    if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+        raise CorpusError(f"{where}.offset {pull['offset']!r} must be a finite 3-vector (m)")
+    if not 0.0 < share < 1.0:
+        raise CorpusError(f"{where}.share {share} must lie strictly between 0 and 1")
+    return hand, offset, share

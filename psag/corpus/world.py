@@ -100,8 +100,11 @@ def build_world(spec: SceneSpec, cfg: CorpusConfig, seed: int, video: str) -> Wo
             g = geometry[o.name] if o.kind != "hand" else None
             shapes = [_shape(s, dx) for s in g.shapes] if g is not None else _hand_shapes(o)
             cavity = _shape(g.cavity, dx) if g is not None and g.cavity is not None else None
+            # a holding hand the script moves grips what it holds: the material its palm presses
+            # into stays in it (no push-out), so the grid nodes inside carry that material along
+            grips = o.kind == "hand" and o.physics == "tool"
             colliders.append(sim.Collider(o.name, shapes, tuple(o.pos), tuple(o.quat), friction=o.friction,
-                                          kinematic=o.physics == "tool", cavity=cavity))
+                                          kinematic=o.physics == "tool", cavity=cavity, push_out=not grips))
     sim_bodies, bodies, start = [], {}, 0
     for k, o in enumerate(materials):
         g = geometry[o.name]

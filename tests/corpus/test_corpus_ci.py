@@ -156,14 +156,8 @@ def test_contact_edges_agree_with_distances_from_the_particles(dough):
     assert seen[True] > 0 and seen[False] > 0
 
 
-AVOCADO_OPEN = pytest.mark.xfail(strict=True, reason=(
-    "open: the circling knife drags the avocado flesh round (and off) its pit instead of parting it, "
-    "on the ci and default grids alike; the knife never enters the pit"))
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("video", [pytest.param("cutting_avocado", marks=AVOCADO_OPEN), "cutting_vegetable",
-                                   "pouring_liquid", "slicing_pizza"])
+@pytest.mark.parametrize("video", ["cutting_avocado", "cutting_vegetable", "pouring_liquid", "slicing_pizza"])
 def test_every_demonstration_succeeds_on_the_ci_profile(tmp_path, video):
     paths = corpus.run_video(ci_config(), video, tmp_path / video, progress=False)
     meta = json.loads(pathlib.Path(paths["meta"]).read_text())
