@@ -9,6 +9,8 @@
 #   benchmarks/gpu_run.sh peer   # carry .cache/gpu_wheels/taichi.tar.xz
 #       the Taichi peer on cuda and on the CPU (all threads, one thread), the engine on cuda:0 again
 #       in the same run when warp is still unpacked there
+#   benchmarks/gpu_run.sh peer-gpu   # carry warp-cuda and taichi (fits once reports/robot's recording
+#       is left behind): engine and peer on cuda:0 at 48, 96, 128 in one run
 #   benchmarks/gpu_run.sh cpu    # carry .cache/gpu_wheels/warp-clang.tar.xz
 #       the engine on the CPU (twin, 48) beside the peer on the CPU when Taichi is still there;
 #       peak memory against rollout length on the CPU (twin), lengths in parallel processes
@@ -41,6 +43,12 @@ peer)
   timeout 560 $B --devices $devs --gpu-sizes twin,48,96,128 --sizes twin,48 --peer cuda,cpu,cpu1 \
     --json "$OUT/peer.json" 2>&1 | grep -v '^\[Taichi\]' | tee "$OUT/peer.log"
   ;;
+peer-gpu)
+  # the short form of `peer` when little device time is left: engine and peer on cuda:0 only
+  [ $have_warp = 1 ] && [ $have_ti = 1 ] || exit 5
+  timeout 420 $B --devices cuda:0 --gpu-sizes 48,96,128 --repeat 2 --peer cuda \
+    --json "$OUT/peer.json" 2>&1 | grep -v '^\[Taichi\]' | tee "$OUT/peer.log"
+  ;;
 cpu)
   [ $have_clang = 1 ] || exit 5
   export PSAG_WARP_CACHE=/tmp/wcache_cpu
@@ -53,5 +61,5 @@ cpu)
   wait
   cat "$OUT/cpu_mem.log"
   ;;
-*) echo "usage: $0 gpu|peer|cpu"; exit 2 ;;
+*) echo "usage: $0 gpu|peer|peer-gpu|cpu"; exit 2 ;;
 esac

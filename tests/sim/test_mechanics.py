@@ -1,5 +1,6 @@
 """Mechanics against analytic expectations: elasticity, contact force, liquid, plasticity, sand."""
 import numpy as np
+import pytest
 
 import psag.sim as sim
 from psag.sim import observables as obs
@@ -146,8 +147,8 @@ def _flank_angle(x, center=(0.1, 0.1), floor=0.03):
     return float(np.degrees(np.arctan(-np.polyfit(rc[flank], hc[flank], 1)[0])))
 
 
-def _settle(small_box, points, friction_angle, steps=60):
-    cfg = sim.SimConfig(**small_box, dt=2e-4, substeps=25, wall_friction=0.8)
+def _settle(box, points, friction_angle, steps=60):
+    cfg = sim.SimConfig(**box, dt=2e-4, substeps=25, wall_friction=0.8)
     sand = sim.material("play_sand", friction_angle=friction_angle)
     s = sim.Simulator(sim.Scene(cfg, [sim.ParticleBody("sand", sand, points, particle_volume=(cfg.dx / 2) ** 3)]))
     for _ in range(steps):
@@ -162,7 +163,26 @@ def test_sand_pile_stands_below_its_friction_angle_and_slumps_above(small_box):
     # a flank flatter than the friction angle stands ...
     stands = _flank_angle(_settle(small_box, pile, friction_angle=35.0))
     assert abs(stands - start) < 3.0, (start, stands)
-    # ... and one steeper than it slumps; the dynamic slump over-runs to below the friction
-    # angle at these 1 cm cells (reports/bench/mpm.md), so only the direction is asserted
+    # ... and one steeper than it slumps; at these 1 cm cells the pile's few cells (a free-surface
+    # layer a cell or two deep carries no stress) let it over-run far below the friction angle,
+    # so only the direction is asserted here; test_sand_pile_settles_near_its_friction_angle
+    # checks the angle on a grid three times finer
     slumps = _flank_angle(_settle(small_box, pile, friction_angle=12.0))
     assert slumps < start - 6.0, (start, slumps)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("friction_angle", [30.0, 35.0])
+def test_sand_pile_settles_near_its_friction_angle(friction_angle):
+    # a 45 degree cone slumps to its angle of repose; on 3.3 mm cells (15 across the pile's radius)
+    # it ends within 10 % of the friction angle for sand-like angles (30-35 degrees: 27.0 and 37.4
+    # measured). Flatter materials over-run more (25 -> 18, 20 -> 12 degrees): the slump's momentum
+    # carries them past repose, which a rate-independent Drucker-Prager model does not damp.
+    L, res = 0.14, 42
+    box = dict(box_lo=(0.0, 0.0, 0.0), box_hi=(L, L, 0.6 * L), res=res)
+    dx = L / res
+    center, floor = (L / 2, L / 2), 3 * dx
+    pile = _cone(45.0, dx / 2, base=(center[0], center[1], floor), radius=0.05)
+    assert _flank_angle(pile, center, floor) > friction_angle + 5.0
+    settled = _flank_angle(_settle(box, pile, friction_angle), center, floor)
+    assert abs(settled - friction_angle) < 0.15 * friction_angle, settled
