@@ -69,3 +69,33 @@ def test_depth_source_denoising_drops_flying_points(tmp_path):
     name = next(k for k in clean.clouds[0] if "knife" in k)
     far = lambda pts: int((pts[:, 2] > clean.clouds[0][name][:, 2].max() + 0.2).sum())
     assert far(noisy.clouds[0][name]) == 3 and far(cleaned.clouds[0][name]) == 0
+
+
+def test_depth_source_with_a_table_track_is_anchored_on_the_table(tmp_path):
+    from tests.graph.test_anchor import K as K_cam, _look_at, _table_depth
+    n = 4
+    eyes = [(0.0, -0.5, 0.45), (0.05, -0.48, 0.47), (-0.04, -0.52, 0.44), (0.02, -0.5, 0.5)]
+    W = np.array([_look_at(e, (0.0, 0.0, 0.0)) for e in eyes])
+    depth, table = map(np.array, zip(*(_table_depth(w) for w in W)))
+    inst = np.where(table, 5, 0).astype(np.uint16)
+    inst[:, 20:28, 28:36] = 3                                        # a "cup" mask on the table
+    scale = np.array([1.0, 1.1, 0.9, 1.0])                           # perceived depth: per-frame scale error
+    intr = intrinsics(60.0, 60.0, 32, 24, 64, 48)
+    corpus = tmp_path / "data" / "corpus" / "v"
+    with atomic_zarr(corpus / "gt.zarr", {"labels": {"0": "room", "1": "table"}, "times_s": [0.0, 0.1, 0.2, 0.3]}) as g:
+        write_frames(g, "depth", depth.astype(np.float32), ("frame", "y", "x"), "m", intrinsics=intr)
+    with atomic_zarr(tmp_path / "data" / "depth" / "v" / "depth.zarr", {"intrinsics": intr}) as g:
+        write_frames(g, "depth", (depth * scale[:, None, None]).astype(np.float32), ("frame", "y", "x"), "m", intrinsics=intr)
+        write_frames(g, "world_from_camera", (np.linalg.inv(W[0]) @ W).astype(np.float32), ("frame", "row", "col"), "m")
+    with atomic_zarr(tmp_path / "data" / "perceive" / "v" / "percept.zarr",
+                     {"tracks": {"5": "table", "3": "cup", "4": "hand"}}) as g:
+        write_frames(g, "instance", inst, ("frame", "y", "x"), "1")
+    obs = load_observation("v", "depth", corpus, 0.002, 5)
+    assert obs.anchored
+    np.testing.assert_allclose(obs.depth_scale, scale, rtol=1e-4)
+    for t in range(n):                                                # the table at z = 0, the cup's pixels too
+        assert np.abs(obs.clouds[t]["table"][:, 2]).max() < 2e-4
+        assert np.abs(obs.clouds[t]["cup"][:, 2]).max() < 2e-4
+    plain = load_observation("v", "depth", corpus, 0.002, 5, support_label=None)
+    assert not plain.anchored and plain.depth_scale is None
+    assert np.abs(plain.clouds[0]["table"][:, 2]).min() > 0.2          # camera 0's frame: the table lies ahead
