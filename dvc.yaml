@@ -70,7 +70,16 @@ stages:
       - psag/graph
       - psag/shapes
       - psag/contracts
+      - psag/config.py
+      - psag/cli.py
+      - flows/__init__.py
+      - flows/prefect_env.py
+      - flows/hashing.py
+      - flows/cached.py
+      - flows/stage_io.py
+      - flows/batch.py
       - flows/graph.py
+      - flows/shapes.py
     params:
       - profile
       - graph
@@ -78,7 +87,9 @@ stages:
       - profiles.default.graph
       - profiles.paper.graph
     outs:
-      - data/graph:
+      - data/graph:          # graph.source (depth): the PSAG the later stages read
+          persist: true
+      - data/graph_gt:       # graph.compare_source (gt): the same from ground-truth perception
           persist: true
     metrics:
       - reports/metrics/graph.json:
@@ -95,7 +106,14 @@ stages:
       - psag/perception
       - psag/contracts
       - psag/config.py
-      - flows
+      - psag/cli.py
+      - flows/__init__.py
+      - flows/prefect_env.py
+      - flows/hashing.py
+      - flows/cached.py
+      - flows/stage_io.py
+      - flows/batch.py
+      - flows/perceive.py
     params:
       - profile
       - perceive
@@ -123,7 +141,14 @@ stages:
       - psag/perception
       - psag/contracts
       - psag/config.py
-      - flows
+      - psag/cli.py
+      - flows/__init__.py
+      - flows/prefect_env.py
+      - flows/hashing.py
+      - flows/cached.py
+      - flows/stage_io.py
+      - flows/batch.py
+      - flows/depth.py
     params:
       - profile
       - depth

@@ -38,7 +38,8 @@ robot:
   meshcat_fps: 30.0
 
 graph:
-  source: gt                 # gt: the corpus's depth and masks; depth: the depth stage's depth + perceive's masks
+  source: depth              # depth: the depth stage's depth + perceive's masks; gt: the corpus's depth and masks
+  compare_source: gt         # also built into data/graph_gt/ (metrics beside the source's): the cost of perception
   levels: 3                  # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
   contact_threshold_m: 0.006 # min point-cloud distance under which two objects touch
   motion_threshold_m: 0.005  # an object whose points move more than this is dynamic (passes interaction on)

@@ -2,9 +2,11 @@
 
 Makes sure the shape library and encoder exist (helper stage `shapes`, cached), then maps the
 cached per-video task over the corpus's videos; inputs are the video's corpus folder (and, with
-graph.source = depth, its depth and perceive folders) and the shape library. Once every video is
-done, reports/metrics/graph.json is rewritten for the source in force (the other source's entry is
-kept). A failing video is reported at the end and fails the flow, after the others were done.
+the depth source, its depth and perceive folders) and the shape library. graph.source (depth by
+default) writes data/graph/<video>/, the PSAG the later stages read; graph.compare_source (gt by
+default) is built the same way into data/graph_<source>/<video>/, so that the cost of perception
+shows beside it. Once every video is done, reports/metrics/graph.json is rewritten with one entry
+per source built. A failing video is reported at the end and fails the flow, after the others.
 """
 from __future__ import annotations
 
@@ -46,18 +48,26 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
     shapes = ensure_shapes(cfg, corpus_cfg, base)
     every = stage.list_videos(corpus_cfg)
     chosen = select_items(STAGE, every, videos)
-    out_dir = data_dir(base, STAGE)      # data/graph/<video>, the design's path, whichever the source
-    items = [Item(id=v, params=stage.video_params(cfg, v), out_dir=out_dir / v,
-                  inputs=tuple(stage.input_dirs(cfg, base, v)) + (pathlib.Path(shapes["encoder"]),))
-             for v in chosen]
-    outcome = map_items(STAGE, items, functools.partial(_build, cfg, base), CODE_PATHS, root=base)
-    if chosen == every and outcome.results:
+    results, failed = {}, {}
+    for c in cfg.builds():
+        # data/graph/<video> for the stage's source, the design's path; data/graph_<source>/ beside it
+        out_dir = data_dir(base, STAGE) if c is cfg else base / "data" / f"{STAGE}_{c.source}"
+        items = [Item(id=v, params=stage.video_params(c, v), out_dir=out_dir / v,
+                      inputs=tuple(stage.input_dirs(c, base, v)) + (pathlib.Path(shapes["encoder"]),))
+                 for v in chosen]
+        outcome = map_items(STAGE, items, functools.partial(_build, c, base), CODE_PATHS, root=base)
+        results[c.source] = (c, outcome)
+        failed.update({f"{v} ({c.source})": why for v, why in outcome.failed.items()})
+    if chosen == every and all(o.results for _, o in results.values()):
         path = metrics_path(base, STAGE)
-        previous = json.loads(path.read_text()) if path.exists() else {}
-        write_json(path, stage.summarize(cfg, outcome.results, previous))
-        logger.info(f"wrote the graph metrics of {len(outcome.results)} videos ({cfg.source} perception)")
+        summary = json.loads(path.read_text()) if path.exists() else {}
+        for c, o in results.values():
+            summary = stage.summarize(c, o.results, summary)
+        write_json(path, summary)
+        logger.info(f"wrote the graph metrics of {len(every)} videos ({', '.join(results)} perception)")
     elif chosen != every:
         logger.info("a subset of the videos ran: metrics are left as they were")
-    if outcome.failed:
-        raise StageFailed(STAGE, outcome.failed)
+    outcome = results[cfg.source][1]
+    if failed:
+        raise StageFailed(STAGE, failed)
     return outcome

@@ -8,7 +8,7 @@ helper stage `shapes` (psag.shapes), configured in the same section.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 
@@ -48,7 +48,9 @@ class EncoderConfig:
 
 @dataclass(frozen=True)
 class GraphConfig:
-    source: Literal["gt", "depth"] = "gt"
+    source: Literal["gt", "depth"] = "depth"
+    # also built, into data/graph_<source>/, to measure what perception costs ("" = nothing more)
+    compare_source: Literal["", "gt", "depth"] = "gt"
     levels: int = 3               # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
     contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch
     motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic ...
@@ -68,7 +70,14 @@ class GraphConfig:
     encoder: EncoderConfig = EncoderConfig()
     shapes_dir: str = "data/shapes/default"   # the helper stage's output (library + encoder weights)
 
+    def builds(self) -> list["GraphConfig"]:
+        """The configs the stage builds: its source, then the comparison source if any."""
+        other = [replace(self, source=self.compare_source, compare_source="")] if self.compare_source else []
+        return [self] + other
+
     def __post_init__(self) -> None:
+        if self.compare_source == self.source:
+            raise ValueError(f"compare_source must differ from source ({self.source!r}) or be ''")
         if not (1 <= self.levels <= 8):
             raise ValueError(f"levels must lie in [1, 8], got {self.levels}")
         for name in ("contact_threshold_m", "motion_threshold_m", "region_sigma_m", "voxel_m", "icp_max_distance_m"):

@@ -1,9 +1,9 @@
 """The graph stage's interface to the spine: list, cache key, run one video, summarize.
 
-run_video writes data/graph/<video>/: nodes.parquet, edges.parquet, subtasks.parquet (the PSAG
+run_video writes data/graph/<video>/ (data/graph_<source>/<video>/ for the comparison source): nodes.parquet, edges.parquet, subtasks.parquet (the PSAG
 contracts; nodes carry the retrieved shape, subtasks their goal relations), metrics.json (against
-the corpus's ground truth); and reports/graph/<video>_graph.png (the
-graph over the video at key frames) and <video>_contacts.png (the contact timeline).
+the corpus's ground truth); and reports/graph/<video>_<source>_graph.png (the
+graph over the video at key frames) and <video>_<source>_contacts.png (the contact timeline).
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ def list_videos(corpus_cfg) -> list[str]:
 
 def video_params(cfg: GraphConfig, video: str) -> dict:
     p = to_plain(cfg)
+    p.pop("compare_source")  # what else the stage builds does not change this build
     p["video"] = video
     return p
 
@@ -83,7 +84,7 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
 
 
 def summarize(cfg: GraphConfig, results: dict[str, dict], previous: dict | None = None) -> dict:
-    """graph.json: per perception source, per video, the metrics (the other source's entry is kept)."""
+    """graph.json: per perception source, per video, the metrics (other sources' entries are kept)."""
     out = dict(previous or {})
     out[cfg.source] = {v: json.loads(pathlib.Path(p["metrics"]).read_text()) for v, p in sorted(results.items())}
     return out

@@ -3,6 +3,7 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
 import yaml
 
 from flows import corpus
@@ -20,15 +21,22 @@ def test_corpus_stage_tracks_the_code_the_cache_key_hashes():
     assert spec["cmd"].split()[1:4] == ["run", "corpus", "--profile"]
 
 
-def test_corpus_stage_tracks_every_flow_module_its_command_loads():
-    """A fresh interpreter loads what `psag run corpus` loads; each flows/ file of it is a dep."""
-    code = ("import sys, psag.cli, flows.batch, flows.corpus; "
+RUN_STAGES = [n for n, spec in yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"].items()
+              if spec["cmd"].split()[1:3] == ["run", n]]
+
+
+@pytest.mark.parametrize("name", RUN_STAGES)
+def test_each_stage_tracks_every_flow_module_its_command_loads(name):
+    """A fresh interpreter loads what `psag run <stage>` loads; each flows/ file of it is a dep, so
+    editing another stage's flow leaves this stage up to date."""
+    code = (f"import sys, psag.cli, flows.batch, flows.{name}; "
             "print('\\n'.join(sorted(m.__file__ for n, m in sys.modules.items() "
             "if n == 'flows' or n.startswith('flows.'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     loaded = {pathlib.Path(f).relative_to(ROOT).as_posix() for f in out.stdout.split()}
-    assert loaded and loaded <= set(stage("corpus")["deps"]), loaded - set(stage("corpus")["deps"])
-    assert "psag/cli.py" in stage("corpus")["deps"]
+    deps = set(stage(name)["deps"])
+    assert loaded and loaded <= deps, loaded - deps
+    assert "psag/cli.py" in deps and "flows" not in deps
 
 
 def test_corpus_stage_tracks_its_section_and_every_profile_entry():
