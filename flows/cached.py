@@ -125,11 +125,12 @@ def _progress() -> Progress:
 def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path], Mapping[str, str]],
               code_paths: Iterable[str], root: str | pathlib.Path = prefect_env.ROOT,
               storage: str | pathlib.Path | None = None, show_progress: bool = True,
-              code_root: str | pathlib.Path = prefect_env.ROOT) -> StageOutcome:
+              code_root: str | pathlib.Path = prefect_env.ROOT, code_exclude: Iterable[str] = ()) -> StageOutcome:
     """Run the cached task over `items` in order (inside a flow); failures are collected, not raised.
 
     `root` is the workspace the artifacts live in (records hold paths relative to it), `storage`
-    the result storage (default: root/.prefect/results), `code_paths` are relative to `code_root`.
+    the result storage (default: root/.prefect/results), `code_paths` are relative to `code_root`,
+    and `code_exclude` names data folders inside them that the items' inputs cover instead.
     """
     root = pathlib.Path(root).resolve()
     storage = pathlib.Path(storage).resolve() if storage else root / ".prefect" / "results"
@@ -140,7 +141,7 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
         if not _ID.match(item.id) or item.id in seen:
             raise ValueError(f"{stage}: item id {item.id!r} is not a unique name of letters, digits, '_', '.', '-'")
         seen.add(item.id)
-    version = code_version(code_paths, code_root)
+    version = code_version(code_paths, code_root, code_exclude)
     runner = make_item_task(stage, fn, root, storage)
     store = ResultStore(result_storage=LocalFileSystem(basepath=str(storage)), serializer=JSONSerializer())
     with _progress() if show_progress else _NoProgress() as bar:

@@ -24,6 +24,9 @@ from .stage_io import data_dir, metrics_path, select_items, workspace
 STAGE = "corpus"
 # the code whose change re-renders: the corpus package, the engine it simulates with, the contracts
 CODE_PATHS = ("psag/corpus", "psag/sim", "psag/contracts")
+# the scene specs are data: each video's own spec is among its inputs, so editing one scene
+# re-renders that video alone
+CODE_EXCLUDE = ("psag/corpus/scenes",)
 
 
 def _render(cfg, video_id: str, out_dir: pathlib.Path) -> dict[str, str]:
@@ -54,7 +57,8 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
     items = [Item(id=v, params=corpus.video_params(cfg, v), out_dir=out_dir / v,
                   inputs=tuple(pathlib.Path(p) for p in (extra_inputs(cfg, v) if extra_inputs else ())))
              for v in chosen]
-    outcome = map_items(STAGE, items, functools.partial(_render, cfg), CODE_PATHS, root=base)
+    outcome = map_items(STAGE, items, functools.partial(_render, cfg), CODE_PATHS, root=base,
+                        code_exclude=CODE_EXCLUDE)
     if chosen == every and outcome.results:
         write_json(metrics_path(base, STAGE), corpus.summarize(cfg, outcome.results))
         corpus.write_manifest(outcome.results, out_dir / "manifest.parquet")

@@ -17,22 +17,23 @@ def _hash_file(path: pathlib.Path, h) -> None:
             h.update(block)
 
 
-def _files(path: pathlib.Path) -> list[pathlib.Path]:
+def _files(path: pathlib.Path, exclude: frozenset = frozenset()) -> list[pathlib.Path]:
     out = []
     for root, dirs, files in os.walk(path):
-        dirs[:] = sorted(d for d in dirs if d not in _SKIP_DIRS)
+        dirs[:] = sorted(d for d in dirs if d not in _SKIP_DIRS and pathlib.Path(root, d) not in exclude)
         out += [pathlib.Path(root, f) for f in sorted(files) if pathlib.Path(f).suffix not in _SKIP_SUFFIXES]
     return out
 
 
-def content_hash(path: str | os.PathLike) -> str:
-    """sha256 of a file's bytes, or of a folder's files (relative names and bytes, in sorted order)."""
+def content_hash(path: str | os.PathLike, exclude: Iterable[str | os.PathLike] = ()) -> str:
+    """sha256 of a file's bytes, or of a folder's files (relative names and bytes, in sorted order)
+    leaving out the sub-folders in `exclude`."""
     path = pathlib.Path(path)
     h = hashlib.sha256()
     if path.is_file():
         _hash_file(path, h)
     elif path.is_dir():
-        for f in _files(path):
+        for f in _files(path, frozenset(pathlib.Path(e) for e in exclude)):
             h.update(f.relative_to(path).as_posix().encode() + b"\0")
             _hash_file(f, h)
             h.update(b"\0")
@@ -41,14 +42,20 @@ def content_hash(path: str | os.PathLike) -> str:
     return h.hexdigest()
 
 
-def code_version(paths: Iterable[str | os.PathLike], root: str | os.PathLike) -> str:
-    """One hash over the source files of a stage's packages (what Prefect's TASK_SOURCE misses)."""
+def code_version(paths: Iterable[str | os.PathLike], root: str | os.PathLike,
+                 exclude: Iterable[str | os.PathLike] = ()) -> str:
+    """One hash over the source files of a stage's packages (what Prefect's TASK_SOURCE misses).
+
+    `exclude`: folders inside those packages that hold data rather than code (a package's scene
+    specs, say); an item that reads such a file names it among its inputs instead, so that editing
+    it recomputes that item alone."""
     root = pathlib.Path(root)
+    skip = [pathlib.Path(root, e) for e in exclude]
     h = hashlib.sha256()
     for p in sorted(pathlib.Path(root, p) for p in paths):
         if not p.exists():
             raise FileNotFoundError(f"code path {p} of the stage does not exist")
-        h.update(p.relative_to(root).as_posix().encode() + b"\0" + content_hash(p).encode())
+        h.update(p.relative_to(root).as_posix().encode() + b"\0" + content_hash(p, skip).encode())
     return h.hexdigest()
 
 
