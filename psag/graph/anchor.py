@@ -3,7 +3,7 @@
 The depth stage's world is camera 0 and its depth keeps a per-frame scale error (monocular depth
 drifts a few percent from frame to frame, which moves every static object by centimetres). The
 table is flat and still, so in every frame its points must lie on one plane of the world:
-- per frame, RANSAC (open3d `segment_plane`) on the table mask's camera-frame points gives the
+- per frame, a seeded RANSAC plane fit on the table mask's camera-frame points gives the
   plane's normal; the median of those normals in the world is the table's up;
 - per frame, the median over the table's pixels of the camera's height above each point along up
   is m_t (a median over pixels, not the fitted plane's distance: the depth's smooth distortion
@@ -20,10 +20,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 
 from psag.graph.errors import GraphError
 
+RANSAC_ITERATIONS = 200  # three-point samples of the plane fit
 PLANE_POINTS = 4000       # table points per frame behind the plane fit (a random subset: RANSAC needs few)
 
 
@@ -46,11 +46,28 @@ def fit_plane(points: np.ndarray, distance: float, seed: int = 0) -> tuple[np.nd
     (d = the origin's distance to it), and the inlier fraction; None when too few points."""
     if len(points) < 50:
         return None
+    rng = np.random.default_rng(seed)
     if len(points) > PLANE_POINTS:
-        points = points[np.random.default_rng(seed).permutation(len(points))[:PLANE_POINTS]]
-    o3d.utility.random.seed(seed)
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(float)))
-    (a, b, c, d), inliers = pcd.segment_plane(distance, 3, 200)
+        points = points[rng.permutation(len(points))[:PLANE_POINTS]]
+    points = points.astype(float)
+    # RANSAC of our own, seeded: open3d's segment_plane gives other planes for the same seed when
+    # another process loads the CPU, which made the depth-source graph irreproducible
+    tri = points[rng.integers(0, len(points), (RANSAC_ITERATIONS, 3))]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    lengths = np.linalg.norm(normals, axis=1)
+    ok = lengths > 1e-12
+    if not ok.any():
+        return None
+    normals = normals[ok] / lengths[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
+    counts = (np.abs(points @ normals.T + offsets) < distance).sum(0)
+    best = int(np.argmax(counts))
+    inliers = np.abs(points @ normals[best] + offsets[best]) < distance
+    # least squares on the inliers: the plane through their centroid normal to least spread
+    centre = points[inliers].mean(0)
+    n = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][-1]
+    a, b, c, d = *n, -float(n @ centre)
+    inliers = np.flatnonzero(np.abs(points @ n + d) < distance)
     n = np.array([a, b, c])
     k = np.linalg.norm(n)
     n, d = n / k, d / k
