@@ -10,7 +10,7 @@
 #       the Taichi peer on cuda and on the CPU (all threads, one thread), the engine on cuda:0 again
 #       in the same run when warp is still unpacked there
 #   benchmarks/gpu_run.sh peer-gpu   # carry warp-cuda and taichi (fits once reports/robot's recording
-#       is left behind): peer then engine on cuda:0 at 48 and 128 in one run
+#       is left behind): peer then engine on cuda:0 at every size (SIZES=...) in one run
 #   benchmarks/gpu_run.sh cpu    # carry .cache/gpu_wheels/warp-clang.tar.xz
 #       the engine on the CPU (twin, 48) beside the peer on the CPU when Taichi is still there;
 #       peak memory against rollout length on the CPU (twin), lengths in parallel processes
@@ -47,9 +47,9 @@ peer-gpu)
   # the short form of `peer` when little device time is left: the peer on cuda:0 first, then the
   # engine on the same card, each in its own file so a cut-off run still returns the first
   [ $have_warp = 1 ] && [ $have_ti = 1 ] || exit 5
-  timeout 240 $B --devices none --gpu-sizes 48,128 --repeat 2 --peer cuda \
+  timeout 250 $B --devices none --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer cuda \
     --json "$OUT/peer.json" 2>&1 | grep -v '^\[Taichi\]' | tee "$OUT/peer.log"
-  timeout 200 $B --devices cuda:0 --gpu-sizes 48,128 --repeat 2 --peer none \
+  timeout 330 $B --devices cuda:0 --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer none --unroll-check cuda:0 \
     --json "$OUT/engine.json" 2>&1 | tee "$OUT/engine.log"
   ;;
 cpu)

@@ -122,10 +122,10 @@ def _sync(device: str) -> None:
     wp.synchronize_device(device)
 
 
-def _fwd(scene, device, T):
+def _fwd(scene, device, T, graphs=None):
     import psag.sim as sim
 
-    s = sim.Simulator(scene, device=device)
+    s = sim.Simulator(scene, device=device, cuda_graphs=graphs)
     _sync(device)
     t0, c0 = time.perf_counter(), time.process_time()
     r = s.rollout(twist_schedule(T))
@@ -133,10 +133,10 @@ def _fwd(scene, device, T):
     return time.perf_counter() - t0, s.n, r.states[T - 1].x, time.process_time() - c0
 
 
-def _fwd_bwd(scene, device, T):
+def _fwd_bwd(scene, device, T, graphs=None):
     import psag.sim as sim
 
-    s = sim.Simulator(scene, device=device)
+    s = sim.Simulator(scene, device=device, cuda_graphs=graphs)
     w = np.random.default_rng(0).normal(size=(s.n, 3)).astype(np.float32)
     _sync(device)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -147,7 +147,7 @@ def _fwd_bwd(scene, device, T):
     _sync(device)
     t2 = time.perf_counter()
     finite = bool(np.isfinite(g.twists).all() and np.isfinite(g.initial_state["x"]).all())
-    return t1 - t0, t2 - t1, finite, float(np.abs(g.twists).max()), time.process_time() - c0
+    return t1 - t0, t2 - t1, finite, float(np.abs(g.twists).max()), time.process_time() - c0, g.twists
 
 
 def bench_engine(size: str, device: str, substeps: int, repeat: int) -> dict:
@@ -180,7 +180,24 @@ def bench_engine(size: str, device: str, substeps: int, repeat: int) -> dict:
     out.update(bandwidth_model(scene, n))
     if device != "cpu":
         out["fwd_over_bw_bound"] = out["bw_bound_rate"] / out["fwd_rate"]
+        out["cuda_graphs"] = os.environ.get("PSAG_SIM_CUDA_GRAPHS", "1") != "0"
+        out.update(_without_graphs(scene, device, T, repeat, x, best[5]))
     return out
+
+
+def _without_graphs(scene, device, T, repeat, x_graphs, twist_grad_graphs) -> dict:
+    """The same rollouts launched kernel by kernel from Python (the reference for the graphs),
+    and how far their results are from the graph replays'."""
+    fwd = [_fwd(scene, device, T, graphs=False) for _ in range(repeat)]
+    fb = [_fwd_bwd(scene, device, T, graphs=False) for _ in range(repeat)]
+    tf = min(r[0] for r in fwd)
+    best = min(fb, key=lambda r: r[0] + r[1])
+    n, N = fwd[0][1], T * SUBSTEPS
+    gscale = float(np.abs(best[5]).max()) or 1.0
+    return dict(nograph_fwd_s=round(tf, 4), nograph_fwd_rate=n * N / tf, nograph_fb_s=round(best[0] + best[1], 4),
+                nograph_fb_rate=n * N / (best[0] + best[1]),
+                graphs_vs_nograph_max_dx=float(np.abs(np.asarray(x_graphs) - np.asarray(fwd[0][2])).max()),
+                graphs_vs_nograph_twist_grad_rel=float(np.abs(twist_grad_graphs - best[5]).max() / gscale))
 
 
 def bandwidth_model(scene, n: int) -> dict:
@@ -251,6 +268,46 @@ def profile_kernels(size: str, device: str, T: int = 2) -> dict:
                                                  sorted(acc.items(), key=lambda kv: -kv[1])},
                          other_ms_per_substep=1e3 * (total - sum(acc.values())) / N)
     return dict(size=size, device=device, particles=s.n, **res)
+
+
+# ------------------------------------------------------------------------------ rolled-loop check
+def unroll_child(device: str, max_unroll: int, substeps: int, out_file: str) -> dict:
+    """Gradients of one short rollout (twin, ``substeps`` substeps in one action step) with the
+    p2g kernel compiled at ``max_unroll``: 1 (psag/sim's setting, node loops rolled) or 16 (unrolled)."""
+    import warp as wp
+
+    import psag.sim as sim
+    import psag.sim.p2g as P
+    from psag.sim.init import ensure_warp
+
+    ensure_warp()
+    wp.set_module_options({"max_unroll": max_unroll}, module=P)
+    global SUBSTEPS
+    SUBSTEPS = substeps
+    scene = make_scene(SIZES["twin"])
+    s = sim.Simulator(scene, device=device)
+    rng = np.random.default_rng(0)
+    loss = {f: rng.normal(size=(s.n, 3) if f in "xv" else (s.n, 3, 3)).astype(np.float32) for f in "xvCF"}
+    r = s.rollout(twist_schedule(1), grad=True, segment=SEGMENT)
+    g = s.backward(r, {0: loss})  # a loss on every field, so that every accumulated sum is differentiated
+    np.savez(out_file, twists=g.twists, x0=g.initial_state["x"], F0=g.initial_state["F"],
+             E=np.float64(g.material["dough"]["E"]), x=r.states[0].x)
+    return dict(device=device, max_unroll=max_unroll, substeps=substeps, file=out_file)
+
+
+def unroll_check(device: str, substeps: int, timeout: float) -> dict:
+    """Rolled against unrolled node loops: the largest difference of each gradient, relative to
+    its largest magnitude (0 where the two compilations agree exactly)."""
+    tmp = tempfile.mkdtemp(prefix="mpm_unroll_")
+    files = {}
+    for mu in (1, 16):
+        files[mu] = os.path.join(tmp, f"u{mu}.npz")
+        r = run_child(["unroll", device, str(mu), str(substeps), files[mu]], timeout=timeout)
+        if "error" in r:
+            return dict(device=device, substeps=substeps, error=r["error"])
+    a, b = np.load(files[1]), np.load(files[16])
+    rel = {k: float(np.abs(a[k] - b[k]).max() / (np.abs(b[k]).max() or 1.0)) for k in a.files}
+    return dict(device=device, substeps=substeps, rel_diff=rel)
 
 
 # --------------------------------------------------------------------------------- memory children
@@ -517,6 +574,8 @@ def main() -> None:
     ap.add_argument("--memory", action="append", default=[],
                     help="DEVICE:SIZE:L1,L2,... peak memory of rollout(grad=True)+backward per length L (substeps)")
     ap.add_argument("--profile", default=None, help="SIZE: CPU seconds per kernel, forward and backward (on --devices' first)")
+    ap.add_argument("--unroll-check", default=None, metavar="DEVICE",
+                    help="gradients with p2g's node loops rolled (psag/sim) against unrolled, 1 and 3 substeps")
     ap.add_argument("--json", default=None, help="write all results here (rewritten after each part)")
     ap.add_argument("--child-timeout", type=float, default=900.0, help="seconds for each peer or memory process")
     ap.add_argument("--_child", nargs="+", help=argparse.SUPPRESS)
@@ -526,6 +585,8 @@ def main() -> None:
         kind, rest = a._child[0], a._child[1:]
         if kind == "mem":
             res = mem_child(rest[0], rest[1], int(rest[2]))
+        elif kind == "unroll":
+            res = unroll_child(rest[0], int(rest[1]), int(rest[2]), rest[3])
         else:
             res = peer_child(rest[0], rest[1], int(rest[2]), int(rest[3]), int(rest[4]), rest[5])
         print(json.dumps(res))
@@ -535,7 +596,7 @@ def main() -> None:
     results = dict(host=platform.node(), cpu_count=os.cpu_count(), python=platform.python_version(),
                    numpy=np.__version__, loadavg=list(os.getloadavg()), engine=[], peer=[], memory=[], notes=[])
     wp = None
-    if devices or a.memory:  # the engine is needed; a peer-only run needs no warp
+    if devices or a.memory or a.unroll_check:  # the engine is needed; a peer-only run needs no warp
         from psag.sim.init import ensure_warp
 
         ensure_warp()
@@ -577,6 +638,15 @@ def main() -> None:
                 r = bench_engine(size, dev, substeps, repeat)
             except Exception as e:  # noqa: BLE001
                 r = dict(size=size, device=dev, error=f"{type(e).__name__}: {e}")
+                if cuda and os.environ.get("PSAG_SIM_CUDA_GRAPHS") != "0":
+                    print(f"engine {dev} {size}: with CUDA graphs: {r['error']}; again without", flush=True)
+                    results["engine"].append(r)
+                    os.environ["PSAG_SIM_CUDA_GRAPHS"] = "0"
+                    try:
+                        r = bench_engine(size, dev, substeps, repeat)
+                        r["cuda_graphs"] = False
+                    except Exception as e2:  # noqa: BLE001
+                        r = dict(size=size, device=dev, error=f"{type(e2).__name__}: {e2}")
             results["engine"].append(r)
             save()
             if "error" in r:
@@ -586,6 +656,10 @@ def main() -> None:
                   f"fwd {fmt_rate(r['fwd_rate'])} p-substeps/s ({r['fwd_us_per_substep']:.0f} us/substep), "
                   f"fwd+bwd {fmt_rate(r['fb_rate'])} (ratio {r['fb_over_fwd']:.2f}x, grads finite {r['grads_finite']}); "
                   f"warm-up {r['warmup_s']} s", flush=True)
+            if "nograph_fwd_rate" in r:
+                print(f"       {'':7s} {'':>4s} without CUDA graphs: fwd {fmt_rate(r['nograph_fwd_rate'])}, fwd+bwd "
+                      f"{fmt_rate(r['nograph_fb_rate'])}; graphs vs not: max |dx| {r['graphs_vs_nograph_max_dx']:.2e} m, "
+                      f"twist grad rel {r['graphs_vs_nograph_twist_grad_rel']:.2e}", flush=True)
 
     # the peer: same scene, each configuration in a fresh process
     arch_sizes = {}
@@ -631,6 +705,15 @@ def main() -> None:
             top = ", ".join(f"{k} {v:.2f}" for k, v in list(m["kernels_ms_per_substep"].items())[:8])
             print(f"profile {r['device']} {r['size']} {mode}: {m['total_ms_per_substep']:.2f} ms/substep CPU; "
                   f"{top}; outside kernels {m['other_ms_per_substep']:.2f}", flush=True)
+
+    if a.unroll_check:
+        results["unroll_check"] = []
+        for n in (1, 3):
+            r = unroll_check(a.unroll_check, n, a.child_timeout)
+            results["unroll_check"].append(r)
+            save()
+            print(f"rolled vs unrolled node loops, {a.unroll_check}, {n} substep(s): "
+                  f"{r.get('rel_diff', r.get('error'))}", flush=True)
 
     for spec in a.memory:
         parts = spec.split(":")

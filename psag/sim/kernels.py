@@ -26,6 +26,7 @@ MESH = wp.constant(6)
 MIN_STRETCH = wp.constant(0.05)
 
 
+
 @wp.func
 def zero33() -> wp.mat33:
     return wp.mat33(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -225,35 +226,6 @@ def base_node(xg: wp.vec3, nx: int, ny: int, nz: int) -> wp.vec3i:
 
 
 @wp.kernel
-def p2g(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.array(dtype=wp.mat33),
-        F: wp.array(dtype=wp.mat33), mass: wp.array(dtype=float), vol: wp.array(dtype=float),
-        model: wp.array(dtype=int), mu: wp.array(dtype=float), lam: wp.array(dtype=float),
-        visc: wp.array(dtype=float), fric: wp.array(dtype=float),
-        lo: wp.vec3, inv_dx: float, dt: float,
-        grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float)):
-    p = wp.tid()
-    xg = (x[p] - lo) * inv_dx
-    b = base_node(xg, grid_m.shape[0], grid_m.shape[1], grid_m.shape[2])
-    fx = xg - wp.vec3(float(b[0]), float(b[1]), float(b[2]))
-    W = bspline(fx)
-    m = mass[p]
-    Cp = C[p]
-    tau = kirchhoff(model[p], F[p], Cp, mu[p], lam[p], visc[p])
-    affine = (-dt * vol[p] * 4.0 * inv_dx * inv_dx) * tau + m * Cp
-    mv = m * v[p]
-    mf = m * fric[p]
-    dx = 1.0 / inv_dx
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                w = W[i, 0] * W[j, 1] * W[k, 2]
-                dpos = (wp.vec3(float(i), float(j), float(k)) - fx) * dx
-                wp.atomic_add(grid_mv, b[0] + i, b[1] + j, b[2] + k, w * (mv + affine * dpos))
-                wp.atomic_add(grid_m, b[0] + i, b[1] + j, b[2] + k, w * m)
-                wp.atomic_add(grid_mu, b[0] + i, b[1] + j, b[2] + k, w * mf)
-
-
-@wp.kernel
 def grid_update(grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=float), gravity: wp.vec3,
                 dt: float, damp: float, v_out: wp.array3d(dtype=wp.vec3)):
     i, j, k = wp.tid()
@@ -268,15 +240,21 @@ def grid_update(grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=flo
 def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             v_in: wp.array3d(dtype=wp.vec3), v_out: wp.array3d(dtype=wp.vec3),
             lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
-            twists: wp.array2d(dtype=wp.spatial_vector), pose_row: int, step: int, c: int,
+            twists: wp.array2d(dtype=wp.spatial_vector), rows: wp.array2d(dtype=int), ri: int, c: int,
             shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
-            vinv: float, friction: float, softness: float, stick_depth: float, node_lo: wp.vec3i, node_hi: wp.vec3i,
+            vinv: float, friction: float, softness: float, stick_depth: float, boxes: wp.array3d(dtype=int), sk: int,
             impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3), work: wp.array(dtype=float)):
+    """``rows[ri]``: (pose row, twist row, box row) of this substep; ``boxes[box row, sk]``: the
+    (lo, hi) node indices shape ``sk`` can reach during the action step."""
     i, j, k = wp.tid()
     v = v_in[i, j, k]
     m = grid_m[i, j, k]
+    pose_row = rows[ri, 0]
+    step = rows[ri, 1]
+    br = rows[ri, 2]
     # only nodes in the box the shape can reach during this action step need its distance
-    inside_box = i >= node_lo[0] and i <= node_hi[0] and j >= node_lo[1] and j <= node_hi[1] and k >= node_lo[2] and k <= node_hi[2]
+    inside_box = (i >= boxes[br, sk, 0] and i <= boxes[br, sk, 3] and j >= boxes[br, sk, 1] and j <= boxes[br, sk, 4]
+                  and k >= boxes[br, sk, 2] and k <= boxes[br, sk, 5])
     if m > 1.0e-15 and inside_box:
         xw = lo + wp.vec3(float(i), float(j), float(k)) * dx
         X = poses[pose_row, c]
@@ -316,7 +294,7 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
 
 @wp.kernel
 def push_out(x_in: wp.array(dtype=wp.vec3), v_in: wp.array(dtype=wp.vec3), poses: wp.array2d(dtype=wp.transform),
-             twists: wp.array2d(dtype=wp.spatial_vector), pose_row: int, step: int, c: int, dt: float,
+             twists: wp.array2d(dtype=wp.spatial_vector), rows: wp.array2d(dtype=int), ri: int, c: int, dt: float,
              shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
              vinv: float, h: float, x_out: wp.array(dtype=wp.vec3), v_out: wp.array(dtype=wp.vec3)):
     """Particles that ended a substep inside a collider go back to its surface.
@@ -327,8 +305,8 @@ def push_out(x_in: wp.array(dtype=wp.vec3), v_in: wp.array(dtype=wp.vec3), poses
     x = x_in[p]
     v = v_in[p]
     # the collider's pose at the end of the substep
-    X0 = poses[pose_row, c]
-    tw = twists[step, c]
+    X0 = poses[rows[ri, 0], c]
+    tw = twists[rows[ri, 1], c]
     w = wp.spatial_bottom(tw)
     dq = (wp.quat(w[0], w[1], w[2], 0.0) * wp.transform_get_rotation(X0)) * (0.5 * dt)
     q0 = wp.transform_get_rotation(X0)
@@ -402,10 +380,11 @@ def g2p(x: wp.array(dtype=wp.vec3), F: wp.array(dtype=wp.mat33), grid_v: wp.arra
 
 @wp.kernel
 def integrate_poses(poses: wp.array2d(dtype=wp.transform), twists: wp.array2d(dtype=wp.spatial_vector),
-                    row: int, step: int, dt: float):
+                    rows: wp.array2d(dtype=int), ri: int, dt: float):
     c = wp.tid()
+    row = rows[ri, 0]
     X = poses[row, c]
-    tw = twists[step, c]
+    tw = twists[rows[ri, 1], c]
     p = wp.transform_get_translation(X) + dt * wp.spatial_top(tw)
     q = wp.transform_get_rotation(X)
     w = wp.spatial_bottom(tw)
@@ -413,6 +392,13 @@ def integrate_poses(poses: wp.array2d(dtype=wp.transform), twists: wp.array2d(dt
     dq = (wp.quat(w[0], w[1], w[2], 0.0) * q) * (0.5 * dt)
     q2 = wp.normalize(wp.quat(q[0] + dq[0], q[1] + dq[1], q[2] + dq[2], q[3] + dq[3]))
     poses[row + 1, c] = wp.transform(p, q2)
+
+
+@wp.kernel
+def advance_rows(rows: wp.array2d(dtype=int)):
+    """Move the substep cursor on by one pose row, on the device, so that a captured CUDA graph
+    of several substeps reads a new row in each."""
+    rows[0, 0] = rows[0, 0] + 1
 
 
 @wp.kernel

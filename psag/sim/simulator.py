@@ -9,6 +9,7 @@ import numpy as np
 import warp as wp
 
 from . import kernels as K
+from .p2g import p2g
 from .diagnostics import SimulationDiverged, diagnose
 from .init import ensure_warp
 from .scene import Scene
@@ -79,7 +80,11 @@ class _Accum:
 
 
 class Simulator:
-    def __init__(self, scene: Scene, device: str = "cpu"):
+    """``cuda_graphs``: on a CUDA device, replay each run of substeps as one captured CUDA graph
+    (default on; ``PSAG_SIM_CUDA_GRAPHS=0`` turns it off). Launching a substep's kernels one by one
+    from Python costs more than the GPU work itself at the sizes optimization uses."""
+
+    def __init__(self, scene: Scene, device: str = "cpu", cuda_graphs: bool | None = None):
         ensure_warp()
         self.scene = scene
         self.cfg = cfg = scene.config
@@ -101,8 +106,15 @@ class Simulator:
         self._build_shapes()
         self._n_stages = len(self._shapes) + 2
         self._grid = _Grid(self.grid_shape, self._n_stages, self.device, False)
-        self._states = [DeviceState(self.n, self.device), DeviceState(self.n, self.device)]
+        self._states = [self._new_state(False), self._new_state(False)]
         self._states[0].load(self._initial)
+        # substep cursor (pose row, twist row, box row), advanced on the device; reachable node boxes
+        self._rows = wp.zeros((1, 3), dtype=int, device=self.device)
+        self._boxes = wp.zeros((1, max(len(self._shapes), 1), 6), dtype=int, device=self.device)
+        if cuda_graphs is None:
+            cuda_graphs = os.environ.get("PSAG_SIM_CUDA_GRAPHS", "1") != "0"
+        self.cuda_graphs = bool(cuda_graphs) and self.device.is_cuda
+        self._graphs: dict | None = {} if self.cuda_graphs else None
         self._acc = _Accum(self.n_col, self.device)
         self._health = wp.zeros(2, dtype=float, device=self.device)
         rows = cfg.substeps + 1
@@ -169,6 +181,12 @@ class Simulator:
                                          stick_depth=self._stick_depth if c.stick else 0.0))
         self._pushers = [s for s in self._shapes if s["push_out"]]
 
+    def _new_state(self, requires_grad: bool) -> DeviceState:
+        st = DeviceState(self.n, self.device, requires_grad=requires_grad)
+        if self._pushers:  # allocated now: nothing may be allocated inside a CUDA graph capture
+            st.stage(len(self._pushers) - 1)
+        return st
+
     def _write_pose_row(self, poses: wp.array, row: int, host: np.ndarray) -> None:
         if self.n_col == 0:
             return
@@ -177,13 +195,14 @@ class Simulator:
         poses.assign(arr)
 
     # ------------------------------------------------------------------------- one substep
-    def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, row: int, step_row: int,
+    def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, rows, ri: int,
                  acc: _Accum, boxes) -> None:
-        """One substep; ``boxes``: per shape, the grid-index box it can reach in this action step."""
+        """One substep. ``rows[ri]``: its (pose row, twist row, box row); ``boxes[box row]``: per
+        shape, the grid-index box it can reach in this action step."""
         cfg, d = self.cfg, self.device
         grid.clear()
         p = self.p
-        wp.launch(K.p2g, dim=self.n, device=d,
+        wp.launch(p2g, dim=self.n, device=d,
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
                           p["visc"], p["fric"], self.lo, self.inv_dx, cfg.dt, grid.mv, grid.m, grid.mu])
         damp = math.exp(-cfg.damping * cfg.dt)
@@ -191,9 +210,9 @@ class Simulator:
                   inputs=[grid.mv, grid.m, wp.vec3(*cfg.gravity), cfg.dt, damp, grid.v[0]])
         for k, s in enumerate(self._shapes):
             wp.launch(K.collide, dim=self.grid_shape, device=d,
-                      inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, row,
-                              step_row, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
-                              s["friction"], self._softness, s["stick_depth"], boxes[k][0], boxes[k][1],
+                      inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, rows,
+                              ri, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
+                              s["friction"], self._softness, s["stick_depth"], boxes, k,
                               acc.impulse, acc.ang, acc.work])
         wp.launch(K.walls, dim=self.grid_shape, device=d,
                   inputs=[grid.v[-2], cfg.bound, cfg.wall_friction, grid.v[-1]])
@@ -207,24 +226,56 @@ class Simulator:
         for k, sh in enumerate(self._pushers):
             out = dst.stage(k + 1) if k + 1 < n_sh else (dst.x, dst.v)
             wp.launch(K.push_out, dim=self.n, device=d,
-                      inputs=[xv[0], xv[1], poses, twists, row, step_row, sh["c"], cfg.dt, sh["xf"], sh["kind"], sh["a"],
+                      inputs=[xv[0], xv[1], poses, twists, rows, ri, sh["c"], cfg.dt, sh["xf"], sh["kind"], sh["a"],
                               sh["vol"], sh["vlo"], sh["vinv"], 0.05 * self.dx],
                       outputs=[out[0], out[1]])
             xv = out
         if self.n_col:
-            wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, row, step_row, cfg.dt])
+            wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, rows, ri, cfg.dt])
 
-    def _reach_boxes(self, pose_host: np.ndarray, table: np.ndarray) -> list[tuple[wp.vec3i, wp.vec3i]]:
+    def _run_substeps(self, n: int, poses, twists, acc: _Accum, boxes, graphs: dict | None) -> None:
+        """``n`` substeps from ``self._states[0]``, the cursor ``self._rows`` moving on one pose row
+        each; with ``graphs`` (a cache), as one CUDA graph captured on first use."""
+
+        def body():
+            st = list(self._states)
+            for _ in range(n):
+                self._substep(st[0], st[1], self._grid, poses, twists, self._rows, 0, acc, boxes)
+                wp.launch(K.advance_rows, dim=1, inputs=[self._rows], device=self.device)
+                st.reverse()
+
+        if graphs is None:
+            body()
+        else:
+            key = (n, id(self._states[0]))
+            if key not in graphs:
+                graphs[key] = self._capture(body)
+            wp.capture_launch(graphs[key])
+        if n % 2:
+            self._states.reverse()
+
+    def _capture(self, body):
+        """Record ``body``'s launches as a CUDA graph (they run when it is launched)."""
+        for module in (K, p2g.module):
+            wp.load_module(module, device=self.device)
+        wp.capture_begin(self.device, force_module_load=False)
+        try:
+            body()
+        finally:
+            graph = wp.capture_end(self.device)
+        return graph
+
+    def _reach_boxes(self, pose_host: np.ndarray, table: np.ndarray) -> np.ndarray:
         """Per shape: the node-index box it can touch during one action step from ``pose_host``.
 
         Conservative: the shape's bounding sphere, moved by the twist over the step, grown by the
-        contact layer and the B-spline reach.
+        contact layer and the B-spline reach. Rows: shapes; columns: lo (i, j, k), hi (i, j, k).
         """
         T = self.cfg.step_duration
         margin = 4.0 * self._softness + 2.0 * self.dx
         hi_idx = np.asarray(self.grid_shape) - 1
-        out = []
-        for s, shape in zip(self._shapes, self._shape_list):
+        out = np.zeros((max(len(self._shapes), 1), 6), np.int32)
+        for si, (s, shape) in enumerate(zip(self._shapes, self._shape_list)):
             c = s["c"]
             pos, quat = pose_host[c, :3], pose_host[c, 3:]
             from .shapes import quat_to_matrix
@@ -238,7 +289,7 @@ class Simulator:
             a = np.floor((cw - r - np.asarray(self.cfg.box_lo)) / self.dx).astype(int)
             b = np.ceil((cw + r - np.asarray(self.cfg.box_lo)) / self.dx).astype(int)
             a, b = np.clip(a, 0, hi_idx), np.clip(b, 0, hi_idx)
-            out.append((wp.vec3i(*(int(v) for v in a)), wp.vec3i(*(int(v) for v in b))))
+            out[si] = np.concatenate([a, b])
         return out
 
     # ------------------------------------------------------------------------ public API
@@ -264,10 +315,9 @@ class Simulator:
         self._twists.assign(table[None])
         self._acc.zero()
         S = self.cfg.substeps
-        boxes = self._reach_boxes(self._pose_host, table)
-        for s in range(S):
-            self._substep(self._states[0], self._states[1], self._grid, self._poses, self._twists, s, 0, self._acc, boxes)
-            self._states.reverse()
+        self._boxes.assign(self._reach_boxes(self._pose_host, table)[None])
+        self._rows.assign(np.array([[0, 0, 0]], np.int32))
+        self._run_substeps(S, self._poses, self._twists, self._acc, self._boxes, self._graphs)
         self._finish_step(table)
         poses = self._poses.numpy()
         self._pose_host = _from_wp_pose(poses[S, : self.n_col])
@@ -362,16 +412,20 @@ class Simulator:
         checkpoints = _Checkpoints(keep_in_memory)
         checkpoints[0] = self._states[0].to_host()
         step_boxes = []
+        graphs = {} if self.cuda_graphs else None  # this rollout's pose and twist arrays are captured
         for k in range(T):
             self._acc.zero()
             step_boxes.append(self._reach_boxes(self._pose_host, table[k]))
-            for s in range(S):
+            self._boxes.assign(step_boxes[k][None])
+            self._rows.assign(np.array([[k * S, k, 0]], np.int32))
+            s = 0
+            while s < S:  # runs of substeps up to the next checkpoint or the end of the step
+                n = min(S - s, segment - (k * S + s) % segment)
+                self._run_substeps(n, poses_wp, twists_wp, self._acc, self._boxes, graphs)
+                s += n
                 g = k * S + s
-                self._substep(self._states[0], self._states[1], self._grid, poses_wp, twists_wp, g, k, self._acc,
-                              step_boxes[k])
-                self._states.reverse()
-                if (g + 1) % segment == 0 and g + 1 < N:
-                    checkpoints[g + 1] = self._states[0].to_host()
+                if g % segment == 0 and g < N:
+                    checkpoints[g] = self._states[0].to_host()
             self._finish_step(table[k])
             r = self._step_result(self._acc)
             wrench[k], work[k] = r.wrench, r.work
@@ -408,9 +462,12 @@ class Simulator:
         for a in self.p.values():
             if a.grad is not None:
                 a.grad.zero_()
-        states = [DeviceState(self.n, d, requires_grad=True) for _ in range(min(L, N) + 1)]
+        states = [self._new_state(True) for _ in range(min(L, N) + 1)]
         grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
         discard = _Accum(self.n_col, d)
+        boxes = wp.array(np.stack(t["boxes"]), dtype=int, device=d)  # (T, shapes, 6)
+        rows = wp.zeros((min(L, N), 3), dtype=int, device=d)  # segment substep i: (pose, twist, box) rows
+        graphs = {}  # segment length -> (forward graph, backward graph, tape) on CUDA
         carry = None
         starts = list(range(0, N, L))
         bar = _progress(len(starts), progress)
@@ -418,25 +475,41 @@ class Simulator:
             s1 = min(s0 + L, N)
             n = s1 - s0
             states[0].load(t["checkpoints"][s0])
-            for st in states:
-                st.zero_grad()
-            for g in grids:
-                g.zero_grad()
-            tape = wp.Tape()
-            with tape:
+            g = np.arange(s0, s0 + len(rows))
+            rows.assign(np.stack([g, np.minimum(g // S, T - 1), np.minimum(g // S, T - 1)], 1).astype(np.int32))
+
+            def forward():
+                for st in states:
+                    st.zero_grad()
+                for gr in grids:
+                    gr.zero_grad()
                 for i in range(n):
-                    g = s0 + i
-                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, g, g // S, discard,
-                                  t["boxes"][g // S])
+                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, rows, i, discard, boxes)
+
+            # the tape is dropped after each segment, not reset: reset() would zero the accumulated
+            # parameter gradients; on CUDA it stays with the graphs that replay it
+            if self.cuda_graphs:
+                if n not in graphs:
+                    tape = wp.Tape()
+                    with tape:
+                        fwd_graph = self._capture(forward)
+                    graphs[n] = (fwd_graph, self._capture(tape.backward), tape)
+                wp.capture_launch(graphs[n][0])
+            else:
+                tape = wp.Tape()
+                with tape:
+                    forward()
             if carry is not None:
                 states[n].add_grads(carry)
             for g_idx, grads in injections.items():
                 if s0 < g_idx <= s1:
                     states[g_idx - s0].add_grads(grads)
-            tape.backward()
+            if self.cuda_graphs:
+                wp.capture_launch(graphs[n][1])
+            else:
+                tape.backward()
+                del tape
             carry = states[0].grads_to_host()
-            # the tape is dropped, not reset: reset() would zero the accumulated parameter gradients
-            del tape
             bar.update(1)
         bar.close()
         return self._gather_gradients(rollout, carry)
