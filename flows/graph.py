@@ -51,7 +51,7 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
     results, failed = {}, {}
     for c in cfg.builds():
         # data/graph/<video> for the stage's source, the design's path; data/graph_<source>/ beside it
-        out_dir = data_dir(base, STAGE) if c is cfg else base / "data" / f"{STAGE}_{c.source}"
+        out_dir = data_dir(base, STAGE) if c is cfg else data_dir(base, f"{STAGE}_{c.source}")
         items = [Item(id=v, params=stage.video_params(c, v), out_dir=out_dir / v,
                       inputs=tuple(stage.input_dirs(c, base, v)) + (pathlib.Path(shapes["encoder"]),))
                  for v in chosen]

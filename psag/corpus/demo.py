@@ -193,10 +193,10 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
             d = float(sim.observables.signed_distance(s, avoid["obstacle"], tool_pts).min())
             avoid_min = d if avoid_min is None else min(avoid_min, d)
         for ci, name in enumerate(s.collider_names):
+            at = tool_poses.get(name, poses.get(name))
             rec.wrench.append(dict(frame=f, time=float(t), collider=name, force=wrench[ci, :3].tolist(),
                                    torque=wrench[ci, 3:].tolist(), work=float(work[ci]),
-                                   origin=pose_of(tool_poses.get(name, poses.get(name)))[0].tolist()
-                                   if name in poses or name in tool_poses else [0.0, 0, 0]))
+                                   origin=pose_of(at)[0].tolist() if at is not None else [0.0, 0, 0]))
         rec.gt_seconds += time.perf_counter() - t0
         bar.update(1)
     bar.close()

@@ -65,15 +65,11 @@ def fit_plane(points: np.ndarray, distance: float, seed: int = 0) -> tuple[np.nd
     inliers = np.abs(points @ normals[best] + offsets[best]) < distance
     # least squares on the inliers: the plane through their centroid normal to least spread
     centre = points[inliers].mean(0)
-    n = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][-1]
-    a, b, c, d = *n, -float(n @ centre)
-    inliers = np.flatnonzero(np.abs(points @ n + d) < distance)
-    n = np.array([a, b, c])
-    k = np.linalg.norm(n)
-    n, d = n / k, d / k
+    n = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][-1]  # a unit vector
+    d = -float(n @ centre)
     if d < 0:
         n, d = -n, -d
-    return n, float(d), len(inliers) / len(points)
+    return n, d, float((np.abs(points @ n + d) < distance).mean())
 
 
 def anchor_on_table(depth: np.ndarray, K: np.ndarray, world_from_camera: np.ndarray, table: np.ndarray,

@@ -62,9 +62,7 @@ class Graph:
 
 def base_label(name: str) -> str:
     """The label behind a node id: 'cucumber.2' (a ground-truth piece) and 'pizza_8' (a track) name their body's label."""
-    head = name.split(".")[0]
-    stem, _, tail = head.rpartition("_")
-    return stem if stem and tail.isdigit() else head
+    return base_name(name.split(".")[0])
 
 
 def link_pieces(obs: Observation, voxel: float) -> tuple[dict[str, str], dict[int, list[tuple[str, str]]]]:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -244,26 +245,34 @@ class Simulator:
                 wp.launch(K.advance_rows, dim=1, inputs=[self._rows], device=self.device)
                 st.reverse()
 
-        if graphs is None:
-            body()
-        else:
-            key = (n, id(self._states[0]))
-            if key not in graphs:
-                graphs[key] = self._capture(body)
+        key = (n, id(self._states[0]))
+        if graphs is not None and key not in graphs and self.cuda_graphs:
+            graph = self._capture(body)
+            if graph is not None:
+                graphs[key] = graph
+        if graphs is not None and key in graphs:
             wp.capture_launch(graphs[key])
+        else:
+            body()
         if n % 2:
             self._states.reverse()
 
     def _capture(self, body):
-        """Record ``body``'s launches as a CUDA graph (they run when it is launched)."""
+        """Record ``body``'s launches as a CUDA graph (they run when it is launched). Where this
+        warp or driver cannot capture, say so once and go on launching kernel by kernel (None)."""
         for module in (K, p2g.module):
             wp.load_module(module, device=self.device)
-        wp.capture_begin(self.device, force_module_load=False)
         try:
-            body()
-        finally:
-            graph = wp.capture_end(self.device)
-        return graph
+            wp.capture_begin(self.device, force_module_load=False)
+            try:
+                body()
+            finally:
+                graph = wp.capture_end(self.device)
+            return graph
+        except RuntimeError as e:
+            warnings.warn(f"psag.sim: CUDA graph capture failed on {self.device} ({e}); launching kernels one by one")
+            self.cuda_graphs = False
+            return None
 
     def _reach_boxes(self, pose_host: np.ndarray, table: np.ndarray) -> np.ndarray:
         """Per shape: the node-index box it can touch during one action step from ``pose_host``.
@@ -488,12 +497,14 @@ class Simulator:
 
             # the tape is dropped after each segment, not reset: reset() would zero the accumulated
             # parameter gradients; on CUDA it stays with the graphs that replay it
-            if self.cuda_graphs:
-                if n not in graphs:
-                    tape = wp.Tape()
-                    with tape:
-                        fwd_graph = self._capture(forward)
-                    graphs[n] = (fwd_graph, self._capture(tape.backward), tape)
+            if self.cuda_graphs and n not in graphs:
+                tape = wp.Tape()
+                with tape:
+                    fwd_graph = self._capture(forward)
+                bwd_graph = self._capture(tape.backward) if fwd_graph is not None else None
+                if bwd_graph is not None:
+                    graphs[n] = (fwd_graph, bwd_graph, tape)
+            if n in graphs:
                 wp.capture_launch(graphs[n][0])
             else:
                 tape = wp.Tape()
@@ -504,7 +515,7 @@ class Simulator:
             for g_idx, grads in injections.items():
                 if s0 < g_idx <= s1:
                     states[g_idx - s0].add_grads(grads)
-            if self.cuda_graphs:
+            if n in graphs:
                 wp.capture_launch(graphs[n][1])
             else:
                 tape.backward()
