@@ -3,8 +3,10 @@
 Cache key = content hashes of the item's input files + its params slice + a hash of the stage's
 code + its output folder (flows/hashing.py). The key is computed once in the flow and handed to
 the task, whose cache policy returns it. The cached result is small: the artifact paths (relative
-to the repository root) and their content hashes. Before reusing a cached result, the flow checks
-those artifacts: one that is missing or altered makes the task run again (refresh_cache).
+to the repository root) and their content hashes, plus small facts of the run that are not data
+(how long it took): kept in the record, they leave the artifacts byte-reproducible. Before reusing
+a cached result, the flow checks those artifacts: one that is missing or altered makes the task run
+again (refresh_cache).
 A failing item is recorded and the flow goes on with the others; the caller raises at the end.
 """
 from __future__ import annotations
@@ -36,10 +38,19 @@ class Item:
     inputs: tuple[pathlib.Path, ...] = ()  # files or folders whose contents it reads
 
 
+@dataclasses.dataclass(frozen=True)
+class ItemResult:
+    """What an item function may return instead of a bare {artifact name: path} mapping: the
+    artifacts and facts of the run (JSON-able, e.g. seconds taken) for the record, not the data."""
+    artifacts: Mapping[str, str]
+    facts: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+
 @dataclasses.dataclass
 class StageOutcome:
     stage: str
     results: dict[str, dict[str, str]] = dataclasses.field(default_factory=dict)  # id -> name -> abs path
+    facts: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)    # id -> facts of its run
     cached: list[str] = dataclasses.field(default_factory=list)
     recomputed: dict[str, str] = dataclasses.field(default_factory=dict)  # id -> why a cache hit was refused
     failed: dict[str, str] = dataclasses.field(default_factory=dict)      # id -> error message
@@ -89,19 +100,22 @@ def _check_record(record: Any, root: pathlib.Path) -> str | None:
     return None
 
 
-def make_item_task(stage: str, fn: Callable[[str, pathlib.Path], Mapping[str, str]],
+def make_item_task(stage: str, fn: Callable[[str, pathlib.Path], Mapping[str, str] | ItemResult],
                    root: pathlib.Path, storage: pathlib.Path):
-    """A Prefect task running fn(item_id, out_dir) -> {artifact name: path}, cached by `cache_key`."""
+    """A Prefect task running fn(item_id, out_dir) -> {artifact name: path} (or an ItemResult),
+    cached by `cache_key`."""
     root = root.resolve()
 
     def run_item(item_id: str, out_dir: str, cache_key: str) -> dict:
         out = pathlib.Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        artifacts = fn(item_id, out)
+        artifacts, facts = fn(item_id, out), {}
+        if isinstance(artifacts, ItemResult):
+            artifacts, facts = artifacts.artifacts, dict(artifacts.facts)
         if not isinstance(artifacts, Mapping) or not artifacts:
             raise TypeError(f"{stage} item {item_id!r}: the stage returned {artifacts!r}, "
                             "expected a non-empty {artifact name: path} mapping")
-        record = {"item": item_id, "artifacts": {}, "digests": {}}
+        record = {"item": item_id, "artifacts": {}, "digests": {}, "facts": facts}
         for name, path in artifacts.items():
             path = pathlib.Path(path)
             if not path.exists():
@@ -173,6 +187,7 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
             if state.is_completed():
                 record = state.result()
                 outcome.results[item.id] = {n: str(root / p) for n, p in record["artifacts"].items()}
+                outcome.facts[item.id] = dict(record.get("facts") or {})
                 if state.name == "Cached":
                     outcome.cached.append(item.id)
             else:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import pathlib
+import time
 from typing import Sequence
 
 from . import prefect_env  # noqa: F401  (before prefect)
@@ -18,7 +19,7 @@ from prefect import flow, get_run_logger
 from psag.config import load_config
 from psag.contracts import write_json
 
-from .cached import Item, StageFailed, StageOutcome, map_items
+from .cached import Item, ItemResult, StageFailed, StageOutcome, map_items
 from .stage_io import data_dir, metrics_path, select_items, workspace
 
 STAGE = "corpus"
@@ -29,9 +30,12 @@ CODE_PATHS = ("psag/corpus", "psag/sim", "psag/contracts")
 CODE_EXCLUDE = ("psag/corpus/scenes",)
 
 
-def _render(cfg, video_id: str, out_dir: pathlib.Path) -> dict[str, str]:
+def _render(cfg, video_id: str, out_dir: pathlib.Path) -> ItemResult:
     import psag.corpus as corpus
-    return corpus.run_video(cfg, video_id, out_dir)
+    t0 = time.perf_counter()
+    paths = corpus.run_video(cfg, video_id, out_dir)
+    # the time goes into the cached record, not meta.json: a re-render then writes the same bytes
+    return ItemResult(paths, {"render_seconds": round(time.perf_counter() - t0, 2)})
 
 
 def check(profile: str | None = None, videos: Sequence[str] | None = None,
@@ -60,7 +64,11 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
     outcome = map_items(STAGE, items, functools.partial(_render, cfg), CODE_PATHS, root=base,
                         code_exclude=CODE_EXCLUDE)
     if chosen == every and outcome.results:
-        write_json(metrics_path(base, STAGE), corpus.summarize(cfg, outcome.results))
+        summary = corpus.summarize(cfg, outcome.results)
+        for video, facts in outcome.facts.items():  # a cached video: the seconds of its render
+            if isinstance(summary.get(video), dict) and "render_seconds" in facts:
+                summary[video]["render_seconds"] = facts["render_seconds"]
+        write_json(metrics_path(base, STAGE), summary)
         corpus.write_manifest(outcome.results, out_dir / "manifest.parquet")
         logger.info(f"wrote the manifest and metrics of {len(outcome.results)} videos")
     elif chosen != every:

@@ -5,7 +5,6 @@ memory (a few MB at the default size); psag.corpus.io writes them.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,9 +40,6 @@ class Recording:
     splits: list[tuple[int, str, str]] = field(default_factory=list)
     wrench: list[dict] = field(default_factory=list)
     labels: dict[int, str] = field(default_factory=dict)
-    sim_seconds: float = 0.0
-    render_seconds: float = 0.0
-    gt_seconds: float = 0.0
     outcome: dict = field(default_factory=dict)
     threshold: float = 0.0        # contact distance (m)
     fps: float = 0.0
@@ -107,7 +103,6 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
         wrench = np.zeros((len(s.collider_names), 6))
         work = np.zeros(len(s.collider_names))
         if f > 0:
-            t0 = time.perf_counter()
             for k in range(cfg.sim.steps_per_frame):
                 tk = times[f - 1] + (k + 1) * step_dt
                 twists = np.stack([twist_towards(pose_matrix(*s.tool_pose(n)), p.pose_at(tk, n), step_dt)
@@ -118,8 +113,6 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
                     raise CorpusError(f"video {video!r}: simulation diverged at frame {f}: {exc}") from None
                 wrench += r.wrench / cfg.sim.steps_per_frame
                 work += r.work
-            rec.sim_seconds += time.perf_counter() - t0
-        t0 = time.perf_counter()
         state = s.state()
         tool_poses = {n: pose_matrix(*s.tool_pose(n)) for n in tools}
         poses = {n: tool_poses.get(n, spec.object(n).pose) for n in rigid_meshes}
@@ -132,9 +125,7 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
             for pc in body_pieces:
                 pieces[pc.node] = (pc, b)
             rec.splits += [(f, a, c) for a, c in tr.splits]
-        rec.gt_seconds += time.perf_counter() - t0
         # --- render
-        t0 = time.perf_counter()
         inst = list(room)
         for n, m in rigid_meshes.items():
             g = world.geometry[n]
@@ -148,14 +139,12 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
             hand_meshes[h.name] = (hm, hp)
             inst.append(rigid_instance(world.instance_ids[h.name], hm, h.color or (0.87, 0.68, 0.55), "skin", hp))
         frame = render(cams[f], inst, Particles(state.x, colors, ids, radius * 1.5), spec.light)
-        rec.render_seconds += time.perf_counter() - t0
         rec.rgb.append(frame.rgb)
         rec.depth.append(frame.depth)
         rec.instance.append(frame.instance)
         rec.particles.append(state.x.copy())
         rec.particle_ids.append(ids)
         # --- ground truth rows
-        t0 = time.perf_counter()
         ents = []
         for n, m in rigid_meshes.items():
             ents.append(G.rigid_entity(n, m, samples[n], poses[n]))
@@ -197,7 +186,6 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
             rec.wrench.append(dict(frame=f, time=float(t), collider=name, force=wrench[ci, :3].tolist(),
                                    torque=wrench[ci, 3:].tolist(), work=float(work[ci]),
                                    origin=pose_of(at)[0].tolist() if at is not None else [0.0, 0, 0]))
-        rec.gt_seconds += time.perf_counter() - t0
         bar.update(1)
     bar.close()
     final_pieces = {b: len(tr.pieces) for b, tr in trackers.items()}

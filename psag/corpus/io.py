@@ -161,7 +161,7 @@ def write_tables(out_dir: pathlib.Path, rec: Recording) -> dict[str, str]:
     return {k: str(v) for k, v in paths.items()}
 
 
-def write_meta(path: pathlib.Path, rec: Recording, video: str, cfg_slice: dict, timings: dict) -> None:
+def write_meta(path: pathlib.Path, rec: Recording, video: str, cfg_slice: dict) -> None:
     spec = rec.world.spec
     roles = {}
     for o in spec.objects:
@@ -177,6 +177,6 @@ def write_meta(path: pathlib.Path, rec: Recording, video: str, cfg_slice: dict, 
         "grid_dx_m": rec.world.dx, "dt_s": rec.world.sim_scene.config.dt,
         "substeps_per_step": rec.world.sim_scene.config.substeps,
         "contact_threshold_m": rec.threshold,
-        "success": rec.outcome, "timings_s": timings, "params": cfg_slice,
+        "success": rec.outcome, "params": cfg_slice,
     }
     write_json(path, meta)

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import pathlib
-import time
 
 import pyarrow as pa
 
@@ -63,11 +62,9 @@ def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress:
     out_dir = pathlib.Path(out_dir)
     v = _video(cfg, video_id)
     spec = load_spec(v.scene, video_id)
-    t0 = time.perf_counter()
     world = build_world(spec, cfg, v.seed, video_id)
     rec = simulate_and_render(world, cfg, v.seconds, v.seed, video_id, progress)
     out_dir.mkdir(parents=True, exist_ok=True)
-    t1 = time.perf_counter()
     paths = {"gt": str(out_dir / "gt.zarr")}
     io.write_gt(out_dir / "gt.zarr", rec, cfg.render.fps)
     paths.update(io.write_tables(out_dir, rec))
@@ -81,22 +78,21 @@ def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress:
     if reports is not None:
         write_png(reports / f"{video_id}.png", sheet)
         paths["report_sheet"] = str(reports / f"{video_id}.png")
-    timings = {"simulate": rec.sim_seconds, "render": rec.render_seconds, "ground_truth": rec.gt_seconds,
-               "write": time.perf_counter() - t1, "total": time.perf_counter() - t0}
-    io.write_meta(out_dir / "meta.json", rec, video_id, video_params(cfg, video_id), timings)
+    # no timings in meta.json: the corpus flow keeps the seconds, so a re-render is byte-identical
+    io.write_meta(out_dir / "meta.json", rec, video_id, video_params(cfg, video_id))
     paths["meta"] = str(out_dir / "meta.json")
     return paths
 
 
 def summarize(cfg: CorpusConfig, results: dict[str, dict]) -> dict:
-    """Per video: the task's success check and the time it took, from each meta.json."""
+    """Per video: the task's success check, from each meta.json (the corpus flow adds the seconds)."""
     out = {}
     for video, paths in sorted(results.items()):
         meta = json.loads(pathlib.Path(paths["meta"]).read_text())
         s = meta["success"]
         out[video] = {"task": meta["task"], "success": bool(s.get("success")),
                       **{k: v for k, v in s.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
-                      "render_seconds": round(meta["timings_s"]["total"], 2), "frames": meta["frames"],
+                      "frames": meta["frames"],
                       "particles": meta["particles"]}
     out["all_succeeded"] = all(v["success"] for v in out.values() if isinstance(v, dict))
     return out

@@ -60,6 +60,17 @@ def test_demonstration_succeeds_and_its_artifacts_follow_the_contracts(dough):
     assert np.mean([e["force"][2] for e in pressed]) < 0
 
 
+def test_a_re_render_writes_the_same_bytes(dough, tmp_path):
+    # nothing of the run (timings, paths) is in the data: downstream caches survive a re-render
+    cfg, root, paths = dough
+    first = pathlib.Path(paths["meta"]).parent
+    assert "timings_s" not in json.loads(pathlib.Path(paths["meta"]).read_text())
+    again = pathlib.Path(corpus.run_video(cfg, "rolling_dough", tmp_path / "rolling_dough", progress=False)["meta"]).parent
+    files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
+    assert [f for f in files if (first / f).read_bytes() != (again / f).read_bytes()] == []
+
+
 def _node_poses(paths) -> dict:
     """(frame, node) -> 4x4 world pose from nodes.parquet."""
     return {(r["frame"], r["node"]): pose_matrix(r["pos_world"], r["quat_world"])

@@ -7,10 +7,14 @@ import dataclasses
 import hashlib
 import json
 import pathlib
+import time
 import types
 
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+
+RENDER_SECONDS = 0.05
 
 
 class CorpusError(ValueError):
@@ -45,6 +49,7 @@ def make_module(calls):
         video = cfg.videos[video_id]
         if video.scene == "broken":
             raise CorpusError(f"video {video_id}: scene 'broken' has no receptacle")
+        time.sleep(RENDER_SECONDS)  # a render that takes a known time
         (out_dir / "video.mp4").write_bytes(frames_bytes(video_id, cfg.width, video))
         (out_dir / "meta.json").write_text(json.dumps({"video": video_id}))
         return {"video": str(out_dir / "video.mp4"), "meta": str(out_dir / "meta.json")}

@@ -77,6 +77,20 @@ def test_profile_change_recomputes_the_videos_whose_slice_changed(fake):
     assert calls == [] and sorted(outcome.cached) == ["cut", "pour", "roll"]
 
 
+def test_render_seconds_live_in_the_cached_record_not_in_the_data(fake):
+    calls, root, params = fake
+    corpus_flow.stage_flow(params_path=params(), root=str(root))
+    first = json.loads((root / "reports/metrics/corpus.json").read_text())
+    meta = (root / "data/corpus/roll/meta.json").read_bytes()
+    assert all(first[v]["render_seconds"] >= fake_corpus.RENDER_SECONDS for v in ("cut", "pour", "roll"))
+    calls.clear()
+    corpus_flow.stage_flow(params_path=params(), root=str(root))
+    assert calls == []
+    # a cached video reports the seconds of its render, not of the cache lookup
+    assert json.loads((root / "reports/metrics/corpus.json").read_text()) == first
+    assert (root / "data/corpus/roll/meta.json").read_bytes() == meta
+
+
 def test_subset_run_leaves_manifest_alone_and_unknown_video_is_named(fake):
     calls, root, params = fake
     corpus_flow.stage_flow(params_path=params(), root=str(root))
