@@ -227,39 +227,46 @@ def bandwidth_model(scene, n: int) -> dict:
 
 # ------------------------------------------------------------------------------------- profile
 def profile_kernels(size: str, device: str, T: int = 2) -> dict:
-    """CPU seconds per kernel (wp.launch wrapped; on the CPU, launches are synchronous) in a forward
-    rollout and in rollout(grad=True) + backward(); 'adjoint' launches are those the tape replays."""
+    """Seconds per kernel (wp.launch wrapped) in a forward rollout and in rollout(grad=True) +
+    backward(); 'adjoint' launches are those the tape replays. CPU time on the CPU (launches are
+    synchronous there); on CUDA wall time with a synchronize after each launch, plain launches
+    (no graphs), so each kernel's time includes its launch."""
     import warp as wp
 
     import psag.sim as sim
 
     scene = make_scene(SIZES[size])
-    _fwd_bwd(scene, device, 1)
+    _fwd_bwd(scene, device, 1, graphs=False)
     acc = {}
     real = wp.launch
+    clock = time.process_time if device == "cpu" else time.perf_counter
 
     def timed(kernel, *args, **kw):
-        c0 = time.process_time()
+        if device != "cpu":
+            wp.synchronize_device(device)
+        c0 = clock()
         out = real(kernel, *args, **kw)
         if device != "cpu":
             wp.synchronize_device(device)
         key = (kernel.key, "adjoint" if kw.get("adjoint") else "forward")
-        acc[key] = acc.get(key, 0.0) + time.process_time() - c0
+        acc[key] = acc.get(key, 0.0) + clock() - c0
         return out
 
     res = {}
     for mode in ("fwd", "fwd+bwd"):
         acc.clear()
-        s = sim.Simulator(scene, device=device)
+        s = sim.Simulator(scene, device=device, cuda_graphs=False)
         wp.launch = timed
         try:
-            c0 = time.process_time()
+            c0 = clock()
             if mode == "fwd":
                 s.rollout(twist_schedule(T))
             else:
                 r = s.rollout(twist_schedule(T), grad=True, segment=SEGMENT)
                 s.backward(r, {T - 1: {"x": np.ones((s.n, 3), np.float32)}})
-            total = time.process_time() - c0
+            if device != "cpu":
+                wp.synchronize_device(device)
+            total = clock() - c0
         finally:
             wp.launch = real
         N = T * SUBSTEPS
@@ -576,6 +583,7 @@ def main() -> None:
     ap.add_argument("--profile", default=None, help="SIZE: CPU seconds per kernel, forward and backward (on --devices' first)")
     ap.add_argument("--unroll-check", default=None, metavar="DEVICE",
                     help="gradients with p2g's node loops rolled (psag/sim) against unrolled, 1 and 3 substeps")
+    ap.add_argument("--profile-device", default=None, help="device of --profile (default: --devices' first, else cpu)")
     ap.add_argument("--json", default=None, help="write all results here (rewritten after each part)")
     ap.add_argument("--child-timeout", type=float, default=900.0, help="seconds for each peer or memory process")
     ap.add_argument("--_child", nargs="+", help=argparse.SUPPRESS)
@@ -697,13 +705,13 @@ def main() -> None:
                   f"warm-up {r['warmup_s']} s", flush=True)
 
     if a.profile:
-        r = profile_kernels(a.profile, devices[0] if devices else "cpu")
+        r = profile_kernels(a.profile, a.profile_device or (devices[0] if devices else "cpu"))
         results["profile"] = r
         save()
         for mode in ("fwd", "fwd+bwd"):
             m = r[mode]
             top = ", ".join(f"{k} {v:.2f}" for k, v in list(m["kernels_ms_per_substep"].items())[:8])
-            print(f"profile {r['device']} {r['size']} {mode}: {m['total_ms_per_substep']:.2f} ms/substep CPU; "
+            print(f"profile {r['device']} {r['size']} {mode}: {m['total_ms_per_substep']:.2f} ms/substep; "
                   f"{top}; outside kernels {m['other_ms_per_substep']:.2f}", flush=True)
 
     if a.unroll_check:

@@ -225,30 +225,63 @@ def base_node(xg: wp.vec3, nx: int, ny: int, nz: int) -> wp.vec3i:
                     wp.clamp(int(xg[2] - 0.5), 0, nz - 3))
 
 
-@wp.kernel
-def grid_update(grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=float), gravity: wp.vec3,
-                dt: float, damp: float, v_out: wp.array3d(dtype=wp.vec3)):
-    i, j, k = wp.tid()
-    m = grid_m[i, j, k]
+@wp.func
+def node_velocity(mv: wp.vec3, m: float, gravity: wp.vec3, dt: float, damp: float) -> wp.vec3:
+    """A node's velocity from its momentum and mass, gravity and damping applied."""
     v = wp.vec3(0.0, 0.0, 0.0)
     if m > 1.0e-15:
-        v = (grid_mv[i, j, k] / m + dt * gravity) * damp
-    v_out[i, j, k] = v
+        v = (mv / m + dt * gravity) * damp
+    return v
+
+
+@wp.func
+def wall_velocity(v: wp.vec3, i: int, j: int, k: int, nx: int, ny: int, nz: int, bound: int, mu: float) -> wp.vec3:
+    """Coulomb walls on the ``bound`` outermost node layers of the box."""
+    if i < bound:
+        v = coulomb(v, wp.vec3(1.0, 0.0, 0.0), mu)
+    if i >= nx - bound:
+        v = coulomb(v, wp.vec3(-1.0, 0.0, 0.0), mu)
+    if j < bound:
+        v = coulomb(v, wp.vec3(0.0, 1.0, 0.0), mu)
+    if j >= ny - bound:
+        v = coulomb(v, wp.vec3(0.0, -1.0, 0.0), mu)
+    if k < bound:
+        v = coulomb(v, wp.vec3(0.0, 0.0, 1.0), mu)
+    if k >= nz - bound:
+        v = coulomb(v, wp.vec3(0.0, 0.0, -1.0), mu)
+    return v
+
+
+@wp.kernel
+def grid_update(grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=float), gravity: wp.vec3,
+                dt: float, damp: float, bound: int, wall_mu: float, v_out: wp.array3d(dtype=wp.vec3)):
+    """The grid pass of a scene without colliders (with colliders, ``collide`` does it)."""
+    i, j, k = wp.tid()
+    v = node_velocity(grid_mv[i, j, k], grid_m[i, j, k], gravity, dt, damp)
+    v_out[i, j, k] = wall_velocity(v, i, j, k, v_out.shape[0], v_out.shape[1], v_out.shape[2], bound, wall_mu)
 
 
 @wp.kernel
 def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             v_in: wp.array3d(dtype=wp.vec3), v_out: wp.array3d(dtype=wp.vec3),
+            first: int, grid_mv: wp.array3d(dtype=wp.vec3), gravity: wp.vec3, dt: float, damp: float,
+            last: int, bound: int, wall_mu: float,
             lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
             twists: wp.array2d(dtype=wp.spatial_vector), rows: wp.array2d(dtype=int), ri: int, c: int,
             shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
             vinv: float, friction: float, softness: float, stick_depth: float, boxes: wp.array3d(dtype=int), sk: int,
             impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3), work: wp.array(dtype=float)):
-    """``rows[ri]``: (pose row, twist row, box row) of this substep; ``boxes[box row, sk]``: the
-    (lo, hi) node indices shape ``sk`` can reach during the action step."""
+    """One collider shape's pass over the grid. ``rows[ri]``: (pose row, twist row, box row) of this
+    substep; ``boxes[box row, sk]``: the (lo, hi) node indices shape ``sk`` can reach during the
+    action step. The first shape's pass also makes the node velocities from the momenta (instead
+    of reading ``v_in``), the last one applies the walls: one pass over the grid fewer each."""
     i, j, k = wp.tid()
-    v = v_in[i, j, k]
     m = grid_m[i, j, k]
+    v = wp.vec3(0.0, 0.0, 0.0)
+    if first != 0:
+        v = node_velocity(grid_mv[i, j, k], m, gravity, dt, damp)
+    else:
+        v = v_in[i, j, k]
     pose_row = rows[ri, 0]
     step = rows[ri, 1]
     br = rows[ri, 2]
@@ -289,6 +322,8 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             wp.atomic_add(ang_impulse, c, -wp.cross(r, dp))
             wp.atomic_add(work, c, wp.dot(dp, vc))
             v = vnew
+    if last != 0:
+        v = wall_velocity(v, i, j, k, v_out.shape[0], v_out.shape[1], v_out.shape[2], bound, wall_mu)
     v_out[i, j, k] = v
 
 
@@ -325,28 +360,6 @@ def push_out(x_in: wp.array(dtype=wp.vec3), v_in: wp.array(dtype=wp.vec3), poses
             v = vc + (vrel - vn * n)
     x_out[p] = x
     v_out[p] = v
-
-
-@wp.kernel
-def walls(v_in: wp.array3d(dtype=wp.vec3), bound: int, mu: float, v_out: wp.array3d(dtype=wp.vec3)):
-    i, j, k = wp.tid()
-    v = v_in[i, j, k]
-    nx = v_in.shape[0]
-    ny = v_in.shape[1]
-    nz = v_in.shape[2]
-    if i < bound:
-        v = coulomb(v, wp.vec3(1.0, 0.0, 0.0), mu)
-    if i >= nx - bound:
-        v = coulomb(v, wp.vec3(-1.0, 0.0, 0.0), mu)
-    if j < bound:
-        v = coulomb(v, wp.vec3(0.0, 1.0, 0.0), mu)
-    if j >= ny - bound:
-        v = coulomb(v, wp.vec3(0.0, -1.0, 0.0), mu)
-    if k < bound:
-        v = coulomb(v, wp.vec3(0.0, 0.0, 1.0), mu)
-    if k >= nz - bound:
-        v = coulomb(v, wp.vec3(0.0, 0.0, -1.0), mu)
-    v_out[i, j, k] = v
 
 
 @wp.kernel

@@ -105,8 +105,9 @@ class Simulator:
         self.steps_done = 0
         self._build_particles()
         self._build_shapes()
-        self._n_stages = len(self._shapes) + 2
+        self._n_stages = max(len(self._shapes), 1)  # one grid velocity per collider pass
         self._grid = _Grid(self.grid_shape, self._n_stages, self.device, False)
+        self._unread_v = wp.zeros((1, 1, 1), dtype=wp.vec3, device=self.device)  # the first pass's v_in
         self._states = [self._new_state(False), self._new_state(False)]
         self._states[0].load(self._initial)
         # substep cursor (pose row, twist row, box row), advanced on the device; reachable node boxes
@@ -207,16 +208,20 @@ class Simulator:
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
                           p["visc"], p["fric"], self.lo, self.inv_dx, cfg.dt, grid.mv, grid.m, grid.mu])
         damp = math.exp(-cfg.damping * cfg.dt)
-        wp.launch(K.grid_update, dim=self.grid_shape, device=d,
-                  inputs=[grid.mv, grid.m, wp.vec3(*cfg.gravity), cfg.dt, damp, grid.v[0]])
+        gravity = wp.vec3(*cfg.gravity)
+        if not self._shapes:
+            wp.launch(K.grid_update, dim=self.grid_shape, device=d,
+                      inputs=[grid.mv, grid.m, gravity, cfg.dt, damp, cfg.bound, cfg.wall_friction, grid.v[0]])
+        last = len(self._shapes) - 1
         for k, s in enumerate(self._shapes):
+            # the first pass makes the node velocities itself (v_in unread), the last adds the walls
+            v_in = grid.v[k - 1] if k else self._unread_v
             wp.launch(K.collide, dim=self.grid_shape, device=d,
-                      inputs=[grid.m, grid.mu, grid.v[k], grid.v[k + 1], self.lo, self.dx, poses, twists, rows,
+                      inputs=[grid.m, grid.mu, v_in, grid.v[k], int(k == 0), grid.mv, gravity, cfg.dt, damp,
+                              int(k == last), cfg.bound, cfg.wall_friction, self.lo, self.dx, poses, twists, rows,
                               ri, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
                               s["friction"], self._softness, s["stick_depth"], boxes, k,
                               acc.impulse, acc.ang, acc.work])
-        wp.launch(K.walls, dim=self.grid_shape, device=d,
-                  inputs=[grid.v[-2], cfg.bound, cfg.wall_friction, grid.v[-1]])
         # g2p, then one push-out pass per shape; intermediate (x, v) pairs keep the tape exact
         n_sh = len(self._pushers)
         xv = dst.stage(0) if n_sh else (dst.x, dst.v)
