@@ -130,7 +130,7 @@ def _fwd(scene, device, T, graphs=None):
     t0, c0 = time.perf_counter(), time.process_time()
     r = s.rollout(twist_schedule(T))
     _sync(device)
-    return time.perf_counter() - t0, s.n, r.states[T - 1].x, time.process_time() - c0
+    return time.perf_counter() - t0, s.n, r.states[T - 1].x, time.process_time() - c0, s.cuda_graphs
 
 
 def _fwd_bwd(scene, device, T, graphs=None):
@@ -161,7 +161,7 @@ def bench_engine(size: str, device: str, substeps: int, repeat: int) -> dict:
     fwd, fb, cpu = [], [], []
     load0 = os.getloadavg()[0]
     for _ in range(repeat):
-        t, n, x, c = _fwd(scene, device, T)
+        t, n, x, c, graphs = _fwd(scene, device, T)
         fwd.append(t)
         cpu.append(c)
     for _ in range(repeat):
@@ -180,7 +180,7 @@ def bench_engine(size: str, device: str, substeps: int, repeat: int) -> dict:
     out.update(bandwidth_model(scene, n))
     if device != "cpu":
         out["fwd_over_bw_bound"] = out["bw_bound_rate"] / out["fwd_rate"]
-        out["cuda_graphs"] = os.environ.get("PSAG_SIM_CUDA_GRAPHS", "1") != "0"
+        out["cuda_graphs"] = graphs  # False where the capture failed and the engine fell back
         out.update(_without_graphs(scene, device, T, repeat, x, best[5]))
     return out
 
@@ -580,7 +580,7 @@ def main() -> None:
     ap.add_argument("--peer", default="cpu", help="Taichi peer archs: cpu, cuda, cpu1 (one thread); 'none' to skip")
     ap.add_argument("--memory", action="append", default=[],
                     help="DEVICE:SIZE:L1,L2,... peak memory of rollout(grad=True)+backward per length L (substeps)")
-    ap.add_argument("--profile", default=None, help="SIZE: CPU seconds per kernel, forward and backward (on --devices' first)")
+    ap.add_argument("--profile", default=None, help="SIZE: seconds per kernel, forward and backward (CPU time on the CPU, wall time on CUDA)")
     ap.add_argument("--unroll-check", default=None, metavar="DEVICE",
                     help="gradients with p2g's node loops rolled (psag/sim) against unrolled, 1 and 3 substeps")
     ap.add_argument("--profile-device", default=None, help="device of --profile (default: --devices' first, else cpu)")
@@ -646,15 +646,6 @@ def main() -> None:
                 r = bench_engine(size, dev, substeps, repeat)
             except Exception as e:  # noqa: BLE001
                 r = dict(size=size, device=dev, error=f"{type(e).__name__}: {e}")
-                if cuda and os.environ.get("PSAG_SIM_CUDA_GRAPHS") != "0":
-                    print(f"engine {dev} {size}: with CUDA graphs: {r['error']}; again without", flush=True)
-                    results["engine"].append(r)
-                    os.environ["PSAG_SIM_CUDA_GRAPHS"] = "0"
-                    try:
-                        r = bench_engine(size, dev, substeps, repeat)
-                        r["cuda_graphs"] = False
-                    except Exception as e2:  # noqa: BLE001
-                        r = dict(size=size, device=dev, error=f"{type(e2).__name__}: {e2}")
             results["engine"].append(r)
             save()
             if "error" in r:

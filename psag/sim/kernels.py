@@ -26,7 +26,6 @@ MESH = wp.constant(6)
 MIN_STRETCH = wp.constant(0.05)
 
 
-
 @wp.func
 def zero33() -> wp.mat33:
     return wp.mat33(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -271,8 +270,8 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
             vinv: float, friction: float, softness: float, stick_depth: float, boxes: wp.array3d(dtype=int), sk: int,
             impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3), work: wp.array(dtype=float)):
-    """One collider shape's pass over the grid. ``rows[ri]``: (pose row, twist row, box row) of this
-    substep; ``boxes[box row, sk]``: the (lo, hi) node indices shape ``sk`` can reach during the
+    """One collider shape's pass over the grid. ``rows[ri]``: (pose row, twist row) of this
+    substep; ``boxes[twist row, sk]``: the (lo, hi) node indices shape ``sk`` can reach during that
     action step. The first shape's pass also makes the node velocities from the momenta (instead
     of reading ``v_in``), the last one applies the walls: one pass over the grid fewer each."""
     i, j, k = wp.tid()
@@ -284,10 +283,9 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
         v = v_in[i, j, k]
     pose_row = rows[ri, 0]
     step = rows[ri, 1]
-    br = rows[ri, 2]
     # only nodes in the box the shape can reach during this action step need its distance
-    inside_box = (i >= boxes[br, sk, 0] and i <= boxes[br, sk, 3] and j >= boxes[br, sk, 1] and j <= boxes[br, sk, 4]
-                  and k >= boxes[br, sk, 2] and k <= boxes[br, sk, 5])
+    inside_box = (i >= boxes[step, sk, 0] and i <= boxes[step, sk, 3] and j >= boxes[step, sk, 1]
+                  and j <= boxes[step, sk, 4] and k >= boxes[step, sk, 2] and k <= boxes[step, sk, 5])
     if m > 1.0e-15 and inside_box:
         xw = lo + wp.vec3(float(i), float(j), float(k)) * dx
         X = poses[pose_row, c]

@@ -110,13 +110,13 @@ class Simulator:
         self._unread_v = wp.zeros((1, 1, 1), dtype=wp.vec3, device=self.device)  # the first pass's v_in
         self._states = [self._new_state(False), self._new_state(False)]
         self._states[0].load(self._initial)
-        # substep cursor (pose row, twist row, box row), advanced on the device; reachable node boxes
-        self._rows = wp.zeros((1, 3), dtype=int, device=self.device)
+        # substep cursor (pose row, twist row), advanced on the device; the step's reachable node boxes
+        self._rows = wp.zeros((1, 2), dtype=int, device=self.device)
         self._boxes = wp.zeros((1, max(len(self._shapes), 1), 6), dtype=int, device=self.device)
         if cuda_graphs is None:
             cuda_graphs = os.environ.get("PSAG_SIM_CUDA_GRAPHS", "1") != "0"
         self.cuda_graphs = bool(cuda_graphs) and self.device.is_cuda
-        self._graphs: dict | None = {} if self.cuda_graphs else None
+        self._graphs: dict = {}  # step()'s graphs, one per state parity
         self._acc = _Accum(self.n_col, self.device)
         self._health = wp.zeros(2, dtype=float, device=self.device)
         rows = cfg.substeps + 1
@@ -199,8 +199,8 @@ class Simulator:
     # ------------------------------------------------------------------------- one substep
     def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, rows, ri: int,
                  acc: _Accum, boxes) -> None:
-        """One substep. ``rows[ri]``: its (pose row, twist row, box row); ``boxes[box row]``: per
-        shape, the grid-index box it can reach in this action step."""
+        """One substep. ``rows[ri]``: its (pose row, twist row); ``boxes[twist row]``: per shape, the
+        grid-index box it can reach in this action step."""
         cfg, d = self.cfg, self.device
         grid.clear()
         p = self.p
@@ -239,9 +239,9 @@ class Simulator:
         if self.n_col:
             wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, rows, ri, cfg.dt])
 
-    def _run_substeps(self, n: int, poses, twists, acc: _Accum, boxes, graphs: dict | None) -> None:
+    def _run_substeps(self, n: int, poses, twists, acc: _Accum, boxes, graphs: dict) -> None:
         """``n`` substeps from ``self._states[0]``, the cursor ``self._rows`` moving on one pose row
-        each; with ``graphs`` (a cache), as one CUDA graph captured on first use."""
+        each; with CUDA graphs, as one graph captured on first use into the cache ``graphs``."""
 
         def body():
             st = list(self._states)
@@ -251,11 +251,11 @@ class Simulator:
                 st.reverse()
 
         key = (n, id(self._states[0]))
-        if graphs is not None and key not in graphs and self.cuda_graphs:
+        if self.cuda_graphs and key not in graphs:
             graph = self._capture(body)
             if graph is not None:
                 graphs[key] = graph
-        if graphs is not None and key in graphs:
+        if key in graphs:
             wp.capture_launch(graphs[key])
         else:
             body()
@@ -330,7 +330,7 @@ class Simulator:
         self._acc.zero()
         S = self.cfg.substeps
         self._boxes.assign(self._reach_boxes(self._pose_host, table)[None])
-        self._rows.assign(np.array([[0, 0, 0]], np.int32))
+        self._rows.assign(np.array([[0, 0]], np.int32))
         self._run_substeps(S, self._poses, self._twists, self._acc, self._boxes, self._graphs)
         self._finish_step(table)
         poses = self._poses.numpy()
@@ -425,17 +425,18 @@ class Simulator:
         self._write_pose_row(poses_wp, 0, self._pose_host)
         checkpoints = _Checkpoints(keep_in_memory)
         checkpoints[0] = self._states[0].to_host()
-        step_boxes = []
-        graphs = {} if self.cuda_graphs else None  # this rollout's pose and twist arrays are captured
+        # reach boxes per action step, written as the steps come and kept for the backward
+        boxes_wp = wp.zeros((max(T, 1), *self._boxes.shape[1:]), dtype=int, device=d)
+        graphs = {}  # this rollout's pose, twist and box arrays are captured
         for k in range(T):
             self._acc.zero()
-            step_boxes.append(self._reach_boxes(self._pose_host, table[k]))
-            self._boxes.assign(step_boxes[k][None])
-            self._rows.assign(np.array([[k * S, k, 0]], np.int32))
+            self._boxes.assign(self._reach_boxes(self._pose_host, table[k])[None])
+            wp.copy(boxes_wp, self._boxes, dest_offset=k * self._boxes.size, count=self._boxes.size)
+            self._rows.assign(np.array([[k * S, k]], np.int32))
             s = 0
             while s < S:  # runs of substeps up to the next checkpoint or the end of the step
                 n = min(S - s, segment - (k * S + s) % segment)
-                self._run_substeps(n, poses_wp, twists_wp, self._acc, self._boxes, graphs)
+                self._run_substeps(n, poses_wp, twists_wp, self._acc, boxes_wp, graphs)
                 s += n
                 g = k * S + s
                 if g % segment == 0 and g < N:
@@ -451,7 +452,7 @@ class Simulator:
         bar.close()
         self._write_pose_row(self._poses, 0, self._pose_host)
         tape = dict(twists=twists_wp, poses=poses_wp, checkpoints=checkpoints, segment=segment, T=T,
-                    record=record, boxes=step_boxes)
+                    record=record, boxes=boxes_wp)
         return Rollout(wrench, work, poses_out, states, grad=True, _tape=tape)
 
     def backward(self, rollout: Rollout, state_grads: dict[int, dict[str, np.ndarray]],
@@ -479,8 +480,8 @@ class Simulator:
         states = [self._new_state(True) for _ in range(min(L, N) + 1)]
         grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
         discard = _Accum(self.n_col, d)
-        boxes = wp.array(np.stack(t["boxes"]), dtype=int, device=d)  # (T, shapes, 6)
-        rows = wp.zeros((min(L, N), 3), dtype=int, device=d)  # segment substep i: (pose, twist, box) rows
+        boxes = t["boxes"]  # (T, shapes, 6), from the rollout
+        rows = wp.zeros((min(L, N), 2), dtype=int, device=d)  # segment substep i: (pose row, twist row)
         graphs = {}  # segment length -> (forward graph, backward graph, tape) on CUDA
         carry = None
         starts = list(range(0, N, L))
@@ -490,7 +491,7 @@ class Simulator:
             n = s1 - s0
             states[0].load(t["checkpoints"][s0])
             g = np.arange(s0, s0 + len(rows))
-            rows.assign(np.stack([g, np.minimum(g // S, T - 1), np.minimum(g // S, T - 1)], 1).astype(np.int32))
+            rows.assign(np.stack([g, np.minimum(g // S, T - 1)], 1).astype(np.int32))
 
             def forward():
                 for st in states:

@@ -37,7 +37,7 @@ def _run(device: str, graphs: bool):
     for grad in (False, True):
         s = sim.Simulator(_scene(), device=device, cuda_graphs=graphs)
         if graphs and not s.cuda_graphs:  # the CPU stand-in: force the graph path
-            s.cuda_graphs, s._graphs = True, {}
+            s.cuda_graphs = True
         r = s.rollout(TWISTS, grad=grad, segment=15, record=[1, T - 1])  # segments cut through action steps
         w = np.random.default_rng(0).normal(size=(s.n, 3)).astype(np.float32)
         out.append((r, s.backward(r, {T - 1: {"x": w}, 1: {"v": w}}) if grad else None))
