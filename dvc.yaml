@@ -6,19 +6,52 @@ stages:
   corpus:
     cmd: .venv/bin/psag run corpus --profile ${profile}
     deps:
-      - psag/corpus
-      - psag/sim
-      - psag/contracts
-      - psag/config.py
-      - psag/cli.py
-      # the flow code this stage runs (not all of flows/, whose other stages' files would re-run it)
+      - psag/corpus/scenes   # the scene specs (data: each video's spec is among its cache inputs)
+      # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
-      - flows/prefect_env.py
-      - flows/hashing.py
       - flows/cached.py
-      - flows/stage_io.py
-      - flows/batch.py
       - flows/corpus.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/stage_io.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/contact_sheet.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/stage.py
+      - psag/corpus/success.py
+      - psag/corpus/transforms.py
+      - psag/corpus/world.py
+      - psag/sim/__init__.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/state.py
     params:
       - profile
       - corpus
@@ -39,12 +72,73 @@ stages:
     # helper stage of graph: procedural shape library + PointNet++-style encoder (data/shapes)
     cmd: .venv/bin/python -m flows.shapes --profile ${profile}
     deps:
-      - psag/shapes
-      - psag/graph/config.py
-      - psag/corpus/objects.py
-      - psag/corpus/meshes.py
       - psag/corpus/scenes
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
       - flows/shapes.py
+      - flows/stage_io.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/contact_sheet.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/stage.py
+      - psag/corpus/success.py
+      - psag/corpus/transforms.py
+      - psag/corpus/world.py
+      - psag/graph/__init__.py
+      - psag/graph/anchor.py
+      - psag/graph/build.py
+      - psag/graph/clean.py
+      - psag/graph/config.py
+      - psag/graph/contacts.py
+      - psag/graph/errors.py
+      - psag/graph/figures.py
+      - psag/graph/fit.py
+      - psag/graph/hierarchy.py
+      - psag/graph/metrics.py
+      - psag/graph/points.py
+      - psag/graph/retrieval.py
+      - psag/graph/stage.py
+      - psag/graph/subtasks.py
+      - psag/graph/tables.py
+      - psag/shapes/__init__.py
+      - psag/shapes/encoder.py
+      - psag/shapes/library.py
+      - psag/shapes/train.py
+      - psag/shapes/views.py
+      - psag/sim/__init__.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/state.py
     params:
       - profile
       - graph.library
@@ -67,19 +161,73 @@ stages:
       - data/shapes
       - data/perceive   # read when graph.source is depth (the per-video cache keys only the source in force)
       - data/depth
-      - psag/graph
-      - psag/shapes
-      - psag/contracts
-      - psag/config.py
-      - psag/cli.py
+      # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
-      - flows/prefect_env.py
-      - flows/hashing.py
       - flows/cached.py
-      - flows/stage_io.py
-      - flows/batch.py
       - flows/graph.py
+      - flows/hashing.py
+      - flows/prefect_env.py
       - flows/shapes.py
+      - flows/stage_io.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/contact_sheet.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/stage.py
+      - psag/corpus/success.py
+      - psag/corpus/transforms.py
+      - psag/corpus/world.py
+      - psag/graph/__init__.py
+      - psag/graph/anchor.py
+      - psag/graph/build.py
+      - psag/graph/clean.py
+      - psag/graph/config.py
+      - psag/graph/contacts.py
+      - psag/graph/errors.py
+      - psag/graph/figures.py
+      - psag/graph/fit.py
+      - psag/graph/hierarchy.py
+      - psag/graph/metrics.py
+      - psag/graph/points.py
+      - psag/graph/retrieval.py
+      - psag/graph/stage.py
+      - psag/graph/subtasks.py
+      - psag/graph/tables.py
+      - psag/shapes/__init__.py
+      - psag/shapes/encoder.py
+      - psag/shapes/library.py
+      - psag/shapes/train.py
+      - psag/shapes/views.py
+      - psag/sim/__init__.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/state.py
     params:
       - profile
       - graph
@@ -103,17 +251,71 @@ stages:
     cmd: .venv/bin/psag run perceive --profile ${profile}
     deps:
       - data/corpus
-      - psag/perception
-      - psag/contracts
-      - psag/config.py
-      - psag/cli.py
+      # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
-      - flows/prefect_env.py
-      - flows/hashing.py
       - flows/cached.py
-      - flows/stage_io.py
-      - flows/batch.py
+      - flows/hashing.py
       - flows/perceive.py
+      - flows/prefect_env.py
+      - flows/stage_io.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/contact_sheet.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/stage.py
+      - psag/corpus/success.py
+      - psag/corpus/transforms.py
+      - psag/corpus/world.py
+      - psag/perception/__init__.py
+      - psag/perception/backends/__init__.py
+      - psag/perception/backends/base.py
+      - psag/perception/backends/models.py
+      - psag/perception/backends/synthetic.py
+      - psag/perception/config.py
+      - psag/perception/contracts.py
+      - psag/perception/error_model.py
+      - psag/perception/errors.py
+      - psag/perception/evaluate.py
+      - psag/perception/figures.py
+      - psag/perception/flow.py
+      - psag/perception/geometry.py
+      - psag/perception/groundtruth.py
+      - psag/perception/gtflow.py
+      - psag/perception/items.py
+      - psag/perception/metrics.py
+      - psag/perception/stage.py
+      - psag/perception/tracker.py
+      - psag/perception/video.py
+      - psag/sim/__init__.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/state.py
     params:
       - profile
       - perceive
@@ -137,18 +339,83 @@ stages:
     deps:
       - data/perceive
       - data/corpus
-      - psag/depth
-      - psag/perception
-      - psag/contracts
-      - psag/config.py
-      - psag/cli.py
+      # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
-      - flows/prefect_env.py
-      - flows/hashing.py
       - flows/cached.py
-      - flows/stage_io.py
-      - flows/batch.py
       - flows/depth.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/stage_io.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/contact_sheet.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/stage.py
+      - psag/corpus/success.py
+      - psag/corpus/transforms.py
+      - psag/corpus/world.py
+      - psag/depth/__init__.py
+      - psag/depth/camera.py
+      - psag/depth/config.py
+      - psag/depth/correction.py
+      - psag/depth/evaluate.py
+      - psag/depth/figures.py
+      - psag/depth/finetune.py
+      - psag/depth/losses.py
+      - psag/depth/optimize.py
+      - psag/depth/pairs.py
+      - psag/depth/poses.py
+      - psag/depth/stage.py
+      - psag/perception/__init__.py
+      - psag/perception/backends/__init__.py
+      - psag/perception/backends/base.py
+      - psag/perception/backends/models.py
+      - psag/perception/backends/synthetic.py
+      - psag/perception/config.py
+      - psag/perception/contracts.py
+      - psag/perception/error_model.py
+      - psag/perception/errors.py
+      - psag/perception/evaluate.py
+      - psag/perception/figures.py
+      - psag/perception/flow.py
+      - psag/perception/geometry.py
+      - psag/perception/groundtruth.py
+      - psag/perception/gtflow.py
+      - psag/perception/items.py
+      - psag/perception/metrics.py
+      - psag/perception/stage.py
+      - psag/perception/tracker.py
+      - psag/perception/video.py
+      - psag/sim/__init__.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/state.py
     params:
       - profile
       - depth

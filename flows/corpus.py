@@ -20,14 +20,11 @@ from psag.config import load_config
 from psag.contracts import write_json
 
 from .cached import Item, ItemResult, StageFailed, StageOutcome, map_items
-from .stage_io import data_dir, metrics_path, select_items, workspace
+from .stage_io import stage_code_files, data_dir, metrics_path, select_items, workspace
 
 STAGE = "corpus"
-# the code whose change re-renders: the corpus package, the engine it simulates with, the contracts
-CODE_PATHS = ("psag/corpus", "psag/sim", "psag/contracts")
-# the scene specs are data: each video's own spec is among its inputs, so editing one scene
-# re-renders that video alone
-CODE_EXCLUDE = ("psag/corpus/scenes",)
+# the code key is the import closure (no scene spec: each video's own spec is among its inputs,
+# so editing one scene re-renders that video alone)
 
 
 def _render(cfg, video_id: str, out_dir: pathlib.Path) -> ItemResult:
@@ -61,8 +58,7 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
     items = [Item(id=v, params=corpus.video_params(cfg, v), out_dir=out_dir / v,
                   inputs=tuple(pathlib.Path(p) for p in (extra_inputs(cfg, v) if extra_inputs else ())))
              for v in chosen]
-    outcome = map_items(STAGE, items, functools.partial(_render, cfg), CODE_PATHS, root=base,
-                        code_exclude=CODE_EXCLUDE)
+    outcome = map_items(STAGE, items, functools.partial(_render, cfg), stage_code_files(STAGE), root=base)
     if chosen == every and outcome.results:
         summary = corpus.summarize(cfg, outcome.results)
         for video, facts in outcome.facts.items():  # a cached video: the seconds of its render

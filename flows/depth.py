@@ -17,10 +17,9 @@ from psag.config import load_config, to_plain
 from psag.contracts import write_json
 
 from .cached import Item, StageFailed, StageOutcome, map_items
-from .stage_io import data_dir, metrics_path, select_items, workspace
+from .stage_io import stage_code_files, data_dir, metrics_path, select_items, workspace
 
 STAGE = "depth"
-CODE_PATHS = ("psag/depth", "psag/perception", "psag/contracts")
 SUMMARY_KEYS = tuple(f"{w}.{k}" for w in ("before", "after")
                      for k in ("abs_rel", "delta1", "abs_rel_scale_aligned", "temporal_consistency")) + \
     ("improvement.abs_rel", "improvement.temporal_consistency", "poses.translation_m", "poses.rotation_deg", "seconds")
@@ -50,7 +49,7 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
                           *[p for p in corpus_inputs(corpus_dir, v) if p.name in ("gt.zarr", "nodes.parquet")]))
              for v in chosen]
     fn = functools.partial(_depth, cfg, percept_dir, corpus_dir, base / "reports" / STAGE)
-    outcome = map_items(STAGE, items, fn, CODE_PATHS, root=base)
+    outcome = map_items(STAGE, items, fn, stage_code_files(STAGE), root=base)
     if chosen == every and outcome.results:
         write_json(metrics_path(base, STAGE), summarize(outcome.results, SUMMARY_KEYS))
         logger.info(f"wrote the metrics of {len(outcome.results)} videos")

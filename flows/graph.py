@@ -23,10 +23,9 @@ from psag.contracts import write_json
 
 from .cached import Item, StageFailed, StageOutcome, map_items
 from .shapes import ensure_shapes
-from .stage_io import data_dir, metrics_path, select_items, workspace
+from .stage_io import stage_code_files, data_dir, metrics_path, select_items, workspace
 
 STAGE = "graph"
-CODE_PATHS = ("psag/graph", "psag/shapes", "psag/contracts")
 
 
 def _build(cfg, base: pathlib.Path, video: str, out_dir: pathlib.Path) -> dict[str, str]:
@@ -55,7 +54,7 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
         items = [Item(id=v, params=stage.video_params(c, v), out_dir=out_dir / v,
                       inputs=tuple(stage.input_dirs(c, base, v)) + (pathlib.Path(shapes["encoder"]),))
                  for v in chosen]
-        outcome = map_items(STAGE, items, functools.partial(_build, c, base), CODE_PATHS, root=base)
+        outcome = map_items(STAGE, items, functools.partial(_build, c, base), stage_code_files(STAGE), root=base)
         results[c.source] = (c, outcome)
         failed.update({f"{v} ({c.source})": why for v, why in outcome.failed.items()})
     if chosen == every and all(o.results for _, o in results.values()):

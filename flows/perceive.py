@@ -18,10 +18,9 @@ from psag.config import load_config
 from psag.contracts import write_json
 
 from .cached import Item, StageFailed, StageOutcome, map_items
-from .stage_io import data_dir, metrics_path, select_items, workspace
+from .stage_io import stage_code_files, data_dir, metrics_path, select_items, workspace
 
 STAGE = "perceive"
-CODE_PATHS = ("psag/perception", "psag/contracts")
 SUMMARY_KEYS = ("depth_abs_rel", "depth_delta1", "temporal_consistency", "flow_epe_px", "mask_iou", "seconds")
 
 
@@ -46,7 +45,7 @@ def stage_flow(profile: str | None = None, videos: Sequence[str] | None = None,
     items = [Item(id=v, params=perceive_params(cfg, v), out_dir=out_dir / v,
                   inputs=tuple(corpus_inputs(corpus_dir, v))) for v in chosen]
     fn = functools.partial(_perceive, cfg, corpus_dir, base / "reports" / STAGE)
-    outcome = map_items(STAGE, items, fn, CODE_PATHS, root=base)
+    outcome = map_items(STAGE, items, fn, stage_code_files(STAGE), root=base)
     if chosen == every and outcome.results:
         write_json(metrics_path(base, STAGE), summarize(outcome.results, SUMMARY_KEYS))
         logger.info(f"wrote the metrics of {len(outcome.results)} videos")

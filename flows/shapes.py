@@ -18,10 +18,9 @@ from psag.config import load_config
 from psag.contracts import write_json
 
 from .cached import Item, StageFailed, map_items
-from .stage_io import metrics_path, workspace
+from .stage_io import stage_code_files, metrics_path, workspace
 
 STAGE = "shapes"
-CODE_PATHS = ("psag/shapes", "psag/graph/config.py", "psag/corpus/objects.py", "psag/corpus/meshes.py")
 
 
 def _train(cfg, corpus_cfg, _item: str, out_dir: pathlib.Path) -> dict[str, str]:
@@ -33,8 +32,12 @@ def ensure_shapes(cfg, corpus_cfg, base: pathlib.Path) -> dict[str, str]:
     """The helper stage's artifacts, trained now unless a cached, unaltered copy exists."""
     from psag.graph.stage import shapes_params
 
-    item = Item(id="library", params=shapes_params(cfg, corpus_cfg), out_dir=base / cfg.shapes_dir)
-    outcome = map_items(STAGE, [item], functools.partial(_train, cfg, corpus_cfg), CODE_PATHS, root=base)
+    from psag.corpus.scene import resolve_spec_path
+
+    # the corpus scene specs are read (the library must differ from their objects): inputs
+    specs = tuple(sorted({resolve_spec_path(v.scene) for v in corpus_cfg.videos.values()}))
+    item = Item(id="library", params=shapes_params(cfg, corpus_cfg), out_dir=base / cfg.shapes_dir, inputs=specs)
+    outcome = map_items(STAGE, [item], functools.partial(_train, cfg, corpus_cfg), stage_code_files(STAGE), root=base)
     if outcome.failed:
         raise StageFailed(STAGE, outcome.failed)
     paths = outcome.results["library"]

@@ -29,3 +29,10 @@ def select_items(stage: str, known: Sequence[str], wanted: Sequence[str] | None)
     if unknown:
         raise ValueError(f"{stage}: unknown video {unknown[0]!r} (known: {', '.join(known) or 'none'})")
     return [k for k in known if k in set(wanted)]
+
+
+def stage_code_files(stage: str, root: pathlib.Path = ROOT) -> list[str]:
+    """The repository files whose content is the stage's code key (and its DVC code deps): the import
+    closure of the flow module that runs it, which imports the stage's package."""
+    from psag.closure import import_closure
+    return import_closure(f"flows.{stage}", root)

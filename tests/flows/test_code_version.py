@@ -1,8 +1,8 @@
 """The stage code hash: what is code re-runs every item, what is data re-runs the items that read it."""
 import pathlib
 
-from flows import corpus as corpus_flow
 from flows.hashing import code_version
+from flows.stage_io import stage_code_files
 from psag.config import load_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -31,7 +31,7 @@ def test_each_corpus_video_names_its_scene_spec_among_its_inputs():
     import psag.corpus as corpus
     cfg = load_config("corpus", corpus.CorpusConfig, str(ROOT / "params.yaml"), "ci")
     scenes = (ROOT / "psag" / "corpus" / "scenes").resolve()
-    assert corpus_flow.CODE_EXCLUDE == ("psag/corpus/scenes",)
+    assert not any("scenes" in f for f in stage_code_files("corpus"))
     for video in corpus.list_videos(cfg):
         inputs = [pathlib.Path(p).resolve() for p in corpus.video_inputs(cfg, video)]
         assert any(p.parent == scenes and p.suffix == ".yaml" for p in inputs), (video, inputs)

@@ -6,7 +6,6 @@ import sys
 import pytest
 import yaml
 
-from flows import corpus
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -15,10 +14,8 @@ def stage(name):
     return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"][name]
 
 
-def test_corpus_stage_tracks_the_code_the_cache_key_hashes():
-    spec = stage("corpus")
-    assert set(corpus.CODE_PATHS) <= set(spec["deps"])
-    assert spec["cmd"].split()[1:4] == ["run", "corpus", "--profile"]
+def test_corpus_stage_runs_through_the_cli():
+    assert stage("corpus")["cmd"].split()[1:4] == ["run", "corpus", "--profile"]
 
 
 RUN_STAGES = [n for n, spec in yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"].items()
@@ -26,17 +23,11 @@ RUN_STAGES = [n for n, spec in yaml.safe_load((ROOT / "dvc.yaml").read_text())["
 
 
 @pytest.mark.parametrize("name", RUN_STAGES)
-def test_each_stage_tracks_every_flow_module_its_command_loads(name):
-    """A fresh interpreter loads what `psag run <stage>` loads; each flows/ file of it is a dep, so
-    editing another stage's flow leaves this stage up to date."""
-    code = (f"import sys, psag.cli, flows.batch, flows.{name}; "
-            "print('\\n'.join(sorted(m.__file__ for n, m in sys.modules.items() "
-            "if n == 'flows' or n.startswith('flows.'))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
-    loaded = {pathlib.Path(f).relative_to(ROOT).as_posix() for f in out.stdout.split()}
+def test_no_stage_depends_on_the_flows_of_other_stages(name):
+    """Editing another stage's code leaves this stage up to date (the closure test checks the rest)."""
     deps = set(stage(name)["deps"])
-    assert loaded and loaded <= deps, loaded - deps
-    assert "psag/cli.py" in deps and "flows" not in deps
+    others = {f"flows/{o}.py" for o in RUN_STAGES if o != name}
+    assert "flows" not in deps and not deps & others, deps & others
 
 
 def test_corpus_stage_tracks_its_section_and_every_profile_entry():
