@@ -1,5 +1,6 @@
-# One DVC stage per pipeline stage; each calls the stage's Prefect flow through the psag CLI, so
-# `dvc repro` and `psag batch` do the same work and share the per-video cache (.prefect/results).
+# One DVC stage per registered stage (psag/stages.py); each runs the generic stage flow through the
+# psag CLI, so `dvc repro` and `psag batch` do the same work and share the per-item cache
+# (.prefect/results). The code deps are the files of the stage's cache key (scripts/dvc_deps.py).
 # Outputs persist: DVC would otherwise delete every video before re-running the stage, and the
 # per-video cache could not skip the unchanged ones.
 stages:
@@ -10,10 +11,9 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
-      - flows/corpus.py
       - flows/hashing.py
       - flows/prefect_env.py
-      - flows/stage_io.py
+      - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
       - psag/config.py
@@ -52,6 +52,7 @@ stages:
       - psag/sim/shapes.py
       - psag/sim/simulator.py
       - psag/sim/state.py
+      - psag/stage.py
     params:
       - profile
       - corpus
@@ -70,7 +71,7 @@ stages:
           persist: true
   shapes:
     # helper stage of graph: procedural shape library + PointNet++-style encoder (data/shapes)
-    cmd: .venv/bin/python -m flows.shapes --profile ${profile}
+    cmd: .venv/bin/psag run shapes --profile ${profile}
     deps:
       - psag/corpus/scenes
       # code: the import closure of the stage (scripts/dvc_deps.py)
@@ -78,8 +79,7 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
-      - flows/shapes.py
-      - flows/stage_io.py
+      - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
       - psag/config.py
@@ -90,64 +90,28 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
-      - psag/corpus/camera.py
       - psag/corpus/config.py
-      - psag/corpus/contact_sheet.py
-      - psag/corpus/demo.py
       - psag/corpus/errors.py
-      - psag/corpus/groundtruth.py
-      - psag/corpus/hand.py
-      - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
-      - psag/corpus/render.py
+      - psag/corpus/reader.py
       - psag/corpus/scene.py
-      - psag/corpus/scripts.py
-      - psag/corpus/stage.py
-      - psag/corpus/success.py
       - psag/corpus/transforms.py
-      - psag/corpus/world.py
-      - psag/graph/__init__.py
-      - psag/graph/anchor.py
-      - psag/graph/build.py
-      - psag/graph/clean.py
-      - psag/graph/config.py
-      - psag/graph/contacts.py
-      - psag/graph/errors.py
-      - psag/graph/figures.py
-      - psag/graph/fit.py
-      - psag/graph/hierarchy.py
-      - psag/graph/metrics.py
-      - psag/graph/points.py
-      - psag/graph/retrieval.py
-      - psag/graph/stage.py
-      - psag/graph/subtasks.py
-      - psag/graph/tables.py
       - psag/shapes/__init__.py
+      - psag/shapes/config.py
       - psag/shapes/encoder.py
       - psag/shapes/library.py
+      - psag/shapes/stage.py
       - psag/shapes/train.py
       - psag/shapes/views.py
-      - psag/sim/__init__.py
-      - psag/sim/diagnostics.py
-      - psag/sim/init.py
-      - psag/sim/kernels.py
-      - psag/sim/materials.py
-      - psag/sim/observables.py
-      - psag/sim/p2g.py
-      - psag/sim/scene.py
-      - psag/sim/shapes.py
-      - psag/sim/simulator.py
-      - psag/sim/state.py
+      - psag/stage.py
     params:
       - profile
-      - graph.library
-      - graph.encoder
-      - graph.shapes_dir
+      - shapes
       - corpus.videos
-      - profiles.ci.graph
-      - profiles.default.graph
-      - profiles.paper.graph
+      - profiles.ci.shapes
+      - profiles.default.shapes
+      - profiles.paper.shapes
     outs:
       - data/shapes:
           persist: true
@@ -164,11 +128,9 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
-      - flows/graph.py
       - flows/hashing.py
       - flows/prefect_env.py
-      - flows/shapes.py
-      - flows/stage_io.py
+      - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
       - psag/config.py
@@ -179,23 +141,13 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
-      - psag/corpus/camera.py
       - psag/corpus/config.py
-      - psag/corpus/contact_sheet.py
-      - psag/corpus/demo.py
       - psag/corpus/errors.py
-      - psag/corpus/groundtruth.py
-      - psag/corpus/hand.py
-      - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
-      - psag/corpus/render.py
+      - psag/corpus/reader.py
       - psag/corpus/scene.py
-      - psag/corpus/scripts.py
-      - psag/corpus/stage.py
-      - psag/corpus/success.py
       - psag/corpus/transforms.py
-      - psag/corpus/world.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py
       - psag/graph/build.py
@@ -213,24 +165,20 @@ stages:
       - psag/graph/subtasks.py
       - psag/graph/tables.py
       - psag/shapes/__init__.py
+      - psag/shapes/config.py
       - psag/shapes/encoder.py
       - psag/shapes/library.py
       - psag/shapes/train.py
       - psag/shapes/views.py
-      - psag/sim/__init__.py
-      - psag/sim/diagnostics.py
-      - psag/sim/init.py
-      - psag/sim/kernels.py
-      - psag/sim/materials.py
-      - psag/sim/observables.py
-      - psag/sim/p2g.py
-      - psag/sim/scene.py
-      - psag/sim/shapes.py
-      - psag/sim/simulator.py
-      - psag/sim/state.py
+      - psag/stage.py
     params:
       - profile
       - graph
+      - shapes.dir           # where it reads the library
+      - corpus.videos
+      - profiles.ci.shapes.dir
+      - profiles.default.shapes
+      - profiles.paper.shapes.dir
       - profiles.ci.graph
       - profiles.default.graph
       - profiles.paper.graph
@@ -255,9 +203,8 @@ stages:
       - flows/__init__.py
       - flows/cached.py
       - flows/hashing.py
-      - flows/perceive.py
       - flows/prefect_env.py
-      - flows/stage_io.py
+      - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
       - psag/config.py
@@ -268,23 +215,9 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
-      - psag/corpus/camera.py
       - psag/corpus/config.py
-      - psag/corpus/contact_sheet.py
-      - psag/corpus/demo.py
       - psag/corpus/errors.py
-      - psag/corpus/groundtruth.py
-      - psag/corpus/hand.py
-      - psag/corpus/io.py
-      - psag/corpus/meshes.py
-      - psag/corpus/objects.py
-      - psag/corpus/render.py
-      - psag/corpus/scene.py
-      - psag/corpus/scripts.py
-      - psag/corpus/stage.py
-      - psag/corpus/success.py
-      - psag/corpus/transforms.py
-      - psag/corpus/world.py
+      - psag/corpus/reader.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py
@@ -305,17 +238,7 @@ stages:
       - psag/perception/stage.py
       - psag/perception/tracker.py
       - psag/perception/video.py
-      - psag/sim/__init__.py
-      - psag/sim/diagnostics.py
-      - psag/sim/init.py
-      - psag/sim/kernels.py
-      - psag/sim/materials.py
-      - psag/sim/observables.py
-      - psag/sim/p2g.py
-      - psag/sim/scene.py
-      - psag/sim/shapes.py
-      - psag/sim/simulator.py
-      - psag/sim/state.py
+      - psag/stage.py
     params:
       - profile
       - perceive
@@ -342,10 +265,9 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
-      - flows/depth.py
       - flows/hashing.py
       - flows/prefect_env.py
-      - flows/stage_io.py
+      - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
       - psag/config.py
@@ -356,23 +278,9 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
-      - psag/corpus/camera.py
       - psag/corpus/config.py
-      - psag/corpus/contact_sheet.py
-      - psag/corpus/demo.py
       - psag/corpus/errors.py
-      - psag/corpus/groundtruth.py
-      - psag/corpus/hand.py
-      - psag/corpus/io.py
-      - psag/corpus/meshes.py
-      - psag/corpus/objects.py
-      - psag/corpus/render.py
-      - psag/corpus/scene.py
-      - psag/corpus/scripts.py
-      - psag/corpus/stage.py
-      - psag/corpus/success.py
-      - psag/corpus/transforms.py
-      - psag/corpus/world.py
+      - psag/corpus/reader.py
       - psag/depth/__init__.py
       - psag/depth/camera.py
       - psag/depth/config.py
@@ -405,17 +313,7 @@ stages:
       - psag/perception/stage.py
       - psag/perception/tracker.py
       - psag/perception/video.py
-      - psag/sim/__init__.py
-      - psag/sim/diagnostics.py
-      - psag/sim/init.py
-      - psag/sim/kernels.py
-      - psag/sim/materials.py
-      - psag/sim/observables.py
-      - psag/sim/p2g.py
-      - psag/sim/scene.py
-      - psag/sim/shapes.py
-      - psag/sim/simulator.py
-      - psag/sim/state.py
+      - psag/stage.py
     params:
       - profile
       - depth

@@ -55,7 +55,9 @@ graph:
   icp_iterations: 40
   retrieval_frames: 5
   key_frames: 3
-  shapes_dir: data/shapes/default   # the helper stage's output, one folder per profile
+
+shapes:                      # helper stage of graph: the procedural shape library and its encoder
+  dir: data/shapes/default   # the stage's output, one folder per profile (graph reads it)
   library: {per_category: 12, seed: 7919, surface_points: 1024, min_corpus_chamfer_m: 0.001}
   # trained on views like perceived depth gives (noise along the viewing rays, a few flying points): 5 min here
   encoder: {points: 128, embed_dim: 64, epochs: 50, views_per_shape: 10, batch: 64, lr: 0.002, noise_m: 0.002,
@@ -118,16 +120,19 @@ profiles:
       contact_threshold_m: 0.009   # ci renders 96x72: points lie ~4 mm apart
       motion_threshold_m: 0.01     # ... and the sampling jitter of still objects reaches ~6 mm
       voxel_m: 0.004
+    shapes:
       library: {per_category: 3, surface_points: 512}
       encoder: {epochs: 6, views_per_shape: 3}
-      shapes_dir: data/shapes/ci
+      dir: data/shapes/ci
   default:
     perceive: {}
     depth: {}
     corpus: {}
     graph: {}
+    shapes: {}
   paper:
     perceive: {}
     depth: {gaps: [1, 2, 4, 8, 16, 32], points_per_pair: 4000, iterations: 1000}
     corpus: {}
-    graph: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, shapes_dir: data/shapes/paper}
+    graph: {}
+    shapes: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, dir: data/shapes/paper}

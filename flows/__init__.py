@@ -1,4 +1,5 @@
-"""Prefect flows: one per stage (flows/<stage>.py) and the batch flow over every stage that exists.
+"""Prefect flows: the generic stage flow (stage_flow.py) that runs any registered stage
+(psag/stages.py), the batch flow over all of them, and what the `psag` commands do (commands.py).
 
 The Prefect environment is configured here, before anything imports Prefect.
 """

@@ -1,20 +1,21 @@
-"""The per-video cached task that every stage flow maps over its videos.
+"""The per-item cached task that the generic stage flow maps over a stage's items.
 
-Cache key = content hashes of the item's input files + its params slice + a hash of the stage's
-code + its output folder (flows/hashing.py). The key is computed once in the flow and handed to
-the task, whose cache policy returns it. The cached result is small: the artifact paths (relative
-to the repository root) and their content hashes, plus small facts of the run that are not data
-(how long it took): kept in the record, they leave the artifacts byte-reproducible. Before reusing
-a cached result, the flow checks those artifacts: one that is missing or altered makes the task run
-again (refresh_cache).
-A failing item is recorded and the flow goes on with the others; the caller raises at the end.
+Cache key = content hashes of the item's inputs + its params slice + a hash of the stage's code
+(its import closure) + its output folder (flows/hashing.py). The key is computed once in the flow
+and handed to the task, whose cache policy returns it. The task runs the item into a staging folder
+beside its output folder and swaps it in whole only when the item succeeded, so a failing item
+leaves its last good output intact. The cached result is small: the artifact paths (relative to the
+workspace root) and their content hashes, plus facts of the run that are not data (how long it
+took): kept in the record, they leave the artifacts byte-reproducible. Before reusing a cached
+result, the flow checks those artifacts: one that is missing or altered makes the task run again
+(refresh_cache). A failing item is recorded and the flow goes on with the others.
 """
 from __future__ import annotations
 
 import dataclasses
 import pathlib
-import re
-from typing import Any, Callable, Iterable, Mapping, Sequence
+import time
+from typing import Any, Callable, Mapping, Sequence
 
 from . import prefect_env  # noqa: F401  (before prefect)
 from prefect import get_run_logger, task
@@ -24,51 +25,42 @@ from prefect.results import ResultStore
 from prefect.serializers import JSONSerializer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from .hashing import code_version, content_hash, item_key
+from psag.contracts import atomic_path, remove_stale_temps
+from psag.stage import Item, ItemResult, check_id
 
-_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-
-
-@dataclasses.dataclass(frozen=True)
-class Item:
-    """One unit of a stage's work (a video or a test scene)."""
-    id: str
-    params: Any                       # the JSON-able slice of the stage's params this item uses
-    out_dir: pathlib.Path             # where its artifacts go
-    inputs: tuple[pathlib.Path, ...] = ()  # files or folders whose contents it reads
-
-
-@dataclasses.dataclass(frozen=True)
-class ItemResult:
-    """What an item function may return instead of a bare {artifact name: path} mapping: the
-    artifacts and facts of the run (JSON-able, e.g. seconds taken) for the record, not the data."""
-    artifacts: Mapping[str, str]
-    facts: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+from .hashing import content_hash, item_key
 
 
 @dataclasses.dataclass
 class StageOutcome:
     stage: str
-    results: dict[str, dict[str, str]] = dataclasses.field(default_factory=dict)  # id -> name -> abs path
-    facts: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)    # id -> facts of its run
+    results: dict[str, ItemResult] = dataclasses.field(default_factory=dict)  # name -> artifacts (abs) + facts
     cached: list[str] = dataclasses.field(default_factory=list)
-    recomputed: dict[str, str] = dataclasses.field(default_factory=dict)  # id -> why a cache hit was refused
-    failed: dict[str, str] = dataclasses.field(default_factory=dict)      # id -> error message
+    recomputed: dict[str, str] = dataclasses.field(default_factory=dict)  # name -> why a cache hit was refused
+    failed: dict[str, str] = dataclasses.field(default_factory=dict)      # name -> error message
+    order: list[str] = dataclasses.field(default_factory=list)            # every item's name, in run order
+
+    def status(self, name: str) -> str:
+        if name in self.failed:
+            return f"failed: {self.failed[name]}"
+        if name in self.cached:
+            return "cached"
+        return f"computed ({self.recomputed[name]})" if name in self.recomputed else "computed"
 
     def summary(self) -> str:
         ran = len(self.results) - len(self.cached)
         text = f"{self.stage}: {len(self.results)} done ({len(self.cached)} cached, {ran} computed)"
         if self.failed:
-            text += f", {len(self.failed)} failed: " + "; ".join(f"{k}: {v}" for k, v in self.failed.items())
-        return text
+            text += f", {len(self.failed)} failed"
+        return "\n".join([text] + [f"  {self.stage}:{n}: {self.status(n)}" for n in self.order])
 
 
 class StageFailed(RuntimeError):
     """Some items of a stage failed; raised after all the others were done."""
 
-    def __init__(self, stage: str, failed: Mapping[str, str]):
+    def __init__(self, stage: str, failed: Mapping[str, str], summary: str = ""):
         self.stage, self.failed = stage, dict(failed)
-        lines = "\n".join(f"  {k}: {v}" for k, v in self.failed.items())
+        lines = summary or "\n".join(f"  {k}: {v}" for k, v in self.failed.items())
         super().__init__(f"stage {stage}: {len(self.failed)} item(s) failed\n{lines}")
 
 
@@ -100,32 +92,40 @@ def _check_record(record: Any, root: pathlib.Path) -> str | None:
     return None
 
 
-def make_item_task(stage: str, fn: Callable[[str, pathlib.Path], Mapping[str, str] | ItemResult],
+def _staged(path: pathlib.Path, staging: pathlib.Path, out_dir: pathlib.Path) -> pathlib.Path:
+    """Where an artifact written into the staging folder lies once that folder is swapped in."""
+    path = pathlib.Path(path)
+    return out_dir / path.relative_to(staging) if path.is_relative_to(staging) else path
+
+
+def make_item_task(stage: str, run: Callable[[Item, pathlib.Path], ItemResult], items: Mapping[str, Item],
                    root: pathlib.Path, storage: pathlib.Path):
-    """A Prefect task running fn(item_id, out_dir) -> {artifact name: path} (or an ItemResult),
-    cached by `cache_key`."""
+    """A Prefect task running run(item, staging folder) -> ItemResult for items[item_name], cached by
+    `cache_key`; the staging folder replaces the item's out_dir only once run returned."""
     root = root.resolve()
 
-    def run_item(item_id: str, out_dir: str, cache_key: str) -> dict:
-        out = pathlib.Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        artifacts, facts = fn(item_id, out), {}
-        if isinstance(artifacts, ItemResult):
-            artifacts, facts = artifacts.artifacts, dict(artifacts.facts)
-        if not isinstance(artifacts, Mapping) or not artifacts:
-            raise TypeError(f"{stage} item {item_id!r}: the stage returned {artifacts!r}, "
-                            "expected a non-empty {artifact name: path} mapping")
-        record = {"item": item_id, "artifacts": {}, "digests": {}, "facts": facts}
-        for name, path in artifacts.items():
-            path = pathlib.Path(path)
-            if not path.exists():
-                raise FileNotFoundError(f"{stage} item {item_id!r}: artifact {name} not written at {path}")
+    def run_item(item_name: str, cache_key: str) -> dict:
+        item = items[item_name]
+        out_dir = item.out_dir.resolve()
+        t0 = time.perf_counter()
+        with atomic_path(out_dir, directory=True) as staging:
+            result = run(item, staging)
+            if not isinstance(result, ItemResult) or not result.artifacts:
+                raise TypeError(f"{stage} item {item_name!r}: the stage returned {result!r}, "
+                                "expected an ItemResult with a non-empty {artifact name: path} mapping")
+            for name, path in result.artifacts.items():
+                if not pathlib.Path(path).exists():
+                    raise FileNotFoundError(f"{stage} item {item_name!r}: artifact {name} not written at {path}")
+        facts = {"seconds": round(time.perf_counter() - t0, 2), **result.facts}
+        record = {"item": item_name, "artifacts": {}, "digests": {}, "facts": facts}
+        for name, path in result.artifacts.items():
+            path = _staged(path, staging, out_dir)
             record["artifacts"][name] = _relative(path, root)
             record["digests"][name] = content_hash(path)
         return record
 
     return task(
-        run_item, name=stage, task_run_name=f"{stage}:{{item_id}}",
+        run_item, name=stage, task_run_name=f"{stage}:{{item_name}}",
         cache_policy=_KeyFromFlow(), persist_result=True, cache_result_in_memory=False, result_serializer=JSONSerializer(),
         result_storage=storage.resolve(), retries=0,  # a Path: local storage, no server-side block
     )
@@ -136,38 +136,46 @@ def _progress() -> Progress:
                     TextColumn("{task.fields[item]}"), TimeElapsedColumn())
 
 
-def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path], Mapping[str, str]],
-              code_paths: Iterable[str], root: str | pathlib.Path = prefect_env.ROOT,
-              storage: str | pathlib.Path | None = None, show_progress: bool = True,
-              code_root: str | pathlib.Path = prefect_env.ROOT, code_exclude: Iterable[str] = ()) -> StageOutcome:
+def _input_hashes(item: Item, root: pathlib.Path) -> dict[str, str]:
+    missing = [f"{name} ({path})" for name, path in item.inputs.items() if not pathlib.Path(path).exists()]
+    if missing:
+        raise FileNotFoundError(f"missing input {', '.join(missing)}")
+    return {f"{name}:{_relative(pathlib.Path(p), root)}": content_hash(p) for name, p in item.inputs.items()}
+
+
+def map_items(stage: str, items: Sequence[Item], run: Callable[[Item, pathlib.Path], ItemResult], code: str,
+              root: str | pathlib.Path = prefect_env.ROOT, storage: str | pathlib.Path | None = None,
+              show_progress: bool = True) -> StageOutcome:
     """Run the cached task over `items` in order (inside a flow); failures are collected, not raised.
 
     `root` is the workspace the artifacts live in (records hold paths relative to it), `storage`
-    the result storage (default: root/.prefect/results), `code_paths` are relative to `code_root`,
-    and `code_exclude` names data folders inside them that the items' inputs cover instead.
+    the result storage (default: root/.prefect/results), `code` the hash of the stage's code.
     """
     root = pathlib.Path(root).resolve()
     storage = pathlib.Path(storage).resolve() if storage else root / ".prefect" / "results"
     logger = get_run_logger()
     outcome = StageOutcome(stage)
-    seen = set()
+    by_name: dict[str, Item] = {}
     for item in items:
-        if not _ID.match(item.id) or item.id in seen:
-            raise ValueError(f"{stage}: item id {item.id!r} is not a unique name of letters, digits, '_', '.', '-'")
-        seen.add(item.id)
-    version = code_version(code_paths, code_root, code_exclude)
-    runner = make_item_task(stage, fn, root, storage)
+        check_id(item.id, f"{stage}: item id")
+        if item.name in by_name:
+            raise ValueError(f"{stage}: item {item.name!r} is listed twice")
+        by_name[item.name] = item
+    runner = make_item_task(stage, run, by_name, root, storage)
     store = ResultStore(result_storage=LocalFileSystem(basepath=str(storage)), serializer=JSONSerializer())
     with _progress() if show_progress else _NoProgress() as bar:
         bar_task = bar.add_task(stage, total=len(items), item="")
         for item in items:
-            bar.update(bar_task, item=item.id)
+            name = item.name
+            outcome.order.append(name)
+            bar.update(bar_task, item=f"{stage}:{name}")
             try:
-                inputs = {_relative(pathlib.Path(p), root): content_hash(p) for p in item.inputs}
-                key = item_key(stage, item.id, item.params, inputs, version, _relative(item.out_dir, root))
+                remove_stale_temps(item.out_dir)  # staging folders of a killed run, before anything is hashed
+                key = item_key(stage, name, item.params, _input_hashes(item, root), code,
+                               _relative(item.out_dir, root))
             except (FileNotFoundError, ValueError) as exc:
-                outcome.failed[item.id] = str(exc)
-                logger.error(f"{stage}:{item.id}: {exc}")
+                outcome.failed[name] = str(exc)
+                logger.error(f"{stage}:{name}: {exc}")
                 bar.advance(bar_task)
                 continue
             # reuse only a record on disk whose artifacts check out; anything else runs afresh
@@ -180,20 +188,20 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
                     problem = f"cached record unreadable ({type(exc).__name__})"
                 refresh = problem is not None
                 if problem:
-                    outcome.recomputed[item.id] = problem
-                    logger.warning(f"{stage}:{item.id}: {problem}; recomputing")
+                    outcome.recomputed[name] = problem
+                    logger.warning(f"{stage}:{name}: {problem}; recomputing")
             call = runner.with_options(refresh_cache=True) if refresh else runner
-            state = call(item.id, str(item.out_dir.resolve()), key, return_state=True)
+            state = call(name, key, return_state=True)
             if state.is_completed():
                 record = state.result()
-                outcome.results[item.id] = {n: str(root / p) for n, p in record["artifacts"].items()}
-                outcome.facts[item.id] = dict(record.get("facts") or {})
+                outcome.results[name] = ItemResult({n: root / p for n, p in record["artifacts"].items()},
+                                                   dict(record.get("facts") or {}))
                 if state.name == "Cached":
-                    outcome.cached.append(item.id)
+                    outcome.cached.append(name)
             else:
                 exc = state.result(raise_on_failure=False)
-                outcome.failed[item.id] = f"{type(exc).__name__}: {exc}" if isinstance(exc, BaseException) else str(exc)
-                logger.error(f"{stage}:{item.id} failed: {outcome.failed[item.id]}")
+                outcome.failed[name] = f"{type(exc).__name__}: {exc}" if isinstance(exc, BaseException) else str(exc)
+                logger.error(f"{stage}:{name} failed: {outcome.failed[name]}")
             bar.advance(bar_task)
     logger.info(outcome.summary())
     return outcome

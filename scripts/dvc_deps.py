@@ -1,4 +1,4 @@
-"""Write or check the code deps of every dvc.yaml stage: the import closure the cache key hashes.
+"""Write or check the code deps of every dvc.yaml stage: the files its cache key hashes (flows.stage_flow.code_files).
 
     .venv/bin/python scripts/dvc_deps.py          # rewrite the code entries of each stage's deps
     .venv/bin/python scripts/dvc_deps.py --check  # exit 1 naming every missing or extra code dep
@@ -16,7 +16,12 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from flows.stage_io import stage_code_files  # noqa: E402
+from flows.stage_flow import code_files  # noqa: E402
+from psag import stages  # noqa: E402
+
+
+def stage_code_files(name: str) -> list[str]:
+    return code_files(stages.get(name))
 
 _ENTRY = re.compile(r"^(\s*)- ([^\s#]+)\s*(#.*)?$")
 

@@ -1,12 +1,11 @@
 """The embedded synthetic demonstration corpus: five simulated, rendered tasks with ground truth.
 
-Interface to the spine (flows/corpus.py): CorpusConfig, list_videos, video_params, video_inputs,
-run_video, summarize, write_manifest, CorpusError. Scene specs live in psag/corpus/scenes/
-(demonstrations) and psag/corpus/scenes/test/ (novel test instances); see psag.corpus.scene.
+The stage is psag.corpus.stage (STAGE, run_video, summarize, write_manifest); other stages read a
+corpus video through psag.corpus.reader. Scene specs live in psag/corpus/scenes/ (demonstrations)
+and psag/corpus/scenes/test/ (novel test instances); see psag.corpus.scene. Nothing heavy is
+imported here, so a stage that reads the corpus does not depend on the renderer's code.
 """
 from psag.corpus.config import CorpusConfig
 from psag.corpus.errors import CorpusError
-from psag.corpus.stage import list_videos, run_video, summarize, video_inputs, video_params, write_manifest
 
-__all__ = ["CorpusConfig", "CorpusError", "list_videos", "run_video", "summarize", "video_inputs",
-           "video_params", "write_manifest"]
+__all__ = ["CorpusConfig", "CorpusError"]

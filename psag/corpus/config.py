@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from psag.stage import check_id
+
 
 @dataclass(frozen=True)
 class RenderConfig:
@@ -90,5 +92,4 @@ class CorpusConfig:
 
     def __post_init__(self) -> None:
         for vid in self.videos:
-            if not vid or not all(c.isalnum() or c in "_-" for c in vid):
-                raise ValueError(f"videos.{vid}: a video id may hold letters, digits, '_' and '-' only")
+            check_id(vid, f"videos.{vid}: video id")

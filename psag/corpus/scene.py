@@ -98,6 +98,15 @@ def resolve_spec_path(scene: str, root: pathlib.Path | None = None) -> pathlib.P
     raise CorpusError(f"scene spec {scene!r}: no file {p if p.suffix else SCENES_DIR / (scene + '.yaml')}")
 
 
+def spec_path(scene: str) -> pathlib.Path:
+    """The spec file `scene` names; where it would be if it is missing (reading it then fails, naming it)."""
+    try:
+        return resolve_spec_path(scene)
+    except CorpusError:
+        p = pathlib.Path(scene)
+        return p if p.suffix in (".yaml", ".yml") else SCENES_DIR / f"{scene}.yaml"
+
+
 def load_spec(scene: str, video: str = "") -> SceneSpec:
     """Read and check the spec `scene`; errors name the video and what is wrong."""
     who = f"video {video!r}: " if video else ""

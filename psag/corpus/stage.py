@@ -1,4 +1,11 @@
-"""The corpus stage's interface to the spine: list, cache key, run one video, summarize, manifest."""
+"""Stage `corpus`: render every demonstration video of the corpus with its ground truth.
+
+Items are the videos of corpus.videos; each writes data/corpus/<video>/ (video.mp4, gt.zarr,
+tables, meta.json, contact_sheet.png) and reports/corpus/<video>.png. Once every video ran, the
+summary (reports/metrics/corpus.json) and the manifest (data/corpus/manifest.parquet) cover the
+videos that were done. An item's key holds its spec file's content (an input), so editing one
+scene re-renders that video alone.
+"""
 from __future__ import annotations
 
 import json
@@ -11,7 +18,8 @@ from psag.contracts import TableContract
 from psag.corpus.config import CorpusConfig
 from psag.corpus.contact_sheet import contact_sheet, write_png
 from psag.corpus.errors import CorpusError
-from psag.corpus.scene import load_spec, resolve_spec_path
+from psag.corpus.scene import load_spec, spec_path
+from psag.stage import Item, ItemResult, Stage, Workspace
 
 MANIFEST = TableContract(
     name="corpus_manifest", version=1,
@@ -34,26 +42,19 @@ def _video(cfg: CorpusConfig, video_id: str):
 
 
 def video_params(cfg: CorpusConfig, video_id: str) -> dict:
-    """What this video depends on: its entry, the shared render/sim/gt settings, its spec's hash."""
-    v = _video(cfg, video_id)
-    spec = load_spec(v.scene, video_id)
-    return {"video": to_plain(v), "render": to_plain(cfg.render), "sim": to_plain(cfg.sim),
-            "gt": to_plain(cfg.gt), "scene_digest": spec.digest}
+    """What this video depends on (written into meta.json): its entry, the shared render/sim/gt
+    settings, its spec's hash."""
+    spec = load_spec(_video(cfg, video_id).scene, video_id)
+    return {**video_params_plain(cfg, video_id), "scene_digest": spec.digest}
 
 
 def video_inputs(cfg: CorpusConfig, video_id: str) -> list[str]:
     """Files a video reads besides the code: its scene spec."""
-    return [str(resolve_spec_path(_video(cfg, video_id).scene))]
+    return [str(spec_path(_video(cfg, video_id).scene))]
 
 
-def _reports_dir(out_dir: pathlib.Path) -> pathlib.Path | None:
-    """<root>/reports/corpus for an out_dir laid out as <root>/data/corpus/<video>."""
-    if out_dir.parent.name == "corpus" and out_dir.parent.parent.name == "data":
-        return out_dir.parent.parent.parent / "reports" / "corpus"
-    return None
-
-
-def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress: bool = True) -> dict[str, str]:
+def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress: bool = True,
+              reports_dir: pathlib.Path | None = None) -> dict[str, str]:
     """Simulate, render and write one demonstration with its ground truth; returns artifact paths."""
     from psag.corpus import io
     from psag.corpus.demo import simulate_and_render
@@ -74,11 +75,10 @@ def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress:
                           f"{video_id} ({spec.task})")
     write_png(out_dir / "contact_sheet.png", sheet)
     paths["contact_sheet"] = str(out_dir / "contact_sheet.png")
-    reports = _reports_dir(out_dir)
-    if reports is not None:
-        write_png(reports / f"{video_id}.png", sheet)
-        paths["report_sheet"] = str(reports / f"{video_id}.png")
-    # no timings in meta.json: the corpus flow keeps the seconds, so a re-render is byte-identical
+    if reports_dir is not None:
+        write_png(pathlib.Path(reports_dir) / f"{video_id}.png", sheet)
+        paths["report_sheet"] = str(pathlib.Path(reports_dir) / f"{video_id}.png")
+    # no timings in meta.json: the cached record keeps the seconds, so a re-render is byte-identical
     io.write_meta(out_dir / "meta.json", rec, video_id, video_params(cfg, video_id))
     paths["meta"] = str(out_dir / "meta.json")
     return paths
@@ -107,3 +107,32 @@ def write_manifest(results: dict[str, dict], path) -> None:
                          dir=str(pathlib.Path(paths["meta"]).parent), video_path=paths["video"],
                          gt_path=paths["gt"], meta_path=paths["meta"]))
     MANIFEST.write(rows, path)
+
+
+def items(cfg: CorpusConfig, ws: Workspace) -> list[Item]:
+    # the key: the video's entry and the shared settings, and its spec file's content (an input)
+    return [Item(id=v, params=video_params_plain(cfg, v),
+                 inputs={"scene": spec_path(cfg.videos[v].scene)}, out_dir=ws.data("corpus") / v,
+                 reports=ws.reports("corpus")) for v in list_videos(cfg)]
+
+
+def video_params_plain(cfg: CorpusConfig, video_id: str) -> dict:
+    return {"video": to_plain(cfg.videos[video_id]), "render": to_plain(cfg.render), "sim": to_plain(cfg.sim),
+            "gt": to_plain(cfg.gt)}
+
+
+def run_item(cfg: CorpusConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    return ItemResult(run_video(cfg, item.id, out_dir, reports_dir=item.reports))
+
+
+def summary(cfg: CorpusConfig, ws: Workspace, results) -> dict:
+    """corpus.json (with each render's seconds, from the cached records) and the manifest."""
+    paths = {v: {k: str(p) for k, p in r.artifacts.items()} for v, r in results.items()}
+    out = summarize(cfg, paths)
+    for video, r in results.items():
+        out[video]["render_seconds"] = r.facts.get("seconds")
+    write_manifest(paths, ws.data("corpus") / "manifest.parquet")
+    return out
+
+
+STAGE = Stage(name="corpus", config=CorpusConfig, entry=__name__, items=items, run_item=run_item, summarize=summary)

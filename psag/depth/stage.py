@@ -5,11 +5,12 @@ depth.zarr (one chunk per frame): depth (frame, y, x) float32 m with intrinsics;
 world_from_camera (frame, row, col) float32, estimated from the video (world = camera 0's frame);
 points (frame, y, x, xyz) float32 m, the semantic point cloud in that world (labels: percept
 `instance`); dynamic (frame, y, x) bool, the pixels of tracks found moving (kept out of the losses).
+STAGE: the items are the corpus's videos; reports/metrics/depth.json holds each video's before/after
+metrics (and the seconds of its run, from the cached record) and their means.
 """
 from __future__ import annotations
 
 import pathlib
-import time
 
 import numpy as np
 import torch
@@ -21,6 +22,11 @@ from psag.depth.optimize import consistent_depth
 from psag.perception.contracts import PERCEPT_ARRAYS
 from psag.perception.errors import PerceptionError
 from psag.perception.geometry import backproject
+from psag.stage import Item, ItemResult, Stage, Workspace
+
+SUMMARY_KEYS = tuple(f"{w}.{k}" for w in ("before", "after")
+                     for k in ("abs_rel", "delta1", "abs_rel_scale_aligned", "temporal_consistency")) + \
+    ("improvement.abs_rel", "improvement.temporal_consistency", "poses.translation_m", "poses.rotation_deg", "seconds")
 
 
 def read_percept(path: pathlib.Path, video_id: str) -> dict:
@@ -54,11 +60,9 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
     p = read_percept(pathlib.Path(percept_dir) / video_id / "percept.zarr", video_id)
     if p["depth_raw"].shape[0] < 2:
         raise PerceptionError(f"video {video_id!r}: {p['depth_raw'].shape[0]} frames; consistent depth needs 2")
-    t0 = time.perf_counter()
     network = p["attrs"].get("models_weights_dir") if p["attrs"].get("backend") == "models" else None
     res = consistent_depth(p["depth_raw"], p["K"], p["rgb"], p["flow_fwd"], p["flow_bwd"], p["instance"],
                            p["labels"], cfg, progress, f"consistent depth {video_id}", network=network)
-    seconds = time.perf_counter() - t0
     intr = p["attrs"]["intrinsics"]
     W = res.world_from_camera
     points = np.stack([backproject(d, p["K"]) @ W[t][:3, :3].T + W[t][:3, 3] for t, d in enumerate(res.depth)])
@@ -84,7 +88,7 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
     if gt is not None:
         from psag.depth.evaluate import evaluate
         scores = evaluate(p["depth_raw"], res.depth, W, gt)
-    scores.update(seconds=round(seconds, 2), pairs=res.pairs, correspondences=res.correspondences, losses=res.losses)
+    scores.update(pairs=res.pairs, correspondences=res.correspondences, losses=res.losses)
     write_json(out_dir / "metrics.json", _finite(scores))
     paths["metrics"] = str(out_dir / "metrics.json")
     if reports_dir is not None:
@@ -103,3 +107,29 @@ def _finite(obj):
     if isinstance(obj, float) and not np.isfinite(obj):
         return None
     return obj
+
+
+def items(cfg: DepthConfig, ws: Workspace) -> list[Item]:
+    from psag.config import to_plain
+    from psag.corpus.reader import corpus_videos
+    from psag.perception.items import corpus_inputs
+
+    def inputs(v):
+        scoring = {k: p for k, p in corpus_inputs(ws.data("corpus"), v).items() if k in ("gt", "nodes")}
+        return {"percept": ws.data("perceive") / v / "percept.zarr", **scoring}
+    return [Item(id=v, params=to_plain(cfg), inputs=inputs(v), out_dir=ws.data("depth") / v,
+                 reports=ws.reports("depth")) for v in corpus_videos(ws)]
+
+
+def run_item(cfg: DepthConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    percept_dir = inputs["percept"].parent.parent
+    corpus_dir = inputs["gt"].parent.parent if "gt" in inputs else None
+    return ItemResult(run_video(cfg, item.id, percept_dir, corpus_dir, out_dir, item.reports))
+
+
+def summary(cfg: DepthConfig, ws: Workspace, results) -> dict:
+    from psag.perception.items import summarize
+    return summarize(results, SUMMARY_KEYS)
+
+
+STAGE = Stage(name="depth", config=DepthConfig, entry=__name__, items=items, run_item=run_item, summarize=summary)

@@ -3,47 +3,13 @@
 Loaded by psag.config.load_config("graph", GraphConfig). `source` picks the perception behind the
 point clouds: `gt` (the corpus's gt.zarr depth and instance masks) or `depth` (the depth stage's
 consistent depth with the perceive stage's masks). The shape library and its encoder are the
-helper stage `shapes` (psag.shapes), configured in the same section.
+helper stage `shapes` (psag.shapes, its own section `shapes`).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Literal
-
-
-@dataclass(frozen=True)
-class LibraryConfig:
-    per_category: int = 16        # procedural instances of every category
-    seed: int = 7919              # library seeds start here; the corpus uses small seeds (checked by Chamfer)
-    surface_points: int = 1024    # points sampled on every library mesh
-    min_corpus_chamfer_m: float = 0.001   # a library shape closer than this to a corpus object is refused
-
-    def __post_init__(self) -> None:
-        if self.per_category < 1 or self.surface_points < 64:
-            raise ValueError("library.per_category must be >= 1 and library.surface_points >= 64")
-
-
-@dataclass(frozen=True)
-class EncoderConfig:
-    points: int = 128             # points per (partial) training cloud
-    embed_dim: int = 64
-    epochs: int = 30
-    views_per_shape: int = 8      # partial, noisy views of every library shape per epoch
-    batch: int = 64
-    lr: float = 2.0e-3
-    noise_m: float = 0.002        # Gaussian noise on training points
-    depth_noise_m: float = 0.0    # perceived-depth noise along the viewing rays: std up to this per view
-    outlier_fraction: float = 0.0 # share of training points thrown 3x depth_noise_m along their ray
-    seed: int = 0
-    threads: int = 1              # torch threads (the machine is shared; one is faster under load)
-
-    def __post_init__(self) -> None:
-        if self.points < 32 or self.embed_dim < 4 or self.epochs < 1 or self.views_per_shape < 1:
-            raise ValueError("encoder.points >= 32, embed_dim >= 4, epochs >= 1, views_per_shape >= 1")
-        if not (self.depth_noise_m >= 0 and 0 <= self.outlier_fraction < 1):
-            raise ValueError(f"encoder.depth_noise_m must be >= 0 and outlier_fraction in [0, 1), got "
-                             f"{self.depth_noise_m}, {self.outlier_fraction}")
 
 
 @dataclass(frozen=True)
@@ -66,9 +32,6 @@ class GraphConfig:
     icp_iterations: int = 40
     retrieval_frames: int = 5             # frames (most points first) whose embeddings vote on the shape
     key_frames: int = 3                   # frames drawn in the report's graph pictures
-    library: LibraryConfig = LibraryConfig()
-    encoder: EncoderConfig = EncoderConfig()
-    shapes_dir: str = "data/shapes/default"   # the helper stage's output (library + encoder weights)
 
     def builds(self) -> list["GraphConfig"]:
         """The configs the stage builds: its source, then the comparison source if any."""

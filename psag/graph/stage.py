@@ -1,4 +1,4 @@
-"""The graph stage's interface to the spine: list, cache key, run one video, summarize.
+"""Stage `graph`: the Parquet PSAG of every demonstration video.
 
 run_video writes data/graph/<video>/ (data/graph_<source>/<video>/ for the comparison source): nodes.parquet, edges.parquet, subtasks.parquet (the PSAG
 contracts; nodes carry the retrieved shape, subtasks their goal relations), metrics.json (against
@@ -14,10 +14,8 @@ import time
 from psag.config import to_plain
 from psag.contracts import EDGES, NODES, SUBTASKS, write_json
 from psag.graph.config import GraphConfig
-
-
-def list_videos(corpus_cfg) -> list[str]:
-    return sorted(corpus_cfg.videos)
+from psag.shapes.config import ShapesConfig
+from psag.stage import Item, ItemResult, Stage, StageError, Workspace
 
 
 def video_params(cfg: GraphConfig, video: str) -> dict:
@@ -27,30 +25,56 @@ def video_params(cfg: GraphConfig, video: str) -> dict:
     return p
 
 
-def shapes_params(cfg: GraphConfig, corpus_cfg) -> dict:
-    """What the shape library depends on: its settings and the corpus objects it must differ from."""
-    return {"library": to_plain(cfg.library), "encoder": to_plain(cfg.encoder), "corpus_videos": to_plain(corpus_cfg.videos)}
+def _shapes_dir(ws: Workspace) -> pathlib.Path:
+    return ws.root / ws.config("shapes", ShapesConfig).dir
 
 
-def input_dirs(cfg: GraphConfig, root: pathlib.Path, video: str) -> list[pathlib.Path]:
-    dirs = [root / "data" / "corpus" / video]
-    if cfg.source == "depth":
-        dirs += [root / "data" / "depth" / video, root / "data" / "perceive" / video]
-    return dirs
+def items(cfg: GraphConfig, ws: Workspace) -> list[Item]:
+    """Per build (graph.source into data/graph, graph.compare_source into data/graph_<source>) and
+    video: its corpus folder (with the depth source: its depth and perceive folders too) and the
+    shape library."""
+    from psag.corpus.reader import corpus_videos
+
+    builds = cfg.builds()
+    out = []
+    for c in builds:
+        data = ws.data("graph") if c is cfg else ws.data(f"graph_{c.source}")
+        for v in corpus_videos(ws):
+            inputs = {"corpus": ws.data("corpus") / v, "shapes": _shapes_dir(ws)}
+            if c.source == "depth":
+                inputs.update(depth=ws.data("depth") / v, perceive=ws.data("perceive") / v)
+            out.append(Item(id=v, params=video_params(c, v), inputs=inputs, out_dir=data / v,
+                            build=c.source if len(builds) > 1 else "", reports=ws.reports("graph")))
+    return out
 
 
-def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib.Path, progress: bool = True) -> dict[str, str]:
+def check(cfg: GraphConfig, ws: Workspace) -> None:
+    """The shape library is the shapes stage's output; graph never builds it itself."""
+    from psag.shapes.train import LIBRARY_FILES
+    shapes = _shapes_dir(ws)
+    missing = [f for f in LIBRARY_FILES if not (shapes / f).is_file()]
+    if missing:
+        raise StageError(f"graph: no shape library at {shapes} ({', '.join(missing)} missing); "
+                         "run the shapes stage first (psag run shapes)")
+
+
+def run_item(cfg: GraphConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    build = next(c for c in cfg.builds() if c.source == item.params["source"])
+    return run_video(build, item.id, inputs, out_dir, item.reports)
+
+
+def run_video(cfg: GraphConfig, video: str, inputs, out_dir: pathlib.Path, reports: pathlib.Path,
+              progress: bool = True) -> ItemResult:
     from psag.graph import figures, metrics, tables
     from psag.graph.build import build_graph
     from psag.graph.points import load_observation
     from psag.graph.retrieval import Retriever
 
     t0 = time.perf_counter()
-    corpus_dir = root / "data" / "corpus" / video
+    corpus_dir = inputs["corpus"]
     obs = load_observation(video, cfg.source, corpus_dir, cfg.voxel_m, cfg.min_points,
-                           root / "data" / "depth" / video, root / "data" / "perceive" / video,
-                           support_label=cfg.support_label or None)
-    retriever = Retriever.load(root / cfg.shapes_dir)
+                           inputs.get("depth"), inputs.get("perceive"), support_label=cfg.support_label or None)
+    retriever = Retriever.load(inputs["shapes"])
     g = build_graph(obs, cfg, retriever, progress)
     t_build = time.perf_counter() - t0
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -59,16 +83,12 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
     NODES.write(tables.node_rows(g), paths["nodes"])
     EDGES.write(tables.edge_rows(g), paths["edges"])
     SUBTASKS.write(tables.subtask_rows(g), paths["subtasks"])
-    stale = out_dir / "goals.json"             # written by earlier versions, before subtasks carried the goals
-    if stale.exists():
-        stale.unlink()
     align, rename = metrics.gt_alignment(obs, corpus_dir) if cfg.source == "depth" else (None, None)
     m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames, align, rename)
-    m.update(source=cfg.source, build_seconds=round(t_build, 2),
+    m.update(source=cfg.source,
              icp_residual_m={n: round(sum(r) / len(r), 5) for n, r in g.residuals.items()},
              retrieval={n: v for n, v in g.retrieval.items() if "." not in n})
     write_json(paths["metrics"], m)
-    reports = root / "reports" / "graph"
     rgb = figures.read_video(corpus_dir / "video.mp4")
     paths["graph_png"] = reports / f"{video}_{cfg.source}_graph.png"
     paths["contacts_png"] = reports / f"{video}_{cfg.source}_contacts.png"
@@ -80,11 +100,23 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
         if e["relation"] == "contact" and e["contact"] and src in g.states and dst in g.states:
             truth.setdefault(frozenset((src, dst)), set()).add(e["frame"])
     figures.contact_timeline(g, truth, paths["contacts_png"])
-    return {k: str(v) for k, v in paths.items()}
+    # the build's seconds are a fact of the cached record, not of metrics.json (stable bytes)
+    return ItemResult(paths, {"build_seconds": round(t_build, 2)})
 
 
-def summarize(cfg: GraphConfig, results: dict[str, dict], previous: dict | None = None) -> dict:
-    """graph.json: per perception source, per video, the metrics (other sources' entries are kept)."""
-    out = dict(previous or {})
-    out[cfg.source] = {v: json.loads(pathlib.Path(p["metrics"]).read_text()) for v, p in sorted(results.items())}
+def summary(cfg: GraphConfig, ws: Workspace, results) -> dict:
+    """graph.json: per perception source, per video, its metrics and build seconds (the entries of
+    sources not built now are kept)."""
+    path = ws.metrics("graph")
+    out = json.loads(path.read_text()) if path.exists() else {}
+    built: dict[str, dict] = {}
+    for r in results.values():
+        m = json.loads(pathlib.Path(r.artifacts["metrics"]).read_text())
+        m["build_seconds"] = r.facts.get("build_seconds")
+        built.setdefault(m["source"], {})[pathlib.Path(r.artifacts["metrics"]).parent.name] = m
+    out.update({source: dict(sorted(videos.items())) for source, videos in built.items()})
     return out
+
+
+STAGE = Stage(name="graph", config=GraphConfig, entry=__name__, items=items, run_item=run_item,
+              summarize=summary, check=check)

@@ -1,5 +1,5 @@
-"""The perceive and depth stages' interface to the spine: which videos, their params slice and
-input files (the per-video cache key), and the metrics summary over the corpus."""
+"""The perceive and depth stages' items: their params slice and input files (the per-video cache
+key), and the metrics summary over the corpus."""
 from __future__ import annotations
 
 import json
@@ -23,18 +23,21 @@ def perceive_params(cfg, video_id: str) -> dict:
     return plain
 
 
-def corpus_inputs(corpus_dir: pathlib.Path, video_id: str, ground_truth: bool = True) -> list[pathlib.Path]:
-    """Files of the corpus video that a stage reads (ground truth: for the synthetic backend and scoring)."""
+def corpus_inputs(corpus_dir: pathlib.Path, video_id: str, ground_truth: bool = True) -> dict[str, pathlib.Path]:
+    """Files of the corpus video that a stage reads, by name (ground truth, where the corpus has it:
+    for the synthetic backend and scoring)."""
     d = pathlib.Path(corpus_dir) / video_id
     names = CORPUS_FILES + (GROUND_TRUTH_FILES if ground_truth else ())
-    return [d / n for n in names if n in CORPUS_FILES or (d / n).exists()]
+    return {n.split(".")[0]: d / n for n in names if n in CORPUS_FILES or (d / n).exists()}
 
 
-def summarize(results: dict[str, dict], keys) -> dict:
-    """Per video its metrics.json, and the mean of each numeric key over the videos."""
+def summarize(results, keys, facts=("seconds",)) -> dict:
+    """Per video its metrics.json with the run facts named (from the cached record: seconds), and
+    the mean of each numeric key over the videos. `results`: video -> psag.stage.ItemResult."""
     out = {}
-    for video, paths in sorted(results.items()):
-        out[video] = _scalars(json.loads(pathlib.Path(paths["metrics"]).read_text()))
+    for video, r in sorted(results.items()):
+        out[video] = _scalars(json.loads(pathlib.Path(r.artifacts["metrics"]).read_text()))
+        out[video].update({k: r.facts[k] for k in facts if k in r.facts})
     mean = {}
     for key in keys:
         vals = [_get(m, key) for m in out.values()]

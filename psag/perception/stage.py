@@ -2,12 +2,12 @@
 
 run(cfg, video) is pure (arrays in, arrays out); run_video reads the corpus folder, writes
 data/perceive/<video>/ (percept.zarr, tracks.parquet, detections.parquet, metrics.json) and the
-report picture, each atomically.
+report picture. STAGE: the items are the corpus's videos; reports/metrics/perceive.json holds each
+video's metrics (and the seconds of its run, from the cached record) and their means.
 """
 from __future__ import annotations
 
 import pathlib
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +21,9 @@ from psag.perception.errors import PerceptionError
 from psag.perception.flow import fb_consistent, video_flows
 from psag.perception.geometry import backproject
 from psag.perception.tracker import TrackResult, track
+from psag.stage import Item, ItemResult, Stage, Workspace
+
+SUMMARY_KEYS = ("depth_abs_rel", "depth_delta1", "temporal_consistency", "flow_epe_px", "mask_iou", "seconds")
 
 
 @dataclass
@@ -99,15 +102,13 @@ def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_
     from psag.perception.groundtruth import read_ground_truth
     from psag.perception.video import read_video
 
-    t0 = time.perf_counter()
     video = read_video(corpus_dir / video_id, video_id, cfg.prompts.get(video_id))
     p = run(cfg, video, progress)
-    seconds = time.perf_counter() - t0
     paths = write_percept(p, pathlib.Path(out_dir))
     has_gt = (corpus_dir / video_id / "gt.zarr").exists()
     gt = read_ground_truth(corpus_dir / video_id, video_id) if has_gt else None
     scores = evaluate(p, gt) if gt is not None else {}
-    scores.update(seconds=round(seconds, 2), frames=len(video.frames), backend=p.backend)
+    scores.update(frames=len(video.frames), backend=p.backend)  # no timings: the cached record has them
     write_json(pathlib.Path(out_dir) / "metrics.json", _finite(scores))
     paths["metrics"] = str(pathlib.Path(out_dir) / "metrics.json")
     if reports_dir is not None:
@@ -122,3 +123,23 @@ def _finite(obj):
     if isinstance(obj, float) and not np.isfinite(obj):
         return None
     return obj
+
+
+def items(cfg: PerceiveConfig, ws: Workspace) -> list[Item]:
+    from psag.corpus.reader import corpus_videos
+    from psag.perception.items import corpus_inputs, perceive_params
+    return [Item(id=v, params=perceive_params(cfg, v), inputs=corpus_inputs(ws.data("corpus"), v),
+                 out_dir=ws.data("perceive") / v, reports=ws.reports("perceive")) for v in corpus_videos(ws)]
+
+
+def run_item(cfg: PerceiveConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    return ItemResult(run_video(cfg, item.id, inputs["video"].parent.parent, out_dir, item.reports))
+
+
+def summary(cfg: PerceiveConfig, ws: Workspace, results) -> dict:
+    from psag.perception.items import summarize
+    return summarize(results, SUMMARY_KEYS)
+
+
+STAGE = Stage(name="perceive", config=PerceiveConfig, entry=__name__, items=items, run_item=run_item,
+              summarize=summary)

@@ -2,7 +2,8 @@
 
 Writes <out>/library.npz (points, categories, seeds), <out>/encoder.pt (weights and settings),
 <out>/embeddings.npy (one mean embedding per library shape, from fresh views) and
-<out>/summary.json (timings, loss per epoch, held-out category accuracy, closest corpus Chamfer).
+<out>/summary.json (loss per epoch, held-out category accuracy, closest corpus Chamfer; the
+timings are facts of the cached record, returned in the ItemResult).
 Held-out accuracy is measured on views drawn with another seed than any training view.
 """
 from __future__ import annotations
@@ -16,7 +17,8 @@ import torch
 from tqdm import tqdm
 
 from psag.contracts import atomic_path, write_json
-from psag.graph.config import GraphConfig
+from psag.shapes.config import ShapesConfig
+from psag.stage import ItemResult
 from psag.shapes.encoder import PointNet2Encoder
 from psag.shapes.library import CATEGORIES, Shape, corpus_surfaces, generate
 from psag.shapes.views import canonical, partial_view, perceived_noise
@@ -61,7 +63,7 @@ def embed_clouds(model: PointNet2Encoder, clouds: list[np.ndarray], n: int, seed
         return model.embed(torch.from_numpy(np.stack(xyz)), torch.from_numpy(np.stack(ext))).numpy()
 
 
-def train(cfg: GraphConfig, corpus_videos: dict, out_dir: pathlib.Path, progress: bool = True) -> dict[str, str]:
+def train(cfg: ShapesConfig, corpus_videos: dict, out_dir: pathlib.Path, progress: bool = True) -> ItemResult:
     e, lib = cfg.encoder, cfg.library
     torch.manual_seed(e.seed)
     torch.set_num_threads(e.threads)
@@ -118,18 +120,21 @@ def train(cfg: GraphConfig, corpus_videos: dict, out_dir: pathlib.Path, progress
                     "categories": list(CATEGORIES)}, tmp)
     with atomic_path(paths["embeddings"]) as tmp, open(tmp, "wb") as f:
         np.save(f, emb.astype(np.float32))
-    summary = {"shapes": len(shapes), "categories": len(CATEGORIES), "library_seconds": round(t_lib, 2),
-               "train_seconds": round(t_train, 2), "epochs": e.epochs, "loss_first": round(losses[0], 4),
+    # the seconds go into the cached record (facts), not summary.json: a retrain writes the same bytes
+    summary = {"shapes": len(shapes), "categories": len(CATEGORIES), "epochs": e.epochs, "loss_first": round(losses[0], 4),
                "loss_last": round(losses[-1], 4), "held_out_view_category_accuracy": round(held_out, 4),
                "closest_corpus_chamfer_m": {k: (round(v, 5) if np.isfinite(v) else None) for k, v in closest.items()}}
     write_json(paths["summary"], summary)
-    return {k: str(v) for k, v in paths.items()}
+    return ItemResult(paths, {"library_seconds": round(t_lib, 2), "train_seconds": round(t_train, 2)})
+
+
+LIBRARY_FILES = ("library.npz", "encoder.pt", "embeddings.npy")   # what the graph stage loads
 
 
 def load(shapes_dir: pathlib.Path):
     """(model, library points, categories, embeddings) of a trained helper stage output."""
     shapes_dir = pathlib.Path(shapes_dir)
-    need = [shapes_dir / f for f in ("library.npz", "encoder.pt", "embeddings.npy")]
+    need = [shapes_dir / f for f in LIBRARY_FILES]
     missing = [str(p) for p in need if not p.exists()]
     if missing:
         raise FileNotFoundError(f"shape library not built ({', '.join(missing)} missing); run `psag run shapes`")

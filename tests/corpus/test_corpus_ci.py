@@ -11,7 +11,7 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-import psag.corpus as corpus
+import psag.corpus.stage as corpus
 from psag.config import load_config
 from psag.contracts import EDGES, NODES, open_frames
 from psag.corpus.io import WRENCH
@@ -31,7 +31,8 @@ def ci_config():
 def dough(tmp_path_factory):
     cfg = ci_config()
     root = tmp_path_factory.mktemp("corpus")
-    paths = corpus.run_video(cfg, "rolling_dough", root / "data" / "corpus" / "rolling_dough", progress=False)
+    paths = corpus.run_video(cfg, "rolling_dough", root / "data" / "corpus" / "rolling_dough", progress=False,
+                             reports_dir=root / "reports" / "corpus")
     return cfg, root, paths
 
 

@@ -16,14 +16,15 @@ def test_stages_lists_the_pipeline_in_order(capsys):
     assert cli.main(["stages"]) == 0
     lines = capsys.readouterr().out.splitlines()
     names = [line.split()[0] for line in lines]
-    assert names == ["corpus", "perceive", "depth", "graph", "ground", "transfer", "execute", "evaluate", "report"]
-    assert lines[0].endswith("ready")
+    assert names == ["corpus", "shapes", "perceive", "depth", "graph", "ground", "transfer", "execute", "evaluate",
+                     "report"]
+    assert lines[0].endswith("ready") and lines[-1].endswith("not yet built")
 
 
 def test_usage_errors_exit_2(capsys, monkeypatch):
-    from flows import batch
-    monkeypatch.setattr(batch, "available_stages", lambda: ["corpus"])
-    assert cli.main(["run", "perceive"]) == 2
-    assert "stage 'perceive' does not exist yet (existing: corpus)" in capsys.readouterr().err
+    from psag import stages
+    monkeypatch.setattr(stages, "PIPELINE", {"corpus": "psag.corpus.stage"})
+    assert cli.main(["run", "ground"]) == 2
+    assert "stage 'ground' does not exist yet (existing: corpus)" in capsys.readouterr().err
     assert cli.main(["run", "cook"]) == 2
     assert "unknown stage 'cook'" in capsys.readouterr().err

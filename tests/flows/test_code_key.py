@@ -4,7 +4,8 @@ import pathlib
 import shutil
 
 from flows.hashing import code_version
-from flows.stage_io import stage_code_files
+from flows.stage_flow import code_files
+from psag import stages
 from psag.closure import import_closure
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -16,6 +17,10 @@ def _repo_copy(tmp_path) -> pathlib.Path:
     return tmp_path
 
 
+def stage_code_files(name, root):
+    return code_files(stages.get(name), root)
+
+
 def _key(stage, root):
     return code_version(stage_code_files(stage, root), root)
 
@@ -24,13 +29,14 @@ def test_editing_a_module_graph_imports_only_indirectly_changes_its_key(tmp_path
     root = _repo_copy(tmp_path)
     # graph reaches corpus/transforms.py through corpus/scene.py, never by a direct import
     assert "psag/corpus/transforms.py" in stage_code_files("graph", root)
-    graph, shapes = _key("graph", root), _key("shapes", root)
+    graph, shapes, perceive = _key("graph", root), _key("shapes", root), _key("perceive", root)
     with open(root / "psag" / "robot" / "report.py", "a") as f:  # no stage imports the robot package
         f.write("\n# edited\n")
     assert (_key("graph", root), _key("shapes", root)) == (graph, shapes)
     with open(root / "psag" / "corpus" / "transforms.py", "a") as f:
         f.write("\n# edited\n")
     assert _key("graph", root) != graph and _key("shapes", root) != shapes
+    assert _key("perceive", root) == perceive  # perception reads the corpus through its reader alone
 
 
 def test_closure_follows_lazy_relative_and_registry_imports(tmp_path):

@@ -2,7 +2,8 @@
 import pathlib
 
 from flows.hashing import code_version
-from flows.stage_io import stage_code_files
+from flows.stage_flow import code_files
+from psag import stages
 from psag.config import load_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -28,10 +29,10 @@ def test_an_excluded_data_folder_leaves_the_code_version_alone(tmp_path):
 
 def test_each_corpus_video_names_its_scene_spec_among_its_inputs():
     # the scene folder is out of the corpus code hash, so each video's own spec must be an input
-    import psag.corpus as corpus
+    import psag.corpus.stage as corpus
     cfg = load_config("corpus", corpus.CorpusConfig, str(ROOT / "params.yaml"), "ci")
     scenes = (ROOT / "psag" / "corpus" / "scenes").resolve()
-    assert not any("scenes" in f for f in stage_code_files("corpus"))
+    assert not any("scenes" in f for f in code_files(stages.get("corpus")))
     for video in corpus.list_videos(cfg):
         inputs = [pathlib.Path(p).resolve() for p in corpus.video_inputs(cfg, video)]
         assert any(p.parent == scenes and p.suffix == ".yaml" for p in inputs), (video, inputs)

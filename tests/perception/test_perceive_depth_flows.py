@@ -6,8 +6,9 @@ import textwrap
 
 import pytest
 
-from flows import depth as depth_flow, perceive as perceive_flow
 from flows.cached import StageFailed
+from flows.stage_flow import stage_flow
+from psag import stages
 from tests.perception.scene import make_scene, write_corpus_video
 
 pytestmark = pytest.mark.usefixtures("prefect_server")
@@ -27,17 +28,17 @@ def test_a_corrupt_video_fails_alone_and_the_batch_goes_on(tmp_path):
         profiles: {ci: {}}
     """))
     with pytest.raises(StageFailed) as err:
-        perceive_flow.stage_flow(params_path=str(params), root=str(root))
+        stage_flow(stages.get("perceive"))(params_path=str(params), root=str(root))
     assert set(err.value.failed) == {"broken"} and "corrupt or too short" in err.value.failed["broken"]
     assert (root / "data/perceive/good/percept.zarr").is_dir()
     metrics = json.loads((root / "reports/metrics/perceive.json").read_text())
     assert set(metrics) == {"good", "mean"} and metrics["mean"]["mask_iou"] == metrics["good"]["mask_iou"]
     with pytest.raises(StageFailed) as err:
-        depth_flow.stage_flow(params_path=str(params), root=str(root))
+        stage_flow(stages.get("depth"))(params_path=str(params), root=str(root))
     assert set(err.value.failed) == {"broken"}
     d = json.loads((root / "reports/metrics/depth.json").read_text())
     assert d["good"]["after"]["temporal_consistency"] < d["good"]["before"]["temporal_consistency"]
     assert (root / "reports/depth/good.png").is_file() and (root / "reports/perceive/good.png").is_file()
     # the good video alone runs clean, from the cache
-    outcome = perceive_flow.stage_flow(params_path=str(params), videos=["good"], root=str(root))
+    outcome = stage_flow(stages.get("perceive"))(params_path=str(params), videos=["good"], root=str(root))
     assert outcome.cached == ["good"] and not outcome.failed

@@ -1,0 +1,35 @@
+"""The stage registry, in pipeline order: stage name -> the module that defines its STAGE.
+
+A new stage is one package (config.py, stage.py, its algorithm modules, figures.py, metrics.py), one
+line here, its params.yaml section and its dvc.yaml entry (scripts/dvc_deps.py writes the code deps).
+"""
+from __future__ import annotations
+
+import importlib
+
+from psag.stage import Stage
+
+PIPELINE: dict[str, str] = {
+    "corpus": "psag.corpus.stage",
+    "shapes": "psag.shapes.stage",       # helper stage of graph: shape library + encoder
+    "perceive": "psag.perception.stage",
+    "depth": "psag.depth.stage",
+    "graph": "psag.graph.stage",
+}
+# stages of the design still to be built (`psag stages` lists them as such)
+PLANNED = ("ground", "transfer", "execute", "evaluate", "report")
+
+
+def available() -> list[str]:
+    return list(PIPELINE)
+
+
+def get(name: str) -> Stage:
+    if name not in PIPELINE:
+        if name in PLANNED:
+            raise ValueError(f"stage {name!r} does not exist yet (existing: {', '.join(available())})")
+        raise ValueError(f"unknown stage {name!r} (stages: {', '.join(list(PIPELINE) + list(PLANNED))})")
+    stage = importlib.import_module(PIPELINE[name]).STAGE
+    if stage.name != name:
+        raise ValueError(f"{PIPELINE[name]}.STAGE is named {stage.name!r}, registered as {name!r}")
+    return stage
