@@ -148,6 +148,8 @@ stages:
       - psag/corpus/reader.py
       - psag/corpus/scene.py
       - psag/corpus/transforms.py
+      - psag/depth/__init__.py
+      - psag/depth/reader.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py
       - psag/graph/build.py
@@ -164,6 +166,10 @@ stages:
       - psag/graph/stage.py
       - psag/graph/subtasks.py
       - psag/graph/tables.py
+      - psag/perception/__init__.py
+      - psag/perception/contracts.py
+      - psag/perception/errors.py
+      - psag/perception/reader.py
       - psag/shapes/__init__.py
       - psag/shapes/config.py
       - psag/shapes/encoder.py
@@ -310,9 +316,7 @@ stages:
       - psag/perception/gtflow.py
       - psag/perception/items.py
       - psag/perception/metrics.py
-      - psag/perception/stage.py
-      - psag/perception/tracker.py
-      - psag/perception/video.py
+      - psag/perception/reader.py
       - psag/stage.py
     params:
       - profile

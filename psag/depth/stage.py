@@ -14,33 +14,19 @@ import pathlib
 
 import numpy as np
 import torch
-import zarr
 
-from psag.contracts import atomic_zarr, open_frames, write_frames, write_json
+from psag.contracts import atomic_zarr, write_frames, write_json
 from psag.depth.config import DepthConfig
 from psag.depth.optimize import consistent_depth
-from psag.perception.contracts import PERCEPT_ARRAYS
+from psag.corpus.reader import CorpusVideo
 from psag.perception.errors import PerceptionError
 from psag.perception.geometry import backproject
+from psag.perception.reader import PerceptStore
 from psag.stage import Item, ItemResult, Stage, Workspace
 
 SUMMARY_KEYS = tuple(f"{w}.{k}" for w in ("before", "after")
                      for k in ("abs_rel", "delta1", "abs_rel_scale_aligned", "temporal_consistency")) + \
     ("improvement.abs_rel", "improvement.temporal_consistency", "poses.translation_m", "poses.rotation_deg", "seconds")
-
-
-def read_percept(path: pathlib.Path, video_id: str) -> dict:
-    if not path.exists():
-        raise PerceptionError(f"video {video_id!r}: no percept at {path} (run the perceive stage first)")
-    out = {}
-    for name, (dims, dtype, units) in PERCEPT_ARRAYS.items():
-        out[name] = open_frames(path, name, dims, dtype, units)[...]
-    attrs = dict(zarr.open_group(str(path), mode="r").attrs)
-    i = attrs["intrinsics"]
-    out["K"] = np.array([[i["fx"], 0, i["cx"]], [0, i["fy"], i["cy"]], [0, 0, 1.0]])
-    out["labels"] = {int(k): v for k, v in attrs["tracks"].items()}
-    out["attrs"] = attrs
-    return out
 
 
 def _dynamic_masks(instance: np.ndarray, moving: list[list[int]]) -> np.ndarray:
@@ -57,7 +43,7 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
               out_dir: pathlib.Path, reports_dir: pathlib.Path | None = None, progress: bool = True) -> dict[str, str]:
     torch.set_num_threads(1)   # 2 shared cores: more threads only contend (15x slower seen here)
     out_dir = pathlib.Path(out_dir)
-    p = read_percept(pathlib.Path(percept_dir) / video_id / "percept.zarr", video_id)
+    p = PerceptStore(pathlib.Path(percept_dir) / video_id, video_id).read()
     if p["depth_raw"].shape[0] < 2:
         raise PerceptionError(f"video {video_id!r}: {p['depth_raw'].shape[0]} frames; consistent depth needs 2")
     network = p["attrs"].get("models_weights_dir") if p["attrs"].get("backend") == "models" else None
@@ -78,7 +64,7 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
         write_frames(g, "dynamic", _dynamic_masks(p["instance"], res.moving), ("frame", "y", "x"), "1")
     paths = {"depth": str(out_dir / "depth.zarr")}
     gt = None
-    if corpus_dir is not None and (pathlib.Path(corpus_dir) / video_id / "gt.zarr").exists():
+    if corpus_dir is not None and CorpusVideo(pathlib.Path(corpus_dir) / video_id).has_ground_truth:
         from psag.perception.groundtruth import read_ground_truth
         gt = read_ground_truth(pathlib.Path(corpus_dir) / video_id, video_id)
         if gt.depth.shape != p["depth_raw"].shape:

@@ -63,11 +63,11 @@ def plane_alignment(W_est: np.ndarray, W_true: np.ndarray) -> np.ndarray:
     return A
 
 
-def gt_alignment(obs, corpus_dir: pathlib.Path) -> tuple[np.ndarray, dict[str, str]]:
+def gt_alignment(obs, video) -> tuple[np.ndarray, dict[str, str]]:
     """For perceived input: the map from its world (camera 0) to the corpus world, and node -> true object
-    (the true instance covering most of the node's pixels over the video). Evaluation only."""
-    import zarr
-    g = zarr.open_group(str(corpus_dir / "gt.zarr"), mode="r")
+    (the true instance covering most of the node's pixels over the video). Evaluation only: `video`
+    is a psag.corpus.reader.CorpusVideo, read through its ground-truth accessor."""
+    g = video.ground_truth().group()
     W_gt = np.asarray(g["world_from_camera"][0], float)
     align = plane_alignment(obs.world_from_camera[0], W_gt) if getattr(obs, "anchored", False) \
         else W_gt @ np.linalg.inv(obs.world_from_camera[0])
@@ -94,6 +94,17 @@ def _aligned(g: Graph, nodes: list[dict], edges: list[dict], align: np.ndarray, 
     for e in edges:
         e.update(src=rn(e["src"]), dst=rn(e["dst"]))
     return nodes, edges
+
+
+def true_contacts(g: Graph, video, rename: dict[str, str] | None) -> dict[frozenset, set[int]]:
+    """The frames of each true contact between two nodes of the graph (for the contact timeline)."""
+    truth: dict[frozenset, set[int]] = {}
+    back = {v: k for k, v in (rename or {}).items()}
+    for e in video.ground_truth().edges():
+        src, dst = back.get(e["src"], e["src"]), back.get(e["dst"], e["dst"])
+        if e["relation"] == "contact" and e["contact"] and src in g.states and dst in g.states:
+            truth.setdefault(frozenset((src, dst)), set()).add(e["frame"])
+    return truth
 
 
 def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpus_dir: pathlib.Path,

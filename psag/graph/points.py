@@ -18,9 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from psag.contracts import ContractError, open_frames
+from psag.contracts import ContractError
+from psag.corpus.reader import GT_STORE, CorpusVideo
+from psag.depth.reader import DepthStore
 from psag.graph.clean import reliable_pixels, robust_cloud
 from psag.graph.errors import GraphError
+from psag.perception.reader import PerceptStore
 
 
 @dataclass
@@ -95,58 +98,63 @@ def track_names(tracks: dict[int, str]) -> dict[int, str]:
     return {k: (lab if count[lab] == 1 else f"{lab}_{k}") for k, lab in sorted(tracks.items()) if k != 0}
 
 
-def _read(path: pathlib.Path, name: str, dims=None):
+def _frames(store, name: str, dims=None):
+    """A frame array of a reader's store (GroundTruthStore, DepthStore, PerceptStore), errors as GraphError."""
     try:
-        return open_frames(path, name, dims)[...]
+        return store.frames(name, dims)
     except ContractError as exc:
         raise GraphError(str(exc)) from None
 
 
-def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: float, min_points: int,
-                     depth_dir: pathlib.Path | None = None, perceive_dir: pathlib.Path | None = None,
+def _read(store, name: str, dims=None):
+    return _frames(store, name, dims)[...]
+
+
+def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: int,
+                     depth: DepthStore | None = None, percept: PerceptStore | None = None,
                      denoise: bool | None = None, support_label: str | None = "table") -> Observation:
     """The point clouds of one video from the chosen source (a missing or malformed input names itself).
 
+    ``source`` gt reads the corpus video's ground truth (the oracle source), depth reads the depth
+    stage's and the perceive stage's outputs (``depth``, ``percept``: their readers).
     ``denoise`` (default: for the depth source) keeps only robust clouds (psag.graph.clean);
     ``support_label``: the perceived track whose plane anchors the depth source (None: not anchored).
     """
-    import zarr
-
-    gt_path = corpus_dir / "gt.zarr"
-    if not gt_path.is_dir():
-        raise GraphError(f"video {video!r}: {gt_path} not found; render the corpus first (psag run corpus)")
-    gt_attrs = dict(zarr.open_group(str(gt_path), mode="r").attrs)
-    times = np.asarray(gt_attrs.get("times_s", []), float)
+    vid = video.id
+    if not video.has_ground_truth:
+        raise GraphError(f"video {vid!r}: {video.folder / GT_STORE} not found; render the corpus first (psag run corpus)")
+    times = video.times()
     if source == "gt":
-        depth = _read(gt_path, "depth", ("frame", "y", "x"))
-        instance = _read(gt_path, "instance", ("frame", "y", "x"))
-        K = _read(gt_path, "intrinsics")
-        T = _read(gt_path, "world_from_camera")
-        names = _labels(gt_attrs, str(gt_path))
+        gt = video.ground_truth()
+        depth_m = _read(gt, "depth", ("frame", "y", "x"))
+        instance = _read(gt, "instance", ("frame", "y", "x"))
+        K = _read(gt, "intrinsics")
+        T = _read(gt, "world_from_camera")
+        names = _labels(gt.attrs, str(gt.path))
     elif source == "depth":
-        dpath = (depth_dir or corpus_dir.parent.parent / "depth" / video) / "depth.zarr"
-        ppath = (perceive_dir or corpus_dir.parent.parent / "perceive" / video) / "percept.zarr"
-        for p, stage in ((dpath, "depth"), (ppath, "perceive")):
-            if not p.is_dir():
-                raise GraphError(f"video {video!r}: graph.source is 'depth' but {p} is missing; run `psag run {stage}`")
-        depth_arr = open_frames(dpath, "depth", ("frame", "y", "x"))
-        depth = depth_arr[...]
-        T = _read(dpath, "world_from_camera")
-        intr = depth_arr.attrs.get("intrinsics") or dict(zarr.open_group(str(dpath), mode="r").attrs).get("intrinsics")
+        for reader, stage in ((depth, "depth"), (percept, "perceive")):
+            if reader is None or not reader.path.is_dir():
+                where = reader.path if reader is not None else f"the {stage} stage's output"
+                raise GraphError(f"video {vid!r}: graph.source is 'depth' but {where} is missing; run `psag run {stage}`")
+        depth_arr = _frames(depth, "depth", ("frame", "y", "x"))
+        depth_m = depth_arr[...]
+        T = _read(depth, "world_from_camera")
+        intr = depth_arr.attrs.get("intrinsics") or depth.attrs.get("intrinsics")
         if not intr:
-            raise GraphError(f"video {video!r}: {dpath}: no intrinsics on 'depth' or the group")
-        K = np.tile(np.array([[intr["fx"], 0, intr["cx"]], [0, intr["fy"], intr["cy"]], [0, 0, 1.0]]), (len(depth), 1, 1))
-        instance = _read(ppath, "instance", ("frame", "y", "x"))
-        tracks = dict(zarr.open_group(str(ppath), mode="r").attrs).get("tracks")
+            raise GraphError(f"video {vid!r}: {depth.path}: no intrinsics on 'depth' or the group")
+        K = np.tile(np.array([[intr["fx"], 0, intr["cx"]], [0, intr["fy"], intr["cy"]], [0, 0, 1.0]]), (len(depth_m), 1, 1))
+        instance = _read(percept, "instance", ("frame", "y", "x"))
+        tracks = percept.attrs.get("tracks")
         if not isinstance(tracks, dict) or not tracks:
-            raise GraphError(f"video {video!r}: {ppath}: attribute 'tracks' (track id -> label) missing")
+            raise GraphError(f"video {vid!r}: {percept.path}: attribute 'tracks' (track id -> label) missing")
         names = track_names({int(k): str(v) for k, v in tracks.items()})
-        n_video = open_frames(gt_path, "depth").shape[0] if (gt_path / "depth").exists() else len(depth)
-        if not (len(depth) == len(instance) == n_video):
-            raise GraphError(f"video {video!r}: depth.zarr has {len(depth)} frames, percept.zarr {len(instance)}, the "
+        n_video = video.frame_count() or len(depth_m)
+        if not (len(depth_m) == len(instance) == n_video):
+            raise GraphError(f"video {vid!r}: depth.zarr has {len(depth_m)} frames, percept.zarr {len(instance)}, the "
                              f"corpus video {n_video}: the perception outputs are stale; re-run perceive and depth")
     else:
-        raise GraphError(f"video {video!r}: unknown graph.source {source!r} (gt or depth)")
+        raise GraphError(f"video {vid!r}: unknown graph.source {source!r} (gt or depth)")
+    depth = depth_m
     anchored, scale = False, None
     if source == "depth" and support_label:
         support = [k for k, v in names.items() if base_name(v) == support_label]
@@ -155,19 +163,19 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
             try:
                 a = anchor_on_table(depth.astype(float), K.astype(float), T.astype(float), np.isin(instance, support))
             except GraphError as exc:
-                raise GraphError(f"video {video!r}: {exc}") from None
+                raise GraphError(f"video {vid!r}: {exc}") from None
             depth = depth / a.scale[:, None, None].astype(depth.dtype)
             T, anchored, scale = a.world_from_camera, True, a.scale
     n = len(depth)
     if len(times) != n:
-        times = np.arange(n) / float(gt_attrs.get("fps", 1.0))
+        times = np.arange(n) / video.fps()
     if not (len(instance) == len(K) == len(T) == n):
-        raise GraphError(f"video {video!r}: depth, masks, intrinsics and camera poses disagree on the frame count "
+        raise GraphError(f"video {vid!r}: depth, masks, intrinsics and camera poses disagree on the frame count "
                          f"({n}, {len(instance)}, {len(K)}, {len(T)})")
     clouds = [clouds_of_frame(depth[f].astype(float), instance[f], K[f].astype(float), T[f].astype(float),
                               names, voxel, min_points, denoise=source == "depth" if denoise is None else denoise)
               for f in range(n)]
-    return Observation(video, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale)
+    return Observation(vid, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale)
 
 
 def base_name(name: str) -> str:

@@ -63,17 +63,22 @@ def run_item(cfg: GraphConfig, item: Item, inputs, out_dir: pathlib.Path) -> Ite
     return run_video(build, item.id, inputs, out_dir, item.reports)
 
 
-def run_video(cfg: GraphConfig, video: str, inputs, out_dir: pathlib.Path, reports: pathlib.Path,
+def run_video(cfg: GraphConfig, video_id: str, inputs, out_dir: pathlib.Path, reports: pathlib.Path,
               progress: bool = True) -> ItemResult:
+    from psag.corpus.reader import CorpusVideo
+    from psag.depth.reader import DepthStore
     from psag.graph import figures, metrics, tables
     from psag.graph.build import build_graph
     from psag.graph.points import load_observation
     from psag.graph.retrieval import Retriever
+    from psag.perception.reader import PerceptStore
 
     t0 = time.perf_counter()
     corpus_dir = inputs["corpus"]
-    obs = load_observation(video, cfg.source, corpus_dir, cfg.voxel_m, cfg.min_points,
-                           inputs.get("depth"), inputs.get("perceive"), support_label=cfg.support_label or None)
+    video = CorpusVideo(corpus_dir, video_id)
+    depth, percept = (DepthStore(inputs["depth"]), PerceptStore(inputs["perceive"])) if cfg.source == "depth" else (None, None)
+    obs = load_observation(video, cfg.source, cfg.voxel_m, cfg.min_points, depth, percept,
+                           support_label=cfg.support_label or None)
     retriever = Retriever.load(inputs["shapes"])
     g = build_graph(obs, cfg, retriever, progress)
     t_build = time.perf_counter() - t0
@@ -83,23 +88,17 @@ def run_video(cfg: GraphConfig, video: str, inputs, out_dir: pathlib.Path, repor
     NODES.write(tables.node_rows(g), paths["nodes"])
     EDGES.write(tables.edge_rows(g), paths["edges"])
     SUBTASKS.write(tables.subtask_rows(g), paths["subtasks"])
-    align, rename = metrics.gt_alignment(obs, corpus_dir) if cfg.source == "depth" else (None, None)
+    align, rename = metrics.gt_alignment(obs, video) if cfg.source == "depth" else (None, None)
     m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames, align, rename)
     m.update(source=cfg.source,
              icp_residual_m={n: round(sum(r) / len(r), 5) for n, r in g.residuals.items()},
              retrieval={n: v for n, v in g.retrieval.items() if "." not in n})
     write_json(paths["metrics"], m)
-    rgb = figures.read_video(corpus_dir / "video.mp4")
-    paths["graph_png"] = reports / f"{video}_{cfg.source}_graph.png"
-    paths["contacts_png"] = reports / f"{video}_{cfg.source}_contacts.png"
+    rgb = figures.read_video(video.video_path)
+    paths["graph_png"] = reports / f"{video_id}_{cfg.source}_graph.png"
+    paths["contacts_png"] = reports / f"{video_id}_{cfg.source}_contacts.png"
     figures.graph_over_frames(g, obs, rgb, figures.key_frames(g, cfg.key_frames), paths["graph_png"])
-    truth = {}
-    for e in EDGES.read(corpus_dir / "edges.parquet").to_pylist():
-        back = {v: k for k, v in (rename or {}).items()}
-        src, dst = back.get(e["src"], e["src"]), back.get(e["dst"], e["dst"])
-        if e["relation"] == "contact" and e["contact"] and src in g.states and dst in g.states:
-            truth.setdefault(frozenset((src, dst)), set()).add(e["frame"])
-    figures.contact_timeline(g, truth, paths["contacts_png"])
+    figures.contact_timeline(g, metrics.true_contacts(g, video, rename), paths["contacts_png"])
     # the build's seconds are a fact of the cached record, not of metrics.json (stable bytes)
     return ItemResult(paths, {"build_seconds": round(t_build, 2)})
 

@@ -2,9 +2,6 @@
 
 Backends (registry in psag.perception.backends, chosen by `perceive.backend`): `synthetic` (corpus
 ground truth through an error model) and `models` (ZoeDepth, Grounding DINO, SAM from local weights).
+The stage is psag.perception.stage; other stages read its output through psag.perception.reader.
+Nothing heavy is imported here, so a reader of percept.zarr does not depend on the backends' code.
 """
-from psag.perception.config import PerceiveConfig
-from psag.perception.errors import PerceptionError
-from psag.perception.stage import Percept, run, run_video, write_percept
-
-__all__ = ["PerceiveConfig", "PerceptionError", "Percept", "run", "run_video", "write_percept"]

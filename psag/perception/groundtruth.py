@@ -1,5 +1,5 @@
 """The corpus ground truth of one video as perception sees it: read by the `synthetic` backend
-(to corrupt it) and by evaluation (to score against it). Layout: psag/corpus/io.py.
+(to corrupt it) and by evaluation (to score against it), through psag.corpus.reader's accessor.
 """
 from __future__ import annotations
 
@@ -52,20 +52,23 @@ def _pose(pos, q) -> np.ndarray:
 
 
 def read_ground_truth(video_dir: str | pathlib.Path, video_id: str = "") -> GroundTruth:
-    video_dir = pathlib.Path(video_dir)
-    who = video_id or video_dir.name
-    path = video_dir / "gt.zarr"
+    """The video's ground truth through the corpus reader's accessor (evaluation and oracle only)."""
+    from psag.corpus.errors import CorpusError
+    from psag.corpus.reader import GT_STORE, CorpusVideo
+    video = CorpusVideo(video_dir, video_id or None)
+    who, path = video.id, video.folder / GT_STORE
     try:
-        g = zarr.open_group(str(path), mode="r")
+        store = video.ground_truth()
+        g = store.group()
         depth, inst = g["depth"][...], g["instance"][...]
-    except (FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError) as exc:
+    except (CorpusError, FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError) as exc:
         raise PerceptionError(f"video {who!r}: no usable ground truth at {path} ({exc})") from None
     names = {int(k): v for k, v in g.attrs["labels"].items() if int(k) != 0}
     T = depth.shape[0]
     category = {k: n.split(".")[0] for k, n in names.items()}
     poses: dict[str, np.ndarray] = {}
     material = set(g["particles"].attrs.get("bodies", {}).keys())
-    nodes_path = video_dir / "nodes.parquet"
+    nodes_path = store.nodes_path
     if nodes_path.is_file():
         for r in pq.read_table(nodes_path, columns=["frame", "node", "label", "pos_world", "quat_world",
                                                     "n_points"]).to_pylist():

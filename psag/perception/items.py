@@ -7,9 +7,10 @@ import math
 import pathlib
 
 from psag.config import to_plain
+from psag.corpus.reader import GT_STORE
 
 CORPUS_FILES = ("video.mp4", "meta.json")
-GROUND_TRUTH_FILES = ("gt.zarr", "nodes.parquet")
+GROUND_TRUTH_FILES = (GT_STORE, "nodes.parquet")
 
 
 def perceive_params(cfg, video_id: str) -> dict:

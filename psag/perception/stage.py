@@ -97,6 +97,7 @@ def write_percept(p: Percept, out_dir: pathlib.Path) -> dict[str, str]:
 
 def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_dir: pathlib.Path,
               reports_dir: pathlib.Path | None = None, progress: bool = True) -> dict[str, str]:
+    from psag.corpus.reader import CorpusVideo
     from psag.perception.evaluate import evaluate
     from psag.perception.figures import percept_figure
     from psag.perception.groundtruth import read_ground_truth
@@ -105,8 +106,7 @@ def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_
     video = read_video(corpus_dir / video_id, video_id, cfg.prompts.get(video_id))
     p = run(cfg, video, progress)
     paths = write_percept(p, pathlib.Path(out_dir))
-    has_gt = (corpus_dir / video_id / "gt.zarr").exists()
-    gt = read_ground_truth(corpus_dir / video_id, video_id) if has_gt else None
+    gt = read_ground_truth(corpus_dir / video_id, video_id) if CorpusVideo(corpus_dir / video_id).has_ground_truth else None
     scores = evaluate(p, gt) if gt is not None else {}
     scores.update(frames=len(video.frames), backend=p.backend)  # no timings: the cached record has them
     write_json(pathlib.Path(out_dir) / "metrics.json", _finite(scores))

@@ -1,13 +1,11 @@
 """Reading one corpus video for perception: frames, intrinsics, prompt (clear errors when unusable)."""
 from __future__ import annotations
 
-import json
 import pathlib
 import re
 
 import cv2
 import numpy as np
-import zarr
 
 from psag.perception.backends.base import VideoInput
 from psag.perception.errors import PerceptionError
@@ -45,30 +43,23 @@ def parse_prompt(prompt: str) -> tuple[str, ...]:
     return tuple(labels)
 
 
-def read_intrinsics(video_dir: pathlib.Path, meta: dict, video_id: str) -> np.ndarray:
-    """The camera calibration: meta.json's `intrinsics` (3x3) if given, else the corpus camera's."""
-    if "intrinsics" in meta:
-        return np.asarray(meta["intrinsics"], float).reshape(3, 3)
+def _as_perception_error(read):
+    from psag.corpus.errors import CorpusError
     try:
-        return np.asarray(zarr.open_group(str(video_dir / "gt.zarr"), mode="r")["intrinsics"][0], float)
-    except (FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError):
-        raise PerceptionError(f"video {video_id!r}: no intrinsics (neither meta.json 'intrinsics' "
-                              f"nor {video_dir / 'gt.zarr'})") from None
+        return read()
+    except CorpusError as exc:
+        raise PerceptionError(str(exc)) from None
 
 
 def read_video(video_dir: str | pathlib.Path, video_id: str, prompt_override: str | None = None) -> VideoInput:
-    video_dir = pathlib.Path(video_dir)
-    meta_path = video_dir / "meta.json"
-    if not meta_path.is_file():
-        raise PerceptionError(f"video {video_id!r}: no meta.json in {video_dir} (render the corpus first)")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise PerceptionError(f"video {video_id!r}: {meta_path} is not valid JSON ({exc})") from None
-    frames = read_frames(video_dir / "video.mp4", video_id)
+    """The frames, calibration and prompt of a corpus video (read through psag.corpus.reader)."""
+    from psag.corpus.reader import CorpusVideo
+    video = CorpusVideo(video_dir, video_id)
+    meta = _as_perception_error(lambda: video.meta)
+    frames = read_frames(video.video_path, video_id)
     prompt = prompt_override if prompt_override is not None else meta.get("prompt", "")
     labels = parse_prompt(prompt)
     if not labels:
         raise PerceptionError(f"video {video_id!r}: the prompt {prompt!r} names no object")
-    K = read_intrinsics(video_dir, meta, video_id)
-    return VideoInput(video_id, tuple(frames), K, labels, float(meta.get("fps", 10.0)), video_dir)
+    K = _as_perception_error(video.calibration)
+    return VideoInput(video_id, tuple(frames), K, labels, float(meta.get("fps", 10.0)), video.folder)

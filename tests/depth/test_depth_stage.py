@@ -8,9 +8,11 @@ import pytest
 import zarr
 
 from psag.contracts import open_frames
-from psag.depth import DepthConfig
+from psag.depth.config import DepthConfig
 from psag.depth.stage import run_video as depth_video
-from psag.perception import PerceiveConfig, PerceptionError, run_video
+from psag.perception.config import PerceiveConfig
+from psag.perception.errors import PerceptionError
+from psag.perception.stage import run_video
 from psag.perception.config import ModelsConfig
 from tests.perception.scene import make_scene, write_corpus_video
 from tests.perception.tiny_models import write_tiny_weights

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from psag.depth import Correspondences, DepthConfig, consistent_depth, optimize
+from psag.depth.config import DepthConfig
+from psag.depth.optimize import Correspondences, consistent_depth, optimize
 from psag.depth.evaluate import frame_log_scale
 from psag.depth.pairs import sample_pairs
 from psag.depth.poses import initial_poses, keyframe_poses, moving_tracks

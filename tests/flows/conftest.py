@@ -7,5 +7,5 @@ def prefect_server():
     import flows  # noqa: F401  (configures Prefect's environment first)
     from prefect.testing.utilities import prefect_test_harness
 
-    with prefect_test_harness(server_startup_timeout=60):
+    with prefect_test_harness(server_startup_timeout=180):
         yield

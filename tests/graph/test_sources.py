@@ -4,7 +4,17 @@ import pytest
 
 from psag.contracts import atomic_zarr, intrinsics, write_frames
 from psag.graph.errors import GraphError
+from psag.corpus.reader import CorpusVideo
+from psag.depth.reader import DepthStore
 from psag.graph.points import load_observation, track_names
+from psag.perception.reader import PerceptStore
+
+
+def _load(corpus, source, **kw):
+    """The observation through the readers of the three stages' outputs (data/<stage>/v)."""
+    data = corpus.parent.parent
+    return load_observation(CorpusVideo(corpus), source, 0.002, 5, DepthStore(data / "depth" / "v"),
+                            PerceptStore(data / "perceive" / "v"), **kw)
 
 
 def _scene(tmp_path):
@@ -34,8 +44,8 @@ def _scene(tmp_path):
 
 def test_depth_source_with_true_depth_matches_the_ground_truth_source(tmp_path):
     corpus = _scene(tmp_path)
-    a = load_observation("v", "gt", corpus, 0.002, 5)
-    b = load_observation("v", "depth", corpus, 0.002, 5, denoise=False)
+    a = _load(corpus, "gt")
+    b = _load(corpus, "depth", denoise=False)
     assert set(b.names.values()) == {"knife", "hand"}
     for t in range(3):
         np.testing.assert_allclose(b.clouds[t]["knife"], a.clouds[t]["knife"], atol=1e-6)
@@ -47,7 +57,7 @@ def test_missing_depth_output_is_an_error_naming_the_stage(tmp_path):
     import shutil
     shutil.rmtree(tmp_path / "data" / "depth")
     with pytest.raises(GraphError, match=r"'v'.*depth.zarr is missing; run `psag run depth`"):
-        load_observation("v", "depth", corpus, 0.002, 5)
+        _load(corpus, "depth")
 
 
 def test_tracks_sharing_a_label_get_distinct_names():
@@ -58,14 +68,14 @@ def test_depth_source_denoising_drops_flying_points(tmp_path):
     import zarr
 
     corpus = _scene(tmp_path)
-    clean = load_observation("v", "depth", corpus, 0.002, 5, denoise=False)
+    clean = _load(corpus, "depth", denoise=False)
     # estimated depth bleeding across an edge: three pixels of the knife land 0.5 m behind it
     arr = zarr.open_array(str(tmp_path / "data" / "depth" / "v" / "depth.zarr" / "depth"), mode="r+")
     frame = np.asarray(arr[0])
     frame[2, 3:6] += 0.5
     arr[0] = frame
-    noisy = load_observation("v", "depth", corpus, 0.002, 5, denoise=False)
-    cleaned = load_observation("v", "depth", corpus, 0.002, 5)
+    noisy = _load(corpus, "depth", denoise=False)
+    cleaned = _load(corpus, "depth")
     name = next(k for k in clean.clouds[0] if "knife" in k)
     far = lambda pts: int((pts[:, 2] > clean.clouds[0][name][:, 2].max() + 0.2).sum())
     assert far(noisy.clouds[0][name]) == 3 and far(cleaned.clouds[0][name]) == 0
@@ -90,12 +100,12 @@ def test_depth_source_with_a_table_track_is_anchored_on_the_table(tmp_path):
     with atomic_zarr(tmp_path / "data" / "perceive" / "v" / "percept.zarr",
                      {"tracks": {"5": "table", "3": "cup", "4": "hand"}}) as g:
         write_frames(g, "instance", inst, ("frame", "y", "x"), "1")
-    obs = load_observation("v", "depth", corpus, 0.002, 5)
+    obs = _load(corpus, "depth")
     assert obs.anchored
     np.testing.assert_allclose(obs.depth_scale, scale, rtol=1e-4)
     for t in range(n):                                                # the table at z = 0, the cup's pixels too
         assert np.abs(obs.clouds[t]["table"][:, 2]).max() < 2e-4
         assert np.abs(obs.clouds[t]["cup"][:, 2]).max() < 2e-4
-    plain = load_observation("v", "depth", corpus, 0.002, 5, support_label=None)
+    plain = _load(corpus, "depth", support_label=None)
     assert not plain.anchored and plain.depth_scale is None
     assert np.abs(plain.clouds[0]["table"][:, 2]).min() > 0.2          # camera 0's frame: the table lies ahead

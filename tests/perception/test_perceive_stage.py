@@ -7,7 +7,9 @@ import pytest
 import zarr
 
 from psag.contracts import open_frames
-from psag.perception import PerceiveConfig, PerceptionError, run_video
+from psag.perception.config import PerceiveConfig
+from psag.perception.errors import PerceptionError
+from psag.perception.stage import run_video
 from psag.perception.backends.models import ModelsBackend
 from psag.perception.config import ModelsConfig
 from psag.perception.contracts import DETECTIONS, PERCEPT_ARRAYS, TRACKS
