@@ -39,8 +39,8 @@ stages:
       - psag/corpus/scripts.py
       - psag/corpus/stage.py
       - psag/corpus/success.py
-      - psag/corpus/transforms.py
       - psag/corpus/world.py
+      - psag/geometry.py
       - psag/sim/__init__.py
       - psag/sim/diagnostics.py
       - psag/sim/init.py
@@ -96,7 +96,7 @@ stages:
       - psag/corpus/objects.py
       - psag/corpus/reader.py
       - psag/corpus/scene.py
-      - psag/corpus/transforms.py
+      - psag/geometry.py
       - psag/shapes/__init__.py
       - psag/shapes/config.py
       - psag/shapes/encoder.py
@@ -147,9 +147,9 @@ stages:
       - psag/corpus/objects.py
       - psag/corpus/reader.py
       - psag/corpus/scene.py
-      - psag/corpus/transforms.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
+      - psag/geometry.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py
       - psag/graph/build.py
@@ -224,6 +224,7 @@ stages:
       - psag/corpus/config.py
       - psag/corpus/errors.py
       - psag/corpus/reader.py
+      - psag/geometry.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py
@@ -298,7 +299,9 @@ stages:
       - psag/depth/optimize.py
       - psag/depth/pairs.py
       - psag/depth/poses.py
+      - psag/depth/result.py
       - psag/depth/stage.py
+      - psag/geometry.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py

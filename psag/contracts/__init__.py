@@ -3,11 +3,11 @@ from .atomic import atomic_path, remove_stale_temps, write_bytes, write_json, wr
 from .errors import ContractError
 from .frames import (atomic_zarr, create_frames, intrinsics, intrinsics_matrix, open_frames,
                      write_frames)
-from .psag_tables import EDGES, NODES, SUBTASKS, TABLES
+from .psag_tables import EDGES, NODES, ROLES, SUBTASKS, TABLES
 from .tables import TableContract
 
 __all__ = [
     "atomic_path", "remove_stale_temps", "write_bytes", "write_json", "write_text", "ContractError",
     "atomic_zarr", "create_frames", "intrinsics", "intrinsics_matrix", "open_frames", "write_frames",
-    "EDGES", "NODES", "SUBTASKS", "TABLES", "TableContract",
+    "EDGES", "NODES", "ROLES", "SUBTASKS", "TABLES", "TableContract",
 ]

@@ -37,7 +37,8 @@ VEC3 = pa.list_(pa.float64(), 3)
 QUAT = pa.list_(pa.float64(), 4)
 POINTS = pa.list_(pa.list_(pa.float32(), 3))
 
-ROLES = frozenset({"hand", "tool", "object", "receptacle", "other"})
+# the role vocabulary of the whole project, in the order of the interaction hierarchy
+ROLES = ("hand", "tool", "object", "receptacle", "other")
 RELATIONS = frozenset({"contact", "inside", "split"})
 TRIGGERS = frozenset({"start", "contact_made", "contact_broken", "split"})
 
@@ -103,7 +104,7 @@ NODE_FIELDS_V1 = (
         _f("size_nunocs", VEC3, nullable=True, doc="scale / max(scale)"),
         _f("n_points", pa.int32(), nullable=True, doc="points or particles behind the estimate"),
 )
-_NODE_CHECKS = dict(allowed={"role": ROLES}, checks=(_unit_quaternions("quat_world", "quat_receptacle"),))
+_NODE_CHECKS = dict(allowed={"role": frozenset(ROLES)}, checks=(_unit_quaternions("quat_world", "quat_receptacle"),))
 NODES_V1 = TableContract(name="nodes", version=1, fields=NODE_FIELDS_V1, **_NODE_CHECKS)
 NODES = UpgradingContract(
     name="nodes", version=2,

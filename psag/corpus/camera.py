@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from psag.corpus.transforms import look_at
+from psag.geometry import look_at
 
 
 @dataclass(frozen=True)

@@ -13,15 +13,16 @@ from tqdm import tqdm
 import psag.sim as sim
 from psag.corpus import groundtruth as G
 from psag.corpus.camera import Camera, handheld_path
+from psag.contracts.psag_tables import ROLES
 from psag.corpus.config import CorpusConfig
 from psag.corpus.errors import CorpusError
 from psag.corpus.render import Particles, render, rigid_instance
 from psag.corpus.scripts import Plan, plan, twist_towards
 from psag.corpus.success import evaluate
-from psag.corpus.transforms import pose_matrix, pose_of, quat
+from psag.geometry import pose_matrix, pose_of, quat
 from psag.corpus.world import World, hand_mesh, room_meshes
 
-ROLE_ORDER = {"hand": 0, "tool": 1, "object": 2, "receptacle": 3, "other": 4}
+ROLE_ORDER = {role: i for i, role in enumerate(ROLES)}
 
 
 @dataclass

@@ -24,7 +24,7 @@ import pyarrow as pa
 from psag.contracts import EDGES, NODES, TableContract, atomic_path, atomic_zarr, write_frames, write_json
 from psag.contracts.frames import intrinsics as intrinsics_attr
 from psag.corpus.demo import Recording
-from psag.corpus.transforms import pose_matrix, pose_of
+from psag.geometry import pose_matrix, pose_of
 
 VEC3 = pa.list_(pa.float64(), 3)
 WRENCH = TableContract(

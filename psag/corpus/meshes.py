@@ -10,7 +10,7 @@ from typing import Callable
 import numpy as np
 import open3d as o3d
 
-from psag.corpus.transforms import pose_matrix
+from psag.geometry import pose_matrix
 
 
 def _mesh(vertices: np.ndarray, triangles: np.ndarray) -> o3d.geometry.TriangleMesh:

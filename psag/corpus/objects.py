@@ -15,7 +15,7 @@ import numpy as np
 import open3d as o3d
 
 from psag.corpus import meshes as M
-from psag.corpus.transforms import quat, quat_euler_deg
+from psag.geometry import quat, quat_euler_deg
 
 ShapeSpec = tuple[str, dict]          # ("box", {"half_extents": ..., "pos": ..., "quat": ...})
 

@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+from psag.contracts.psag_tables import ROLES
 from psag.corpus.errors import CorpusError
 from psag.corpus.objects import KINDS, Geometry, build
-from psag.corpus.transforms import pose_matrix, quat_euler_deg
+from psag.geometry import pose_matrix, quat_euler_deg
 
 SCENES_DIR = pathlib.Path(__file__).parent / "scenes"
-ROLES = ("hand", "tool", "object", "receptacle", "other")
 PHYSICS = ("none", "static", "tool", "material")
 TASKS = ("cutting_avocado", "cutting_vegetable", "pouring_liquid", "rolling_dough", "slicing_pizza")
 

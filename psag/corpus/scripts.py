@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from psag.corpus.errors import CorpusError
 from psag.corpus.scene import SceneSpec
-from psag.corpus.transforms import pose_matrix
+from psag.geometry import pose_matrix
 
 
 def _interpolate(times: np.ndarray, poses: np.ndarray, t: float) -> np.ndarray:

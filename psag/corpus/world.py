@@ -18,7 +18,7 @@ from psag.corpus.errors import CorpusError
 from psag.corpus.hand import hand_parts
 from psag.corpus.objects import Geometry, build
 from psag.corpus.scene import ObjectSpec, SceneSpec, build_objects
-from psag.corpus.transforms import apply
+from psag.geometry import apply
 
 MIN_BLADE_CELLS = 2.0
 MIN_WALL_CELLS = 1.6

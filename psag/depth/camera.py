@@ -51,3 +51,11 @@ def sample(image: torch.Tensor, uv: torch.Tensor) -> torch.Tensor:
     g = torch.stack([uv[..., 0] / (W - 1) * 2 - 1, uv[..., 1] / (H - 1) * 2 - 1], -1)
     out = torch.nn.functional.grid_sample(image[None, None], g[None, None], mode="bilinear", align_corners=True)
     return out[0, 0, 0]
+
+
+def inverse_se3(T: torch.Tensor) -> torch.Tensor:
+    """The inverse of rigid transforms (..., 4, 4) without a general matrix inverse."""
+    R, t = T[..., :3, :3], T[..., :3, 3:]
+    Rt = R.transpose(-1, -2)
+    top = torch.cat([Rt, -Rt @ t], -1)
+    return torch.cat([top, T[..., 3:, :]], -2)

@@ -12,10 +12,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from psag.depth.camera import pose_update
+from psag.depth.camera import inverse_se3, pose_update
 from psag.depth.config import DepthConfig
 from psag.depth.losses import bilinear, correspondence_losses, gather
-from psag.depth.optimize import ConsistentDepth, Correspondences, _inverse
+from psag.depth.result import ConsistentDepth, Correspondences
 
 
 class NetworkDepth:
@@ -69,7 +69,7 @@ def finetune(rgb: np.ndarray, K: np.ndarray, W_init: np.ndarray, corr: list[Corr
         z_i = gather(maps[c.i][None], zero, x)
         d_j = bilinear(maps[c.j][None], zero, y)
         W = W0 @ pose_update(xi * fixed)
-        M = (_inverse(W[c.j]) @ W[c.i]).expand(len(pick), 4, 4)
+        M = (inverse_se3(W[c.j]) @ W[c.i]).expand(len(pick), 4, 4)
         s, d = correspondence_losses(z_i, d_j, M, Kt, x, y, depth_scale)
         return s.mean(), d.mean()
 

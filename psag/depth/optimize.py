@@ -7,48 +7,20 @@ never enter the losses; their depth is corrected by their frame's scale, shift a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from psag.depth.camera import pose_update
+from psag.depth.camera import inverse_se3, pose_update
 from psag.depth.config import DepthConfig
 from psag.depth.correction import DepthCorrection
 from psag.depth.losses import bilinear, correspondence_losses, gather
 from psag.depth.pairs import pair_flows, sample_pairs, static_correspondences
 from psag.depth.poses import keyframe_poses, moving_tracks
+from psag.depth.result import ConsistentDepth, Correspondences
 
 
 EVAL_POINTS = 2000          # correspondences per pair behind the reported first/last losses
-
-
-@dataclass
-class Correspondences:
-    i: int
-    j: int
-    x: np.ndarray          # (N, 2) int pixels of frame i
-    y: np.ndarray          # (N, 2) pixels of frame j
-
-
-@dataclass
-class ConsistentDepth:
-    depth: np.ndarray                  # (T, H, W) m
-    world_from_camera: np.ndarray      # (T, 4, 4), world = camera 0 at the start
-    log_scale: np.ndarray              # (T,) the correction's per-frame log-scale
-    shift_m: np.ndarray                # (T,)
-    losses: list[dict] = field(default_factory=list)      # first and last iteration
-    pairs: int = 0
-    correspondences: int = 0
-    moving: list[list[int]] = field(default_factory=list)  # per consecutive pair: moving track ids
-
-
-def _inverse(T: torch.Tensor) -> torch.Tensor:
-    R, t = T[..., :3, :3], T[..., :3, 3:]
-    Rt = R.transpose(-1, -2)
-    top = torch.cat([Rt, -Rt @ t], -1)
-    return torch.cat([top, T[..., 3:, :]], -2)
 
 
 def objective(model: DepthCorrection, raw: torch.Tensor, W: torch.Tensor, K: torch.Tensor, batch, depth_scale: float):
@@ -59,7 +31,7 @@ def objective(model: DepthCorrection, raw: torch.Tensor, W: torch.Tensor, K: tor
     shape = tuple(raw.shape[1:])
     z_i = model.at(gather(raw, i, x), i, x, shape)
     d_j = model.at(bilinear(raw, j, y), j, y, shape)
-    M = (_inverse(W[pj]) @ W[pi])[pair]                      # cam_j <- cam_i, one product per pair
+    M = (inverse_se3(W[pj]) @ W[pi])[pair]                      # cam_j <- cam_i, one product per pair
     spatial, disparity = correspondence_losses(z_i, d_j, M, K, x, y, depth_scale)
     return spatial.mean(), disparity.mean()
 

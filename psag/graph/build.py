@@ -12,7 +12,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from tqdm import tqdm
 
-from psag.corpus.transforms import quat
+from psag.geometry import quat
 from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts
 from psag.graph.errors import GraphError

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from psag.contracts import ROLES
 from psag.contracts import atomic_path  # noqa: E402
 from psag.graph.build import Graph  # noqa: E402
 from psag.graph.points import Observation  # noqa: E402
@@ -42,7 +43,7 @@ def key_frames(g: Graph, k: int) -> list[int]:
 def graph_over_frames(g: Graph, obs: Observation, rgb: list[np.ndarray], frames: list[int], path: pathlib.Path) -> None:
     fig, axes = plt.subplots(1, len(frames), figsize=(4.2 * len(frames), 3.6))
     axes = np.atleast_1d(axes)
-    colors = {"hand": "tab:orange", "tool": "tab:blue", "object": "tab:green", "receptacle": "tab:purple", "other": "tab:gray"}
+    colors = dict(zip(ROLES, ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:gray")))
     for ax, t in zip(axes, frames):
         ax.imshow(rgb[min(t, len(rgb) - 1)]) if rgb else ax.imshow(obs.instance[t])
         uv = {}

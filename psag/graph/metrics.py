@@ -26,7 +26,7 @@ import pathlib
 import numpy as np
 
 from psag.contracts import EDGES, NODES
-from psag.corpus.transforms import pose_matrix
+from psag.geometry import pose_matrix
 from psag.graph.build import Graph
 from psag.graph.fit import SIGN_FLIPS
 from psag.graph.subtasks import boundary_error, split_subtasks
@@ -86,7 +86,7 @@ def gt_alignment(obs, video) -> tuple[np.ndarray, dict[str, str]]:
 
 def _aligned(g: Graph, nodes: list[dict], edges: list[dict], align: np.ndarray, rename: dict[str, str]):
     """The estimate in the corpus world with true object names (identity for ground-truth input)."""
-    from psag.corpus.transforms import pose_of
+    from psag.geometry import pose_of
     rn = lambda n: rename.get(n, n)
     for r in nodes:
         p, q = pose_of(align @ pose_matrix(r["pos_world"], r["quat_world"]))

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from psag.corpus.transforms import quat
+from psag.geometry import quat
 from psag.graph.build import Graph, NodeState
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import zarr
 
+from psag.geometry import pose_matrix
 from psag.perception.errors import PerceptionError
 
 
@@ -43,14 +44,6 @@ class GroundTruth:
         return out
 
 
-def _pose(pos, q) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()
-    T[:3, 3] = pos
-    return T
-
-
 def read_ground_truth(video_dir: str | pathlib.Path, video_id: str = "") -> GroundTruth:
     """The video's ground truth through the corpus reader's accessor (evaluation and oracle only)."""
     from psag.corpus.errors import CorpusError
@@ -73,7 +66,7 @@ def read_ground_truth(video_dir: str | pathlib.Path, video_id: str = "") -> Grou
         for r in pq.read_table(nodes_path, columns=["frame", "node", "label", "pos_world", "quat_world",
                                                     "n_points"]).to_pylist():
             P = poses.setdefault(r["node"], np.full((T, 4, 4), np.nan))
-            P[r["frame"]] = _pose(r["pos_world"], r["quat_world"])
+            P[r["frame"]] = pose_matrix(r["pos_world"], r["quat_world"])
             for k, n in names.items():
                 if n == r["node"]:
                     category[k] = r["label"]

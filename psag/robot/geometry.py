@@ -1,4 +1,5 @@
-"""Pose and shape vocabulary shared by the Drake station and the MPM world.
+"""Pose and shape vocabulary shared by the Drake station and the MPM world (the quaternion
+helpers are psag.geometry's).
 
 Shapes use psag.sim's vocabulary (box, sphere, cylinder, capsule, cup, tray) so one
 description drives both the rigid bodies in Drake and the colliders in the MPM engine.
@@ -9,7 +10,8 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from psag.geometry import quat_wxyz_from_rpy_deg, rotation_from_wxyz, wxyz_from_rotation  # noqa: F401  (one SE(3) module)
 
 SHAPE_KEYS = {
     "box": ("half_extents",),
@@ -19,22 +21,6 @@ SHAPE_KEYS = {
     "cup": ("radius", "half_height", "wall"),
     "tray": ("half_extents", "wall"),
 }
-
-
-def quat_wxyz_from_rpy_deg(rpy) -> np.ndarray:
-    x, y, z, w = Rotation.from_euler("xyz", rpy, degrees=True).as_quat()
-    return np.array([w, x, y, z])
-
-
-def rotation_from_wxyz(q) -> Rotation:
-    q = np.asarray(q, float)
-    return Rotation.from_quat([q[1], q[2], q[3], q[0]])
-
-
-def wxyz_from_rotation(r: Rotation) -> np.ndarray:
-    x, y, z, w = r.as_quat()
-    q = np.array([w, x, y, z])
-    return q if q[0] >= 0 else -q
 
 
 @dataclass(frozen=True)

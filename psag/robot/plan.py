@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from psag.robot.geometry import rotation_from_wxyz, wxyz_from_rotation
+from psag.geometry import rotation_from_wxyz, wxyz_from_rotation
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from psag.contracts import EDGES, NODES, open_frames
 from psag.corpus.io import WRENCH
 from psag.corpus.scene import load_spec
 from psag.corpus.stage import MANIFEST
-from psag.corpus.transforms import pose_matrix
+from psag.geometry import pose_matrix
 from psag.corpus.world import build_world, hand_mesh
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

@@ -6,7 +6,7 @@ import pytest
 import psag.sim as sim
 from psag.corpus import groundtruth as G
 from psag.corpus import meshes as M
-from psag.corpus.transforms import pose_matrix, quat_euler_deg
+from psag.geometry import pose_matrix, quat_euler_deg
 
 
 def _sphere_entity(name, c, r):

@@ -6,7 +6,7 @@ import pytest
 from psag.corpus import meshes as M
 from psag.corpus.camera import Camera, intrinsics
 from psag.corpus.render import Particles, render, rigid_instance
-from psag.corpus.transforms import look_at, pose_matrix, quat_euler_deg
+from psag.geometry import look_at, pose_matrix, quat_euler_deg
 
 W, H = 80, 60
 

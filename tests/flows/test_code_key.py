@@ -27,13 +27,13 @@ def _key(stage, root):
 
 def test_editing_a_module_graph_imports_only_indirectly_changes_its_key(tmp_path):
     root = _repo_copy(tmp_path)
-    # graph reaches corpus/transforms.py through corpus/scene.py, never by a direct import
-    assert "psag/corpus/transforms.py" in stage_code_files("graph", root)
+    # graph reaches corpus/meshes.py through corpus/scene.py and objects.py, never by a direct import
+    assert "psag/corpus/meshes.py" in stage_code_files("graph", root)
     graph, shapes, perceive = _key("graph", root), _key("shapes", root), _key("perceive", root)
     with open(root / "psag" / "robot" / "report.py", "a") as f:  # no stage imports the robot package
         f.write("\n# edited\n")
     assert (_key("graph", root), _key("shapes", root)) == (graph, shapes)
-    with open(root / "psag" / "corpus" / "transforms.py", "a") as f:
+    with open(root / "psag" / "corpus" / "meshes.py", "a") as f:
         f.write("\n# edited\n")
     assert _key("graph", root) != graph and _key("shapes", root) != shapes
     assert _key("perceive", root) == perceive  # perception reads the corpus through its reader alone

@@ -8,7 +8,7 @@ from psag.graph import tables
 from psag.graph.build import build_graph
 from psag.graph.config import GraphConfig
 from psag.graph.errors import GraphError
-from psag.corpus.transforms import pose_matrix
+from psag.geometry import pose_matrix
 from tests.graph.retriever import exact_retriever
 from tests.graph.scenes import box_points, cutting_scene, observation
 

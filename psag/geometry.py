@@ -1,4 +1,9 @@
-"""Poses as position + unit quaternion (w, x, y, z), to and from 4x4 matrices (scipy does the maths)."""
+"""SE(3) and quaternion helpers of the whole project: poses as position + unit quaternion
+(w, x, y, z), to and from 4x4 matrices and scipy Rotations (scipy does the maths).
+
+`quat` and the functions built on it return w >= 0; `quat_wxyz_from_rpy_deg` keeps scipy's sign
+(the robot's scenarios were written against it).
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -25,6 +30,23 @@ def quat_axis_angle(axis, angle_rad: float) -> np.ndarray:
 def quat_euler_deg(xyz_deg) -> np.ndarray:
     """Quaternion of extrinsic x, then y, then z rotations in degrees."""
     return quat(Rotation.from_euler("xyz", xyz_deg, degrees=True).as_matrix())
+
+
+def quat_wxyz_from_rpy_deg(rpy) -> np.ndarray:
+    """Quaternion (w, x, y, z) of extrinsic x, y, z rotations in degrees, scipy's sign kept."""
+    x, y, z, w = Rotation.from_euler("xyz", rpy, degrees=True).as_quat()
+    return np.array([w, x, y, z])
+
+
+def rotation_from_wxyz(q) -> Rotation:
+    q = np.asarray(q, float)
+    return Rotation.from_quat([q[1], q[2], q[3], q[0]])
+
+
+def wxyz_from_rotation(r: Rotation) -> np.ndarray:
+    x, y, z, w = r.as_quat()
+    q = np.array([w, x, y, z])
+    return q if q[0] >= 0 else -q
 
 
 def pose_matrix(pos, quat_wxyz) -> np.ndarray:
