@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+from psag.contracts.psag_tables import ROLES
 from psag.corpus.errors import CorpusError
 from psag.corpus.objects import KINDS, Geometry, build
-from psag.corpus.transforms import pose_matrix, quat_euler_deg
+from psag.geometry import pose_matrix, quat_euler_deg
 
 SCENES_DIR = pathlib.Path(__file__).parent / "scenes"
-ROLES = ("hand", "tool", "object", "receptacle", "other")
 PHYSICS = ("none", "static", "tool", "material")
 TASKS = ("cutting_avocado", "cutting_vegetable", "pouring_liquid", "rolling_dough", "slicing_pizza")
 
@@ -96,6 +96,15 @@ def resolve_spec_path(scene: str, root: pathlib.Path | None = None) -> pathlib.P
         if cand.is_file():
             return cand
     raise CorpusError(f"scene spec {scene!r}: no file {p if p.suffix else SCENES_DIR / (scene + '.yaml')}")
+
+
+def spec_path(scene: str) -> pathlib.Path:
+    """The spec file `scene` names; where it would be if it is missing (reading it then fails, naming it)."""
+    try:
+        return resolve_spec_path(scene)
+    except CorpusError:
+        p = pathlib.Path(scene)
+        return p if p.suffix in (".yaml", ".yml") else SCENES_DIR / f"{scene}.yaml"
 
 
 def load_spec(scene: str, video: str = "") -> SceneSpec:
