@@ -19,12 +19,11 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 from . import prefect_env  # noqa: F401  (before prefect)
 from prefect import get_run_logger, task
 from prefect.cache_policies import CachePolicy
-from prefect.filesystems import LocalFileSystem
-from prefect.results import ResultStore
 from prefect.serializers import JSONSerializer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from .hashing import code_version, content_hash, item_key
+from .records import RecordRefused, read_record
 
 _ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -157,7 +156,6 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
         seen.add(item.id)
     version = code_version(code_paths, code_root, code_exclude)
     runner = make_item_task(stage, fn, root, storage)
-    store = ResultStore(result_storage=LocalFileSystem(basepath=str(storage)), serializer=JSONSerializer())
     with _progress() if show_progress else _NoProgress() as bar:
         bar_task = bar.add_task(stage, total=len(items), item="")
         for item in items:
@@ -173,11 +171,11 @@ def map_items(stage: str, items: Sequence[Item], fn: Callable[[str, pathlib.Path
             # reuse only a record on disk whose artifacts check out; anything else runs afresh
             # (refresh also keeps Prefect from answering with a record it holds in memory)
             refresh = True
-            if store.exists(key):
+            if (storage / key).is_file():  # read as plain JSON first: Prefect runs any serializer it names
                 try:
-                    problem = _check_record(store.read(key).result, root)
-                except Exception as exc:  # a record Prefect cannot parse (e.g. a damaged file)
-                    problem = f"cached record unreadable ({type(exc).__name__})"
+                    problem = _check_record(read_record(storage / key), root)
+                except RecordRefused as exc:  # a damaged, foreign or planted file
+                    problem = str(exc)
                 refresh = problem is not None
                 if problem:
                     outcome.recomputed[item.id] = problem

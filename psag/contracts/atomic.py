@@ -16,6 +16,8 @@ import shutil
 import uuid
 from typing import Any, Iterator
 
+from .errors import ContractError
+
 _TMP_TAG = ".tmp-"
 
 
@@ -133,6 +135,10 @@ def atomic_path(path: str | os.PathLike, directory: bool = False) -> Iterator[pa
             _fsync_file(tmp)
             os.replace(tmp, path)
             _fsync_dir(path.parent)
+    except OSError as exc:
+        if exc.filename is None:  # write(), fsync(): ENOSPC and the like say nothing of the file
+            raise type(exc)(exc.errno, f"writing {path}: {exc.strerror or exc}", str(path)) from exc
+        raise
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True) if tmp.is_dir() else tmp.unlink(missing_ok=True)
@@ -146,6 +152,19 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> pathlib.Path:
 
 def write_text(path: str | os.PathLike, text: str) -> pathlib.Path:
     return write_bytes(path, text.encode())
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """The JSON document at `path`; a missing or malformed file is an error naming it."""
+    path = pathlib.Path(path)
+    try:
+        return json.loads(path.read_bytes())
+    except FileNotFoundError:
+        raise ContractError(f"{path}: no such file") from None
+    except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError says where, not which file
+        raise ContractError(f"{path}: not valid JSON ({exc})") from None
+    except OSError as exc:
+        raise ContractError(f"{path}: unreadable ({exc.strerror or exc})") from None
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> pathlib.Path:

@@ -4,6 +4,11 @@ Axis 0 is always `frame` and each frame is its own chunk, so a reader of one fra
 chunk and a writer can stream frames as they are rendered. Every array carries `dimension_names`
 and a `units` attribute; camera arrays may carry `intrinsics` ({fx, fy, cx, cy, width, height}).
 Stores are written in a temporary folder beside their final path and swapped in atomically.
+
+Integrity: every chunk ends in a crc32c of its compressed bytes (zarr's crc32c codec after blosc)
+and every chunk is stored, even one equal to the fill value, so `read_frames` can tell a missing
+chunk (zarr alone would read it as zeros) and an altered one (a checksum mismatch) and name the
+file, array and chunk. A store written without checksums is refused: re-run its stage.
 """
 from __future__ import annotations
 
@@ -24,8 +29,8 @@ FRAME_DTYPES = frozenset(np.dtype(t) for t in
 INTRINSIC_KEYS = ("fx", "fy", "cx", "cy", "width", "height")
 
 
-def _compressor() -> zarr.codecs.BloscCodec:
-    return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+def _compressors() -> tuple:
+    return (zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle"), zarr.codecs.Crc32cCodec())
 
 
 @contextlib.contextmanager
@@ -53,8 +58,9 @@ def create_frames(group: zarr.Group, name: str, n_frames: int, frame_shape: Sequ
     if "intrinsics" in attrs:
         check_intrinsics(attrs["intrinsics"], f"array {name!r}")
     return group.create_array(name, shape=shape, chunks=(1, *shape[1:]), dtype=dtype,
-                              compressors=_compressor(), fill_value=fill_value,
-                              dimension_names=dims, attributes={"units": units, **attrs})
+                              compressors=_compressors(), fill_value=fill_value,
+                              dimension_names=dims, attributes={"units": units, **attrs},
+                              config={"write_empty_chunks": True})  # a missing chunk is then damage
 
 
 def write_frames(group: zarr.Group, name: str, data: np.ndarray, dims: Sequence[str], units: str,
@@ -88,10 +94,7 @@ def open_frames(path: str | os.PathLike, name: str, dims: Sequence[str] | None =
     """A per-frame array of the store at `path`, checked against the layout (and the given expectations)."""
     path = pathlib.Path(path)
     where = f"{path}: array {name!r}"
-    try:
-        group = zarr.open_group(str(path), mode="r")
-    except (FileNotFoundError, zarr.errors.GroupNotFoundError) as exc:
-        raise ContractError(f"{path}: not a Zarr group ({exc})") from None
+    group = _open_group(path)
     if group.metadata.zarr_format != 3:
         raise ContractError(f"{path}: Zarr format {group.metadata.zarr_format}, expected 3")
     if name not in group:
@@ -113,4 +116,51 @@ def open_frames(path: str | os.PathLike, name: str, dims: Sequence[str] | None =
         raise ContractError(f"{where}: units {got_units!r}, expected {units!r}")
     if "intrinsics" in arr.attrs:
         check_intrinsics(arr.attrs["intrinsics"], where)
+    if not any(isinstance(c, zarr.codecs.Crc32cCodec) for c in arr.metadata.codecs):
+        raise ContractError(f"{where}: chunks carry no crc32c checksum (written by an older version); "
+                            "re-run the stage that wrote it")
     return arr
+
+
+def _open_group(path: pathlib.Path) -> zarr.Group:
+    try:
+        return zarr.open_group(str(path), mode="r")
+    except (FileNotFoundError, NotADirectoryError, zarr.errors.GroupNotFoundError) as exc:
+        raise ContractError(f"{path}: not a Zarr group ({exc})") from None
+    except (ValueError, TypeError, KeyError, OSError) as exc:  # a damaged zarr.json (JSONDecodeError, ...)
+        raise ContractError(f"{path}: unreadable Zarr metadata ({type(exc).__name__}: {exc})") from None
+
+
+def read_attrs(path: str | os.PathLike) -> dict:
+    """The group attributes of the store at `path` (an unreadable store is an error naming it)."""
+    path = pathlib.Path(path)
+    return dict(_open_group(path).attrs)
+
+
+def _chunk_path(path: pathlib.Path, name: str, arr: zarr.Array, frame: int) -> pathlib.Path:
+    return path / name / arr.metadata.encode_chunk_key((frame,) + (0,) * (arr.ndim - 1))
+
+
+def read_frames(path: str | os.PathLike, name: str, dims: Sequence[str] | None = None,
+                dtype: Any = None, units: str | None = None) -> np.ndarray:
+    """The whole per-frame array `name` of the store at `path`, checked against the layout and
+    every chunk against its checksum: a missing or altered chunk is a ContractError naming it."""
+    path = pathlib.Path(path)
+    arr = open_frames(path, name, dims, dtype, units)
+    where = f"{path}: array {name!r}"
+    if arr.size:
+        for frame in range(arr.shape[0]):
+            chunk = _chunk_path(path, name, arr, frame)
+            if not chunk.is_file():
+                raise ContractError(f"{where}: chunk {chunk.relative_to(path / name)} (frame {frame}) is missing")
+    try:
+        return arr[...]
+    except Exception:  # find the chunk: zarr's errors name none (checksum, blosc -1, I/O)
+        for frame in range(arr.shape[0]):
+            try:
+                arr[frame]
+            except Exception as exc:
+                chunk = _chunk_path(path, name, arr, frame).relative_to(path / name)
+                raise ContractError(f"{where}: chunk {chunk} (frame {frame}) is damaged "
+                                    f"({type(exc).__name__}: {exc})") from None
+        raise

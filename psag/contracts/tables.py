@@ -121,7 +121,11 @@ class TableContract:
             raise ContractError(f"{path}: {self.name} schema version {version or '<none>'}, "
                                 f"this code reads version {self.version}")
         self._check_columns(schema, str(path), exact_types=True)
-        return self.validate(pq.read_table(path), str(path))
+        try:
+            table = pq.read_table(path)
+        except (pa.ArrowException, OSError) as exc:  # a damaged page: Arrow's message names no file
+            raise ContractError(f"{path}: unreadable {self.label} data ({exc})") from None
+        return self.validate(table, str(path))
 
 
 def _column(data: Mapping[str, Sequence], field: pa.Field, source: str):

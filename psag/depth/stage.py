@@ -13,9 +13,8 @@ import time
 
 import numpy as np
 import torch
-import zarr
 
-from psag.contracts import atomic_zarr, open_frames, write_frames, write_json
+from psag.contracts import atomic_zarr, read_attrs, read_frames, write_frames, write_json
 from psag.depth.config import DepthConfig
 from psag.depth.optimize import consistent_depth
 from psag.perception.contracts import PERCEPT_ARRAYS
@@ -28,8 +27,8 @@ def read_percept(path: pathlib.Path, video_id: str) -> dict:
         raise PerceptionError(f"video {video_id!r}: no percept at {path} (run the perceive stage first)")
     out = {}
     for name, (dims, dtype, units) in PERCEPT_ARRAYS.items():
-        out[name] = open_frames(path, name, dims, dtype, units)[...]
-    attrs = dict(zarr.open_group(str(path), mode="r").attrs)
+        out[name] = read_frames(path, name, dims, dtype, units)
+    attrs = read_attrs(path)
     i = attrs["intrinsics"]
     out["K"] = np.array([[i["fx"], 0, i["cx"]], [0, i["fy"], i["cy"]], [0, 0, 1.0]])
     out["labels"] = {int(k): v for k, v in attrs["tracks"].items()}

@@ -20,12 +20,11 @@ unanchored one (camera 0's frame) by the true pose of camera 0.
 """
 from __future__ import annotations
 
-import json
 import pathlib
 
 import numpy as np
 
-from psag.contracts import EDGES, NODES
+from psag.contracts import EDGES, NODES, read_attrs, read_frames, read_json
 from psag.corpus.transforms import pose_matrix
 from psag.graph.build import Graph
 from psag.graph.fit import SIGN_FLIPS
@@ -66,13 +65,12 @@ def plane_alignment(W_est: np.ndarray, W_true: np.ndarray) -> np.ndarray:
 def gt_alignment(obs, corpus_dir: pathlib.Path) -> tuple[np.ndarray, dict[str, str]]:
     """For perceived input: the map from its world (camera 0) to the corpus world, and node -> true object
     (the true instance covering most of the node's pixels over the video). Evaluation only."""
-    import zarr
-    g = zarr.open_group(str(corpus_dir / "gt.zarr"), mode="r")
-    W_gt = np.asarray(g["world_from_camera"][0], float)
+    gt_path = corpus_dir / "gt.zarr"
+    W_gt = np.asarray(read_frames(gt_path, "world_from_camera")[0], float)
     align = plane_alignment(obs.world_from_camera[0], W_gt) if getattr(obs, "anchored", False) \
         else W_gt @ np.linalg.inv(obs.world_from_camera[0])
-    gt_inst = np.asarray(g["instance"][...])
-    gt_names = {int(k): v for k, v in g.attrs["labels"].items()}
+    gt_inst = read_frames(gt_path, "instance")
+    gt_names = {int(k): v for k, v in read_attrs(gt_path)["labels"].items()}
     names = {}
     for mid, name in obs.names.items():
         sel = obs.instance == mid
@@ -98,7 +96,7 @@ def _aligned(g: Graph, nodes: list[dict], edges: list[dict], align: np.ndarray, 
 
 def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpus_dir: pathlib.Path,
              min_subtask_frames: int, align: np.ndarray | None = None, rename: dict[str, str] | None = None) -> dict:
-    meta = json.loads((corpus_dir / "meta.json").read_text())
+    meta = read_json(corpus_dir / "meta.json")
     gt_nodes = NODES.read(corpus_dir / "nodes.parquet").to_pylist()
     gt_edges = EDGES.read(corpus_dir / "edges.parquet").to_pylist()
     nodes, edges = NODES.read(pred_nodes).to_pylist(), EDGES.read(pred_edges).to_pylist()

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from psag.contracts import ContractError, open_frames
+from psag.contracts import ContractError, open_frames, read_attrs, read_frames
 from psag.graph.clean import reliable_pixels, robust_cloud
 from psag.graph.errors import GraphError
 
@@ -95,9 +95,23 @@ def track_names(tracks: dict[int, str]) -> dict[int, str]:
     return {k: (lab if count[lab] == 1 else f"{lab}_{k}") for k, lab in sorted(tracks.items()) if k != 0}
 
 
+def _open(path: pathlib.Path, name: str, dims=None):
+    try:
+        return open_frames(path, name, dims)
+    except ContractError as exc:
+        raise GraphError(str(exc)) from None
+
+
+def _attrs(path: pathlib.Path) -> dict:
+    try:
+        return read_attrs(path)
+    except ContractError as exc:
+        raise GraphError(str(exc)) from None
+
+
 def _read(path: pathlib.Path, name: str, dims=None):
     try:
-        return open_frames(path, name, dims)[...]
+        return read_frames(path, name, dims)
     except ContractError as exc:
         raise GraphError(str(exc)) from None
 
@@ -110,12 +124,10 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
     ``denoise`` (default: for the depth source) keeps only robust clouds (psag.graph.clean);
     ``support_label``: the perceived track whose plane anchors the depth source (None: not anchored).
     """
-    import zarr
-
     gt_path = corpus_dir / "gt.zarr"
     if not gt_path.is_dir():
         raise GraphError(f"video {video!r}: {gt_path} not found; render the corpus first (psag run corpus)")
-    gt_attrs = dict(zarr.open_group(str(gt_path), mode="r").attrs)
+    gt_attrs = _attrs(gt_path)
     times = np.asarray(gt_attrs.get("times_s", []), float)
     if source == "gt":
         depth = _read(gt_path, "depth", ("frame", "y", "x"))
@@ -129,19 +141,19 @@ def load_observation(video: str, source: str, corpus_dir: pathlib.Path, voxel: f
         for p, stage in ((dpath, "depth"), (ppath, "perceive")):
             if not p.is_dir():
                 raise GraphError(f"video {video!r}: graph.source is 'depth' but {p} is missing; run `psag run {stage}`")
-        depth_arr = open_frames(dpath, "depth", ("frame", "y", "x"))
-        depth = depth_arr[...]
+        depth_arr = _open(dpath, "depth", ("frame", "y", "x"))
+        depth = _read(dpath, "depth", ("frame", "y", "x"))
         T = _read(dpath, "world_from_camera")
-        intr = depth_arr.attrs.get("intrinsics") or dict(zarr.open_group(str(dpath), mode="r").attrs).get("intrinsics")
+        intr = depth_arr.attrs.get("intrinsics") or _attrs(dpath).get("intrinsics")
         if not intr:
             raise GraphError(f"video {video!r}: {dpath}: no intrinsics on 'depth' or the group")
         K = np.tile(np.array([[intr["fx"], 0, intr["cx"]], [0, intr["fy"], intr["cy"]], [0, 0, 1.0]]), (len(depth), 1, 1))
         instance = _read(ppath, "instance", ("frame", "y", "x"))
-        tracks = dict(zarr.open_group(str(ppath), mode="r").attrs).get("tracks")
+        tracks = _attrs(ppath).get("tracks")
         if not isinstance(tracks, dict) or not tracks:
             raise GraphError(f"video {video!r}: {ppath}: attribute 'tracks' (track id -> label) missing")
         names = track_names({int(k): str(v) for k, v in tracks.items()})
-        n_video = open_frames(gt_path, "depth").shape[0] if (gt_path / "depth").exists() else len(depth)
+        n_video = _open(gt_path, "depth").shape[0] if (gt_path / "depth").exists() else len(depth)
         if not (len(depth) == len(instance) == n_video):
             raise GraphError(f"video {video!r}: depth.zarr has {len(depth)} frames, percept.zarr {len(instance)}, the "
                              f"corpus video {n_video}: the perception outputs are stale; re-run perceive and depth")

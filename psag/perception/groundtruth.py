@@ -7,9 +7,8 @@ import pathlib
 from dataclasses import dataclass
 
 import numpy as np
-import pyarrow.parquet as pq
-import zarr
 
+from psag.contracts import NODES, ContractError, open_frames, read_attrs, read_frames
 from psag.perception.errors import PerceptionError
 
 
@@ -55,20 +54,23 @@ def read_ground_truth(video_dir: str | pathlib.Path, video_id: str = "") -> Grou
     video_dir = pathlib.Path(video_dir)
     who = video_id or video_dir.name
     path = video_dir / "gt.zarr"
+    nodes_path = video_dir / "nodes.parquet"
     try:
-        g = zarr.open_group(str(path), mode="r")
-        depth, inst = g["depth"][...], g["instance"][...]
-    except (FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError) as exc:
-        raise PerceptionError(f"video {who!r}: no usable ground truth at {path} ({exc})") from None
-    names = {int(k): v for k, v in g.attrs["labels"].items() if int(k) != 0}
+        arrays = {n: read_frames(path, n) for n in ("depth", "instance", "intrinsics", "world_from_camera",
+                                                    "particles", "particle_instance")}
+        attrs = read_attrs(path)
+        bodies = dict(open_frames(path, "particles").attrs).get("bodies", {})
+        nodes = NODES.read(nodes_path) if nodes_path.is_file() else None
+    except ContractError as exc:
+        raise PerceptionError(f"video {who!r}: no usable ground truth: {exc}") from None
+    depth, inst = arrays["depth"], arrays["instance"]
+    names = {int(k): v for k, v in attrs["labels"].items() if int(k) != 0}
     T = depth.shape[0]
     category = {k: n.split(".")[0] for k, n in names.items()}
     poses: dict[str, np.ndarray] = {}
-    material = set(g["particles"].attrs.get("bodies", {}).keys())
-    nodes_path = video_dir / "nodes.parquet"
-    if nodes_path.is_file():
-        for r in pq.read_table(nodes_path, columns=["frame", "node", "label", "pos_world", "quat_world",
-                                                    "n_points"]).to_pylist():
+    material = set(bodies.keys())
+    if nodes is not None:
+        for r in nodes.select(["frame", "node", "label", "pos_world", "quat_world", "n_points"]).to_pylist():
             P = poses.setdefault(r["node"], np.full((T, 4, 4), np.nan))
             P[r["frame"]] = _pose(r["pos_world"], r["quat_world"])
             for k, n in names.items():
@@ -77,6 +79,7 @@ def read_ground_truth(video_dir: str | pathlib.Path, video_id: str = "") -> Grou
             if r["n_points"] is not None:
                 material.add(r["node"])
     return GroundTruth(depth=depth.astype(np.float32), instance=inst, names=names, category=category,
-                       K=np.asarray(g["intrinsics"][0], float), world_from_camera=g["world_from_camera"][...].astype(float),
-                       particles=g["particles"][...], particle_instance=g["particle_instance"][...],
+                       K=np.asarray(arrays["intrinsics"][0], float),
+                       world_from_camera=arrays["world_from_camera"].astype(float),
+                       particles=arrays["particles"], particle_instance=arrays["particle_instance"],
                        poses=poses, material=frozenset(material))

@@ -7,7 +7,8 @@ import re
 
 import cv2
 import numpy as np
-import zarr
+
+from psag.contracts import ContractError, read_frames
 
 from psag.perception.backends.base import VideoInput
 from psag.perception.errors import PerceptionError
@@ -50,10 +51,10 @@ def read_intrinsics(video_dir: pathlib.Path, meta: dict, video_id: str) -> np.nd
     if "intrinsics" in meta:
         return np.asarray(meta["intrinsics"], float).reshape(3, 3)
     try:
-        return np.asarray(zarr.open_group(str(video_dir / "gt.zarr"), mode="r")["intrinsics"][0], float)
-    except (FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError):
+        return np.asarray(read_frames(video_dir / "gt.zarr", "intrinsics")[0], float)
+    except ContractError as exc:
         raise PerceptionError(f"video {video_id!r}: no intrinsics (neither meta.json 'intrinsics' "
-                              f"nor {video_dir / 'gt.zarr'})") from None
+                              f"nor a usable {video_dir / 'gt.zarr'}: {exc})") from None
 
 
 def read_video(video_dir: str | pathlib.Path, video_id: str, prompt_override: str | None = None) -> VideoInput:

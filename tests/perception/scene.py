@@ -10,11 +10,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 import zarr
 
-from psag.contracts import atomic_zarr, write_frames
+from psag.contracts import NODES, atomic_zarr, write_frames
 
 H, W = 60, 80
 K = np.array([[70.0, 0.0, 40.0], [0.0, 70.0, 30.0], [0.0, 0.0, 1.0]])
@@ -98,11 +96,10 @@ def write_corpus_video(scene: Scene, video_dir: pathlib.Path, prompt: str = "tab
         write_frames(g, "particle_instance", np.zeros((T, 1), np.uint16), ("frame", "particle"), "1")
     rows = []
     for t in range(T):
-        rows.append(dict(frame=t, node="table", label="table", pos_world=[0.0, 0.0, 0.0], quat_world=[1.0, 0, 0, 0], n_points=None))
-        rows.append(dict(frame=t, node="card", label="card", pos_world=scene.card_pos[t].tolist(), quat_world=[1.0, 0, 0, 0], n_points=None))
-    pq.write_table(pa.Table.from_pylist(rows, schema=pa.schema([
-        ("frame", pa.int32()), ("node", pa.string()), ("label", pa.string()), ("pos_world", pa.list_(pa.float64(), 3)),
-        ("quat_world", pa.list_(pa.float64(), 4)), ("n_points", pa.int32())])), video_dir / "nodes.parquet")
+        common = dict(frame=t, time=t / fps, quat_world=[1.0, 0, 0, 0], scale=[0.1, 0.1, 0.01])
+        rows.append(dict(common, node="table", label="table", role="receptacle", pos_world=[0.0, 0.0, 0.0]))
+        rows.append(dict(common, node="card", label="card", role="object", pos_world=scene.card_pos[t].tolist()))
+    NODES.write(rows, video_dir / "nodes.parquet")
     (video_dir / "meta.json").write_text(json.dumps({"video": video_dir.name, "prompt": prompt, "fps": fps,
                                                      "frames": T, "width": W, "height": H}))
     return video_dir
