@@ -93,7 +93,7 @@ def load_config(section: str, cls: type, params_path: str | os.PathLike = "param
         raise TypeError(f"{cls!r} must be a frozen dataclass")
     raw, name = section_params(section, params_path, profile)
     try:
-        return from_mapping(cls, raw, section)
+        return check_output_paths(from_mapping(cls, raw, section), section)
     except ConfigError as exc:
         where = f" (profile {name!r})" if name else ""
         raise ConfigError(f"{params_path}{where}: {exc}") from None
@@ -189,6 +189,30 @@ def convert(tp: Any, value: Any, key: str) -> Any:
             return pathlib.Path(value)
         raise ConfigError(f"{key}: expected a path string, got {_show(value)}")
     raise TypeError(f"{key}: config type {tp!r} is not supported by psag.config")
+
+
+OUTPUT_PATH = "psag.output_path"  # field metadata marking a path a stage writes to
+
+
+def output_path(default: str):
+    """A config field holding a path a stage writes to (checked by check_output_paths)."""
+    return dataclasses.field(default=default, metadata={OUTPUT_PATH: True})
+
+
+def check_output_paths(cfg: Any, key: str) -> Any:
+    """`cfg`, after checking that every output path in it (fields made with output_path, nested
+    configs included) stays inside the repository's data/ folder: a relative path must lie below
+    data/ (no `..` out of it); an absolute path is taken as meant. The error names the dotted key."""
+    for f in dataclasses.fields(cfg):
+        value, dotted = getattr(cfg, f.name), _join(key, f.name)
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            check_output_paths(value, dotted)
+        elif f.metadata.get(OUTPUT_PATH) and value is not None:
+            path = pathlib.PurePosixPath(os.path.normpath(str(value)))
+            if not path.is_absolute() and (path.parts[:1] != ("data",) or len(path.parts) < 2):
+                raise ConfigError(f"{dotted}: output path {str(value)!r} is outside the repository's data/ "
+                                  "folder; use a path below data/ (or an absolute path, on purpose)")
+    return cfg
 
 
 def to_plain(obj: Any) -> Any:

@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
+from psag.config import output_path
+
 
 @dataclass(frozen=True)
 class LibraryConfig:
@@ -68,7 +70,7 @@ class GraphConfig:
     key_frames: int = 3                   # frames drawn in the report's graph pictures
     library: LibraryConfig = LibraryConfig()
     encoder: EncoderConfig = EncoderConfig()
-    shapes_dir: str = "data/shapes/default"   # the helper stage's output (library + encoder weights)
+    shapes_dir: str = output_path("data/shapes/default")  # the helper stage's output (library + encoder weights)
 
     def builds(self) -> list["GraphConfig"]:
         """The configs the stage builds: its source, then the comparison source if any."""
