@@ -12,10 +12,10 @@ import pathlib
 import time
 
 import numpy as np
-import torch
 
 from psag.contracts import atomic_zarr, read_attrs, read_frames, write_frames, write_json
 from psag.depth.config import DepthConfig
+from psag.determinism import pin
 from psag.depth.optimize import consistent_depth
 from psag.perception.contracts import PERCEPT_ARRAYS
 from psag.perception.errors import PerceptionError
@@ -48,7 +48,7 @@ def _dynamic_masks(instance: np.ndarray, moving: list[list[int]]) -> np.ndarray:
 
 def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus_dir: pathlib.Path | None,
               out_dir: pathlib.Path, reports_dir: pathlib.Path | None = None, progress: bool = True) -> dict[str, str]:
-    torch.set_num_threads(1)   # 2 shared cores: more threads only contend (15x slower seen here)
+    pin(cfg.seed)   # one thread: reproducible sums (and 2 shared cores: more threads only contend)
     out_dir = pathlib.Path(out_dir)
     p = read_percept(pathlib.Path(percept_dir) / video_id / "percept.zarr", video_id)
     if p["depth_raw"].shape[0] < 2:

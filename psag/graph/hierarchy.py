@@ -102,7 +102,7 @@ def propagate(roots: list[str], pairs: set[frozenset], max_level: int, expand: s
         for n in frontier:
             if level[n] >= max_level or (expand is not None and n not in expand and n not in roots):
                 continue
-            for p in pairs:
+            for p in sorted(pairs, key=sorted):  # a fixed order, not the hash seed's
                 if n in p:
                     (m,) = p - {n} if len(p) == 2 else (n,)
                     if m not in level:

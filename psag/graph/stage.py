@@ -13,6 +13,7 @@ import time
 
 from psag.config import to_plain
 from psag.contracts import EDGES, NODES, SUBTASKS, write_json
+from psag.determinism import pin
 from psag.graph.config import GraphConfig
 
 
@@ -45,6 +46,7 @@ def run_video(cfg: GraphConfig, video: str, root: pathlib.Path, out_dir: pathlib
     from psag.graph.points import load_observation
     from psag.graph.retrieval import Retriever
 
+    pin()
     t0 = time.perf_counter()
     corpus_dir = root / "data" / "corpus" / video
     obs = load_observation(video, cfg.source, corpus_dir, cfg.voxel_m, cfg.min_points,

@@ -45,11 +45,13 @@ def split_subtasks(contact_sets: list[frozenset], splits: dict[int, list[tuple[s
             p, c = splits[t][0]
             cuts.append((t, "split", p, c))
         elif sets[t] != sets[t - 1]:
-            made, broken = sorted(sets[t] - sets[t - 1]), sorted(sets[t - 1] - sets[t])
+            # pairs as sorted tuples: frozensets only order by inclusion, which left the pick to hash order
+            made = sorted(tuple(sorted(p)) for p in sets[t] - sets[t - 1])
+            broken = sorted(tuple(sorted(p)) for p in sets[t - 1] - sets[t])
             if made:
-                cuts.append((t, "contact_made", *sorted(made[0])))
+                cuts.append((t, "contact_made", *made[0]))
             else:
-                cuts.append((t, "contact_broken", *sorted(broken[0])))
+                cuts.append((t, "contact_broken", *broken[0]))
     out = []
     for i, (start, trig, a, b) in enumerate(cuts):
         end = cuts[i + 1][0] if i + 1 < len(cuts) else n

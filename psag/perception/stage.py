@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from psag.contracts import atomic_zarr, write_frames, write_json
+from psag.determinism import pin
 from psag.contracts.frames import intrinsics as intrinsics_attr
 from psag.perception.backends import Detection, VideoInput, check_output, make_backend
 from psag.perception.config import PerceiveConfig
@@ -99,6 +100,7 @@ def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_
     from psag.perception.groundtruth import read_ground_truth
     from psag.perception.video import read_video
 
+    pin(cfg.synthetic.seed)
     t0 = time.perf_counter()
     video = read_video(corpus_dir / video_id, video_id, cfg.prompts.get(video_id))
     p = run(cfg, video, progress)

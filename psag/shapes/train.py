@@ -16,6 +16,7 @@ import torch
 from tqdm import tqdm
 
 from psag.contracts import atomic_path, write_json
+from psag.determinism import pin
 from psag.graph.config import GraphConfig
 from psag.shapes.encoder import PointNet2Encoder
 from psag.shapes.library import CATEGORIES, Shape, corpus_surfaces, generate
@@ -63,8 +64,7 @@ def embed_clouds(model: PointNet2Encoder, clouds: list[np.ndarray], n: int, seed
 
 def train(cfg: GraphConfig, corpus_videos: dict, out_dir: pathlib.Path, progress: bool = True) -> dict[str, str]:
     e, lib = cfg.encoder, cfg.library
-    torch.manual_seed(e.seed)
-    torch.set_num_threads(e.threads)
+    pin(e.seed, e.threads)
     t0 = time.perf_counter()
     refs = corpus_surfaces(corpus_videos, lib.surface_points)
     shapes, closest = generate(lib.per_category, lib.seed, lib.surface_points, refs, lib.min_corpus_chamfer_m)
