@@ -8,7 +8,7 @@ import re
 import cv2
 import numpy as np
 
-from psag.contracts import ContractError, read_frames
+from psag import contracts
 
 from psag.perception.backends.base import VideoInput
 from psag.perception.errors import PerceptionError
@@ -51,8 +51,8 @@ def read_intrinsics(video_dir: pathlib.Path, meta: dict, video_id: str) -> np.nd
     if "intrinsics" in meta:
         return np.asarray(meta["intrinsics"], float).reshape(3, 3)
     try:
-        return np.asarray(read_frames(video_dir / "gt.zarr", "intrinsics")[0], float)
-    except ContractError as exc:
+        return np.asarray(contracts.read_frames(video_dir / "gt.zarr", "intrinsics")[0], float)
+    except contracts.ContractError as exc:
         raise PerceptionError(f"video {video_id!r}: no intrinsics (neither meta.json 'intrinsics' "
                               f"nor a usable {video_dir / 'gt.zarr'}: {exc})") from None
 
