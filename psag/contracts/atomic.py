@@ -137,7 +137,7 @@ def atomic_path(path: str | os.PathLike, directory: bool = False) -> Iterator[pa
             _fsync_dir(path.parent)
     except OSError as exc:
         if exc.filename is None:  # write(), fsync(): ENOSPC and the like say nothing of the file
-            raise type(exc)(exc.errno, f"writing {path}: {exc.strerror or exc}", str(path)) from exc
+            raise type(exc)(exc.errno, exc.strerror or str(exc), str(path)) from exc
         raise
     finally:
         if tmp.exists():

@@ -12,6 +12,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from tqdm import tqdm
 
+from psag.determinism import pin
 from psag.corpus.transforms import quat
 from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts
@@ -92,6 +93,7 @@ def root_of(name: str, parents: dict[str, str]) -> str:
 
 
 def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = True) -> Graph:
+    pin()  # open3d's ICP sums on TBB threads in a varying order: one thread, same bits every run
     names = sorted({n for c in obs.clouds for n in c})
     hands = [n for n in names if is_hand(n)]
     if not hands:

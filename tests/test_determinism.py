@@ -1,0 +1,90 @@
+"""Same inputs, same bytes, from separate processes with different hash seeds: a graph built from
+noisy clouds and written as Parquet, the subtasks picked among simultaneous contact changes, and the
+shape library and encoder of the ci profile."""
+import hashlib
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def in_process(code: str, hash_seed: int, timeout: float = 600) -> str:
+    env = dict(os.environ, PYTHONHASHSEED=str(hash_seed), PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=timeout)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out.stdout
+
+
+def digests(folder: pathlib.Path) -> dict[str, str]:
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir())}
+
+
+GRAPH = """
+import sys, numpy as np
+from psag.contracts import EDGES, NODES, SUBTASKS
+from psag.graph import tables
+from psag.graph.build import build_graph
+from psag.graph.config import GraphConfig
+from tests.graph.retriever import exact_retriever
+from tests.graph.scenes import cutting_scene, observation
+rng = np.random.default_rng(5)
+frames = [{k: v + rng.normal(scale=0.001, size=v.shape) for k, v in f.items()} for f in cutting_scene(6)]
+g = build_graph(observation(frames), GraphConfig(contact_threshold_m=0.006), exact_retriever(), progress=False)
+out = OUT
+NODES.write(tables.node_rows(g), out + "/nodes.parquet")
+EDGES.write(tables.edge_rows(g), out + "/edges.parquet")
+SUBTASKS.write(tables.subtask_rows(g), out + "/subtasks.parquet")
+"""
+
+
+def test_graph_parquet_is_byte_identical_across_processes(tmp_path):
+    runs = []
+    for seed in (1, 2):
+        out = tmp_path / f"run{seed}"
+        out.mkdir()
+        in_process(GRAPH.replace("OUT", repr(str(out))), seed)
+        runs.append(digests(out))
+    assert set(runs[0]) == {"nodes.parquet", "edges.parquet", "subtasks.parquet"}
+    assert runs[0] == runs[1]
+
+
+SUBTASKS_CODE = """
+from psag.graph.subtasks import split_subtasks
+pairs = [frozenset(p) for p in (("right_hand", "knife"), ("board", "knife"), ("board", "cucumber"), ("knife", "cucumber"))]
+sets = [frozenset(), frozenset(pairs), frozenset(pairs[2:]), frozenset()]
+print([s.label for s in split_subtasks(sets, {}, 1)])
+"""
+
+
+def test_subtask_choice_does_not_follow_the_hash_seed():
+    labels = {in_process(SUBTASKS_CODE, seed) for seed in range(4)}
+    assert labels == {"['initial', 'board touches cucumber', 'board leaves knife', 'board leaves cucumber']\n"}
+
+
+SHAPES = """
+import pathlib, sys
+from psag.config import load_config
+from psag.corpus.config import CorpusConfig
+from psag.graph.config import GraphConfig
+from psag.shapes.train import train
+cfg = load_config("graph", GraphConfig, "params.yaml", "ci")
+train(cfg, load_config("corpus", CorpusConfig, "params.yaml", "ci").videos, pathlib.Path(OUT), progress=False)
+"""
+
+
+def test_ci_shape_library_and_encoder_are_byte_identical_across_processes(tmp_path):
+    runs = []
+    for seed in (1, 2):
+        out = tmp_path / f"run{seed}"
+        in_process(SHAPES.replace("OUT", repr(str(out))), seed)
+        summary = json.loads((out / "summary.json").read_text())
+        runs.append((digests(out), {k: v for k, v in summary.items() if not k.endswith("_seconds")}))
+        (out / "summary.json").unlink()
+    assert set(runs[0][0]) == {"library.npz", "encoder.pt", "embeddings.npy"}
+    assert runs[0] == runs[1]
