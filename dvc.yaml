@@ -16,6 +16,7 @@ stages:
       - flows/prefect_env.py
       - flows/hashing.py
       - flows/cached.py
+      - flows/records.py
       - flows/stage_io.py
       - flows/batch.py
       - flows/corpus.py
@@ -40,6 +41,7 @@ stages:
     cmd: .venv/bin/python -m flows.shapes --profile ${profile}
     deps:
       - psag/shapes
+      - psag/determinism.py
       - psag/graph/config.py
       - psag/corpus/objects.py
       - psag/corpus/meshes.py
@@ -71,11 +73,13 @@ stages:
       - psag/shapes
       - psag/contracts
       - psag/config.py
+      - psag/determinism.py
       - psag/cli.py
       - flows/__init__.py
       - flows/prefect_env.py
       - flows/hashing.py
       - flows/cached.py
+      - flows/records.py
       - flows/stage_io.py
       - flows/batch.py
       - flows/graph.py
@@ -106,11 +110,13 @@ stages:
       - psag/perception
       - psag/contracts
       - psag/config.py
+      - psag/determinism.py
       - psag/cli.py
       - flows/__init__.py
       - flows/prefect_env.py
       - flows/hashing.py
       - flows/cached.py
+      - flows/records.py
       - flows/stage_io.py
       - flows/batch.py
       - flows/perceive.py
@@ -141,11 +147,13 @@ stages:
       - psag/perception
       - psag/contracts
       - psag/config.py
+      - psag/determinism.py
       - psag/cli.py
       - flows/__init__.py
       - flows/prefect_env.py
       - flows/hashing.py
       - flows/cached.py
+      - flows/records.py
       - flows/stage_io.py
       - flows/batch.py
       - flows/depth.py

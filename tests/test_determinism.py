@@ -84,7 +84,7 @@ def test_ci_shape_library_and_encoder_are_byte_identical_across_processes(tmp_pa
         out = tmp_path / f"run{seed}"
         in_process(SHAPES.replace("OUT", repr(str(out))), seed)
         summary = json.loads((out / "summary.json").read_text())
+        (out / "summary.json").unlink()  # its timings differ; the rest is compared below
         runs.append((digests(out), {k: v for k, v in summary.items() if not k.endswith("_seconds")}))
-        (out / "summary.json").unlink()
     assert set(runs[0][0]) == {"library.npz", "encoder.pt", "embeddings.npy"}
     assert runs[0] == runs[1]
