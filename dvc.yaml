@@ -13,6 +13,8 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
       - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
@@ -79,6 +81,8 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
       - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
@@ -96,6 +100,7 @@ stages:
       - psag/corpus/objects.py
       - psag/corpus/reader.py
       - psag/corpus/scene.py
+      - psag/determinism.py
       - psag/geometry.py
       - psag/shapes/__init__.py
       - psag/shapes/config.py
@@ -130,6 +135,8 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
       - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
@@ -149,6 +156,7 @@ stages:
       - psag/corpus/scene.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
+      - psag/determinism.py
       - psag/geometry.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py
@@ -210,6 +218,8 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
       - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
@@ -224,6 +234,7 @@ stages:
       - psag/corpus/config.py
       - psag/corpus/errors.py
       - psag/corpus/reader.py
+      - psag/determinism.py
       - psag/geometry.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
@@ -274,6 +285,8 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
       - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
@@ -301,6 +314,7 @@ stages:
       - psag/depth/poses.py
       - psag/depth/result.py
       - psag/depth/stage.py
+      - psag/determinism.py
       - psag/geometry.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py

@@ -28,6 +28,7 @@ def _run_flow(call: Callable) -> int:
     from .batch import BatchFailed
     from .cached import StageFailed
 
+    prefect_env.require_api()   # a PREFECT_API_URL that does not answer: one line, exit 2
     try:
         result = call()
     except (StageFailed, BatchFailed) as exc:

@@ -6,14 +6,14 @@ only through the explicit `.ground_truth()` accessor, which evaluation modules a
 """
 from __future__ import annotations
 
-import json
 import os
 import pathlib
 
 import numpy as np
-import zarr
 
-from psag.contracts.frames import open_frames
+from psag.contracts.atomic import read_json
+from psag.contracts.errors import ContractError
+from psag.contracts.frames import open_frames, read_attrs, read_frames
 from psag.corpus.config import CorpusConfig
 from psag.corpus.errors import CorpusError
 from psag.stage import Workspace
@@ -60,9 +60,9 @@ class CorpusVideo:
             if not self.meta_path.is_file():
                 raise CorpusError(f"video {self.id!r}: no meta.json in {self.folder} (render the corpus first)")
             try:
-                self._meta = json.loads(self.meta_path.read_text())
-            except json.JSONDecodeError as exc:
-                raise CorpusError(f"video {self.id!r}: {self.meta_path} is not valid JSON ({exc})") from None
+                self._meta = read_json(self.meta_path)
+            except ContractError as exc:
+                raise CorpusError(f"video {self.id!r}: {exc}") from None
         return self._meta
 
     @property
@@ -79,22 +79,22 @@ class CorpusVideo:
         if "intrinsics" in self.meta:
             return np.asarray(self.meta["intrinsics"], float).reshape(3, 3)
         try:
-            return np.asarray(zarr.open_group(str(self.folder / GT_STORE), mode="r")["intrinsics"][0], float)
-        except (FileNotFoundError, KeyError, zarr.errors.GroupNotFoundError):
+            return np.asarray(read_frames(self.folder / GT_STORE, "intrinsics")[0], float)
+        except ContractError as exc:
             raise CorpusError(f"video {self.id!r}: no intrinsics (neither meta.json 'intrinsics' "
-                              f"nor {self.folder / GT_STORE})") from None
+                              f"nor a usable {self.folder / GT_STORE}: {exc})") from None
 
     def times(self) -> np.ndarray:
         """The frame times in seconds as the renderer stored them (empty where unknown)."""
         if not self.has_ground_truth:
             return np.zeros(0)
-        return np.asarray(zarr.open_group(str(self.folder / GT_STORE), mode="r").attrs.get("times_s", []), float)
+        return np.asarray(read_attrs(self.folder / GT_STORE).get("times_s", []), float)
 
     def fps(self) -> float:
         """Frames per second as the renderer stored them (1 where unknown)."""
         if not self.has_ground_truth:
             return 1.0
-        return float(zarr.open_group(str(self.folder / GT_STORE), mode="r").attrs.get("fps", 1.0))
+        return float(read_attrs(self.folder / GT_STORE).get("fps", 1.0))
 
     def frame_count(self) -> int | None:
         """How many frames the renderer wrote (None where its store is absent)."""
@@ -118,12 +118,9 @@ class GroundTruthStore:
         self.folder, self.id = folder, video_id
         self.path = folder / GT_STORE
 
-    def group(self):
-        return zarr.open_group(str(self.path), mode="r")
-
     @property
     def attrs(self) -> dict:
-        return dict(self.group().attrs)
+        return read_attrs(self.path)
 
     def labels(self) -> dict[int, str]:
         """Instance id -> node name (0, the room, included)."""
@@ -132,6 +129,10 @@ class GroundTruthStore:
     def frames(self, name: str, dims: tuple[str, ...] | None = None):
         """A frame array of the store, its layout checked (psag.contracts.frames)."""
         return open_frames(self.path, name, dims)
+
+    def array(self, name: str, dims: tuple[str, ...] | None = None) -> np.ndarray:
+        """A whole frame array, every chunk checked against its checksum (psag.contracts.read_frames)."""
+        return read_frames(self.path, name, dims)
 
     @property
     def nodes_path(self) -> pathlib.Path:

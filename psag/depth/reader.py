@@ -6,9 +6,7 @@ import os
 import pathlib
 
 import numpy as np
-import zarr
-
-from psag.contracts import open_frames
+from psag.contracts import open_frames, read_attrs, read_frames
 
 DEPTH_STORE = "depth.zarr"
 
@@ -24,10 +22,14 @@ class DepthStore:
 
     @property
     def attrs(self) -> dict:
-        return dict(zarr.open_group(str(self.path), mode="r").attrs)
+        return read_attrs(self.path)
 
     def frames(self, name: str, dims=None):
         return open_frames(self.path, name, dims)
+
+    def array(self, name: str, dims=None) -> np.ndarray:
+        """A whole frame array, every chunk checked against its checksum."""
+        return read_frames(self.path, name, dims)
 
     def intrinsics(self) -> dict | None:
         """fx, fy, cx, cy, width, height: on the `depth` array, else on the group."""

@@ -13,10 +13,10 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
-import torch
 
 from psag.contracts import atomic_zarr, write_frames, write_json
 from psag.depth.config import DepthConfig
+from psag.determinism import pin
 from psag.depth.optimize import consistent_depth
 from psag.corpus.reader import CorpusVideo
 from psag.perception.errors import PerceptionError
@@ -41,7 +41,7 @@ def _dynamic_masks(instance: np.ndarray, moving: list[list[int]]) -> np.ndarray:
 
 def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus_dir: pathlib.Path | None,
               out_dir: pathlib.Path, reports_dir: pathlib.Path | None = None, progress: bool = True) -> dict[str, str]:
-    torch.set_num_threads(1)   # 2 shared cores: more threads only contend (15x slower seen here)
+    pin(cfg.seed)   # one thread: reproducible sums (and 2 shared cores: more threads only contend)
     out_dir = pathlib.Path(out_dir)
     p = PerceptStore(pathlib.Path(percept_dir) / video_id, video_id).read()
     if p["depth_raw"].shape[0] < 2:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 
+
 @dataclass(frozen=True)
 class GraphConfig:
     source: Literal["gt", "depth"] = "depth"

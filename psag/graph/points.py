@@ -107,7 +107,11 @@ def _frames(store, name: str, dims=None):
 
 
 def _read(store, name: str, dims=None):
-    return _frames(store, name, dims)[...]
+    """A whole frame array of a reader's store, every chunk checked, errors as GraphError."""
+    try:
+        return store.array(name, dims)
+    except ContractError as exc:
+        raise GraphError(str(exc)) from None
 
 
 def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: int,
@@ -137,7 +141,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
                 where = reader.path if reader is not None else f"the {stage} stage's output"
                 raise GraphError(f"video {vid!r}: graph.source is 'depth' but {where} is missing; run `psag run {stage}`")
         depth_arr = _frames(depth, "depth", ("frame", "y", "x"))
-        depth_m = depth_arr[...]
+        depth_m = _read(depth, "depth", ("frame", "y", "x"))
         T = _read(depth, "world_from_camera")
         intr = depth_arr.attrs.get("intrinsics") or depth.attrs.get("intrinsics")
         if not intr:

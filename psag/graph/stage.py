@@ -13,6 +13,7 @@ import time
 
 from psag.config import to_plain
 from psag.contracts import EDGES, NODES, SUBTASKS, write_json
+from psag.determinism import pin
 from psag.graph.config import GraphConfig
 from psag.shapes.config import ShapesConfig
 from psag.stage import Item, ItemResult, Stage, StageError, Workspace
@@ -73,6 +74,7 @@ def run_video(cfg: GraphConfig, video_id: str, inputs, out_dir: pathlib.Path, re
     from psag.graph.retrieval import Retriever
     from psag.perception.reader import PerceptStore
 
+    pin()
     t0 = time.perf_counter()
     corpus_dir = inputs["corpus"]
     video = CorpusVideo(corpus_dir, video_id)

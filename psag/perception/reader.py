@@ -6,9 +6,7 @@ import os
 import pathlib
 
 import numpy as np
-import zarr
-
-from psag.contracts import open_frames
+from psag.contracts import open_frames, read_attrs, read_frames
 from psag.perception.contracts import PERCEPT_ARRAYS
 from psag.perception.errors import PerceptionError
 
@@ -31,11 +29,16 @@ class PerceptStore:
     @property
     def attrs(self) -> dict:
         self._check()
-        return dict(zarr.open_group(str(self.path), mode="r").attrs)
+        return read_attrs(self.path)
 
     def frames(self, name: str, dims=None):
         self._check()
         return open_frames(self.path, name, dims)
+
+    def array(self, name: str, dims=None) -> np.ndarray:
+        """A whole frame array, every chunk checked against its checksum."""
+        self._check()
+        return read_frames(self.path, name, dims)
 
     def tracks(self) -> dict[int, str]:
         """Track id -> label (the instance ids of the `instance` masks)."""
@@ -48,7 +51,7 @@ class PerceptStore:
     def read(self) -> dict:
         """Every percept array checked against its contract, with K, labels and the attributes."""
         self._check()
-        out = {name: open_frames(self.path, name, dims, dtype, units)[...]
+        out = {name: read_frames(self.path, name, dims, dtype, units)
                for name, (dims, dtype, units) in PERCEPT_ARRAYS.items()}
         out["attrs"] = self.attrs
         out["K"] = self.K()

@@ -14,6 +14,7 @@ import numpy as np
 
 from psag.contracts import atomic_zarr, write_frames, write_json
 from psag.contracts.frames import intrinsics as intrinsics_attr
+from psag.determinism import pin
 from psag.perception.backends import Detection, VideoInput, check_output, make_backend
 from psag.perception.config import PerceiveConfig
 from psag.perception.contracts import DETECTIONS, TRACKS
@@ -103,6 +104,7 @@ def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_
     from psag.perception.groundtruth import read_ground_truth
     from psag.perception.video import read_video
 
+    pin(cfg.synthetic.seed)
     video = read_video(corpus_dir / video_id, video_id, cfg.prompts.get(video_id))
     p = run(cfg, video, progress)
     paths = write_percept(p, pathlib.Path(out_dir))

@@ -44,10 +44,11 @@ def parse_prompt(prompt: str) -> tuple[str, ...]:
 
 
 def _as_perception_error(read):
+    from psag.contracts import ContractError
     from psag.corpus.errors import CorpusError
     try:
         return read()
-    except CorpusError as exc:
+    except (CorpusError, ContractError) as exc:
         raise PerceptionError(str(exc)) from None
 
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from psag.config import output_path
+
 
 @dataclass(frozen=True)
 class LibraryConfig:
@@ -44,6 +46,6 @@ class EncoderConfig:
 
 @dataclass(frozen=True)
 class ShapesConfig:
-    dir: str = "data/shapes/default"   # the stage's output folder (one per profile), read by graph
+    dir: str = output_path("data/shapes/default")   # the stage's output folder (one per profile), read by graph
     library: LibraryConfig = LibraryConfig()
     encoder: EncoderConfig = EncoderConfig()
