@@ -219,6 +219,14 @@ def bspline(fx: wp.vec3) -> wp.mat33:
 
 
 @wp.func
+def bspline_grad(fx: wp.vec3) -> wp.mat33:
+    """d bspline(fx) / d fx, laid out as bspline's (each weight depends on its own axis only)."""
+    return wp.mat33(fx[0] - 1.5, fx[1] - 1.5, fx[2] - 1.5,
+                    -2.0 * (fx[0] - 1.0), -2.0 * (fx[1] - 1.0), -2.0 * (fx[2] - 1.0),
+                    fx[0] - 0.5, fx[1] - 0.5, fx[2] - 0.5)
+
+
+@wp.func
 def base_node(xg: wp.vec3, nx: int, ny: int, nz: int) -> wp.vec3i:
     return wp.vec3i(wp.clamp(int(xg[0] - 0.5), 0, nx - 3), wp.clamp(int(xg[1] - 0.5), 0, ny - 3),
                     wp.clamp(int(xg[2] - 0.5), 0, nz - 3))

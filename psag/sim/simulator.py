@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import warp as wp
 
+from . import adjoints as A
 from . import kernels as K
 from .p2g import p2g
 from .diagnostics import SimulationDiverged, diagnose
@@ -85,8 +86,13 @@ class Simulator:
     (default on; ``PSAG_SIM_CUDA_GRAPHS=0`` turns it off). Launching a substep's kernels one by one
     from Python costs more than the GPU work itself at the sizes optimization uses."""
 
-    def __init__(self, scene: Scene, device: str = "cpu", cuda_graphs: bool | None = None):
+    def __init__(self, scene: Scene, device: str = "cpu", cuda_graphs: bool | None = None, adjoints: str = "hand"):
+        """``adjoints``: "hand" (adjoints.py: the transfers' reverse kernels) or "warp" (warp's
+        generated adjoints of every kernel; the reference the hand-written ones are tested against)."""
         ensure_warp()
+        if adjoints not in ("hand", "warp"):
+            raise ValueError(f"Simulator: adjoints must be 'hand' or 'warp', got {adjoints!r}")
+        self.adjoints = adjoints
         self.scene = scene
         self.cfg = cfg = scene.config
         self.device = wp.get_device(device)
@@ -198,15 +204,20 @@ class Simulator:
 
     # ------------------------------------------------------------------------- one substep
     def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, rows, ri: int,
-                 acc: _Accum, boxes) -> None:
+                 acc: _Accum, boxes, tape: wp.Tape | None = None) -> None:
         """One substep. ``rows[ri]``: its (pose row, twist row); ``boxes[twist row]``: per shape, the
-        grid-index box it can reach in this action step."""
+        grid-index box it can reach in this action step. ``tape``: the tape recording it, where
+        the transfers' hand-written reverses go in place of warp's adjoints."""
         cfg, d = self.cfg, self.device
+        hand = tape is not None and self.adjoints == "hand"
         grid.clear()
         p = self.p
         wp.launch(p2g, dim=self.n, device=d,
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
-                          p["visc"], p["fric"], self.lo, self.inv_dx, cfg.dt, grid.mv, grid.m, grid.mu])
+                          p["visc"], p["fric"], self.lo, self.inv_dx, cfg.dt, grid.mv, grid.m, grid.mu],
+                  record_tape=not hand)
+        if hand:
+            tape.record_func(lambda: self._p2g_reverse(src, grid), [])
         damp = math.exp(-cfg.damping * cfg.dt)
         gravity = wp.vec3(*cfg.gravity)
         if not self._shapes:
@@ -228,7 +239,10 @@ class Simulator:
         wp.launch(K.g2p, dim=self.n, device=d,
                   inputs=[src.x, src.F, grid.v[-1], self.p_model, p["mu"], p["lam"], p["ys"], p["alpha"], self.lo,
                           self.inv_dx, cfg.dt],
-                  outputs=[xv[0], xv[1], dst.C, dst.F])
+                  outputs=[xv[0], xv[1], dst.C, dst.F], record_tape=not hand)
+        if hand:
+            g2p_out = xv
+            tape.record_func(lambda: self._g2p_reverse(src, dst, grid.v[-1], g2p_out), [])
         for k, sh in enumerate(self._pushers):
             out = dst.stage(k + 1) if k + 1 < n_sh else (dst.x, dst.v)
             wp.launch(K.push_out, dim=self.n, device=d,
@@ -238,6 +252,30 @@ class Simulator:
             xv = out
         if self.n_col:
             wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, rows, ri, cfg.dt])
+
+    def _p2g_reverse(self, src: DeviceState, grid: _Grid) -> None:
+        """p2g's adjoint: the 27-node gather of the grid adjoints, then the stress's adjoint."""
+        p, d = self.p, self.device
+        wp.launch(A.p2g_adjoint, dim=self.n, device=d, record_tape=False,
+                  inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
+                          p["visc"], p["fric"], self.lo, self.inv_dx, self.cfg.dt, grid.mv.grad, grid.m.grad,
+                          grid.mu.grad, src.x.grad, src.v.grad, src.C.grad, self._adj_tau])
+        wp.launch(A.stress, dim=self.n, device=d, record_tape=False, adjoint=True,
+                  inputs=[src.F, src.C, self.p_model, p["mu"], p["lam"], p["visc"]], outputs=[self._scratch33],
+                  adj_inputs=[src.F.grad, src.C.grad, None, p["mu"].grad, p["lam"].grad, p["visc"].grad],
+                  adj_outputs=[self._adj_tau])
+
+    def _g2p_reverse(self, src: DeviceState, dst: DeviceState, grid_v, out) -> None:
+        """g2p's adjoint: the plastic return's (warp's, through its SVD), then the 27-node scatter."""
+        p, d, dt = self.p, self.device, self.cfg.dt
+        wp.launch(A.plastic, dim=self.n, device=d, record_tape=False, adjoint=True,
+                  inputs=[dst.C, src.F, self.p_model, p["mu"], p["lam"], p["ys"], p["alpha"], dt],
+                  outputs=[self._scratch33],
+                  adj_inputs=[dst.C.grad, src.F.grad, None, p["mu"].grad, p["lam"].grad, p["ys"].grad, None, dt],
+                  adj_outputs=[dst.F.grad])
+        wp.launch(A.g2p_adjoint, dim=self.n, device=d, record_tape=False,
+                  inputs=[src.x, grid_v, self.lo, self.inv_dx, dt, out[0].grad, out[1].grad, dst.C.grad,
+                          src.x.grad, grid_v.grad])
 
     def _run_substeps(self, n: int, poses, twists, acc: _Accum, boxes, graphs: dict) -> None:
         """``n`` substeps from ``self._states[0]``, the cursor ``self._rows`` moving on one pose row
@@ -265,7 +303,7 @@ class Simulator:
     def _capture(self, body):
         """Record ``body``'s launches as a CUDA graph (they run when it is launched). Where this
         warp or driver cannot capture, say so once and go on launching kernel by kernel (None)."""
-        for module in (K, p2g.module):
+        for module in (K, p2g.module, A):
             wp.load_module(module, device=self.device)
         try:
             wp.capture_begin(self.device, force_module_load=False)
@@ -478,6 +516,10 @@ class Simulator:
             if a.grad is not None:
                 a.grad.zero_()
         states = [self._new_state(True) for _ in range(min(L, N) + 1)]
+        # the reverse kernels' scratch: dL/dtau, and the outputs the adjoint launches' replays write
+        self._adj_tau = wp.zeros(self.n, dtype=wp.mat33, device=d)
+        self._scratch33 = wp.zeros(self.n, dtype=wp.mat33, device=d)
+        tape = None
         grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
         discard = _Accum(self.n_col, d)
         boxes = t["boxes"]  # (T, shapes, 6), from the rollout
@@ -499,7 +541,8 @@ class Simulator:
                 for gr in grids:
                     gr.zero_grad()
                 for i in range(n):
-                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, rows, i, discard, boxes)
+                    self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, rows, i, discard, boxes,
+                                  tape)
 
             # the tape is dropped after each segment, not reset: reset() would zero the accumulated
             # parameter gradients; on CUDA it stays with the graphs that replay it
