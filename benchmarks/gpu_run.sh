@@ -10,7 +10,9 @@
 #       the Taichi peer on cuda and on the CPU (all threads, one thread), the engine on cuda:0 again
 #       in the same run when warp is still unpacked there
 #   benchmarks/gpu_run.sh peer-gpu   # carry warp-cuda and taichi (fits once reports/robot's recording
-#       is left behind): peer then engine on cuda:0 at every size (SIZES=...) in one run
+#       is left behind): peer then engine on cuda:0 at every size (SIZES=...) in one run, the engine's
+#       fwd+bwd with hand-written and with warp's adjoints, the per-kernel profile (PROFILE=size,
+#       default 128), then test_cuda_graphs
 #   benchmarks/gpu_run.sh cpu    # carry .cache/gpu_wheels/warp-clang.tar.xz
 #       the engine on the CPU (twin, 48) beside the peer on the CPU when Taichi is still there;
 #       peak memory against rollout length on the CPU (twin), lengths in parallel processes
@@ -47,13 +49,11 @@ peer-gpu)
   # the short form of `peer` when little device time is left: the peer on cuda:0 first, then the
   # engine on the same card, each in its own file so a cut-off run still returns the first
   [ $have_warp = 1 ] && [ $have_ti = 1 ] || exit 5
-  timeout 180 $B --devices none --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer cuda \
+  timeout 170 $B --devices none --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer cuda \
     --json "$OUT/peer.json" 2>&1 | grep -v '^\[Taichi\]' | tee "$OUT/peer.log"
-  timeout 240 $B --devices cuda:0 --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer none --unroll-check cuda:0 \
-    --json "$OUT/engine.json" 2>&1 | tee "$OUT/engine.log"
+  timeout 300 $B --devices cuda:0 --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer none \
+    --profile ${PROFILE:-128} --profile-device cuda:0 --json "$OUT/engine.json" 2>&1 | tee "$OUT/engine.log"
   timeout 60 python3 -m pytest -q -p no:cacheprovider tests/sim/test_cuda_graphs.py 2>&1 | tail -5 | tee "$OUT/test.log"
-  [ -n "${PROFILE:-}" ] && timeout 90 $B --devices none --peer none --profile "$PROFILE" --profile-device cuda:0 \
-    --json "$OUT/profile.json" 2>&1 | grep profile | tee "$OUT/profile.log"
   ;;
 cpu)
   [ $have_clang = 1 ] || exit 5

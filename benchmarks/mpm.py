@@ -133,10 +133,10 @@ def _fwd(scene, device, T, graphs=None):
     return time.perf_counter() - t0, s.n, r.states[T - 1].x, time.process_time() - c0, s.cuda_graphs
 
 
-def _fwd_bwd(scene, device, T, graphs=None):
+def _fwd_bwd(scene, device, T, graphs=None, adjoints="hand"):
     import psag.sim as sim
 
-    s = sim.Simulator(scene, device=device, cuda_graphs=graphs)
+    s = sim.Simulator(scene, device=device, cuda_graphs=graphs, adjoints=adjoints)
     w = np.random.default_rng(0).normal(size=(s.n, 3)).astype(np.float32)
     _sync(device)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -150,13 +150,16 @@ def _fwd_bwd(scene, device, T, graphs=None):
     return t1 - t0, t2 - t1, finite, float(np.abs(g.twists).max()), time.process_time() - c0, g.twists
 
 
-def bench_engine(size: str, device: str, substeps: int, repeat: int) -> dict:
+def bench_engine(size: str, device: str, substeps: int, repeat: int, warp_adjoints: bool = True,
+                 plain_launches: bool = False) -> dict:
     res = SIZES[size]
     scene = make_scene(res)
     T = max(1, substeps // SUBSTEPS)
     N = T * SUBSTEPS
     t0 = time.perf_counter()
     _fwd_bwd(scene, device, 1)  # compile forward and adjoint kernels (cached on disk afterwards)
+    if warp_adjoints:
+        _fwd_bwd(scene, device, 1, adjoints="warp")
     warm = time.perf_counter() - t0
     fwd, fb, cpu = [], [], []
     load0 = os.getloadavg()[0]
@@ -178,10 +181,18 @@ def bench_engine(size: str, device: str, substeps: int, repeat: int) -> dict:
                fwd_cpu_s=round(cpu[int(np.argmin(fwd))], 4), fb_cpu_s=round(best[4], 4),
                loadavg=[round(load0, 2), round(os.getloadavg()[0], 2)])
     out.update(bandwidth_model(scene, n))
+    if warp_adjoints:  # the reference: warp's generated adjoints of every kernel, same run
+        ref = [_fwd_bwd(scene, device, T, adjoints="warp") for _ in range(repeat)]
+        rb = min(ref, key=lambda r: r[0] + r[1])
+        gscale = float(np.abs(rb[5]).max()) or 1.0
+        out.update(warp_adj_fb_s=round(rb[0] + rb[1], 4), warp_adj_backward_s=round(rb[1], 4),
+                   warp_adj_fb_cpu_s=round(rb[4], 4), warp_adj_fb_over_fwd=(rb[0] + rb[1]) / tf,
+                   hand_vs_warp_twist_grad_rel=float(np.abs(best[5] - rb[5]).max() / gscale))
     if device != "cpu":
         out["fwd_over_bw_bound"] = out["bw_bound_rate"] / out["fwd_rate"]
         out["cuda_graphs"] = graphs  # False where the capture failed and the engine fell back
-        out.update(_without_graphs(scene, device, T, repeat, x, best[5]))
+        if plain_launches:
+            out.update(_without_graphs(scene, device, T, repeat, x, best[5]))
     return out
 
 
@@ -252,10 +263,11 @@ def profile_kernels(size: str, device: str, T: int = 2) -> dict:
         acc[key] = acc.get(key, 0.0) + clock() - c0
         return out
 
+    _fwd_bwd(scene, device, 1, graphs=False, adjoints="warp")
     res = {}
-    for mode in ("fwd", "fwd+bwd"):
+    for mode in ("fwd", "fwd+bwd", "fwd+bwd warp adjoints"):
         acc.clear()
-        s = sim.Simulator(scene, device=device, cuda_graphs=False)
+        s = sim.Simulator(scene, device=device, cuda_graphs=False, adjoints="warp" if "warp" in mode else "hand")
         wp.launch = timed
         try:
             c0 = clock()
@@ -584,6 +596,10 @@ def main() -> None:
     ap.add_argument("--unroll-check", default=None, metavar="DEVICE",
                     help="gradients with p2g's node loops rolled (psag/sim) against unrolled, 1 and 3 substeps")
     ap.add_argument("--profile-device", default=None, help="device of --profile (default: --devices' first, else cpu)")
+    ap.add_argument("--plain-launches", action="store_true",
+                    help="on CUDA, also time the engine without CUDA graphs (kernel by kernel)")
+    ap.add_argument("--no-warp-adjoints", action="store_true",
+                    help="skip the reference fwd+bwd with warp's generated adjoints (Simulator(adjoints='warp'))")
     ap.add_argument("--json", default=None, help="write all results here (rewritten after each part)")
     ap.add_argument("--child-timeout", type=float, default=900.0, help="seconds for each peer or memory process")
     ap.add_argument("--_child", nargs="+", help=argparse.SUPPRESS)
@@ -643,7 +659,8 @@ def main() -> None:
         repeat = a.repeat or (3 if cuda else 1)
         for size in sizes.split(","):
             try:
-                r = bench_engine(size, dev, substeps, repeat)
+                r = bench_engine(size, dev, substeps, repeat, warp_adjoints=not a.no_warp_adjoints,
+                                 plain_launches=a.plain_launches)
             except Exception as e:  # noqa: BLE001
                 r = dict(size=size, device=dev, error=f"{type(e).__name__}: {e}")
             results["engine"].append(r)
@@ -655,6 +672,11 @@ def main() -> None:
                   f"fwd {fmt_rate(r['fwd_rate'])} p-substeps/s ({r['fwd_us_per_substep']:.0f} us/substep), "
                   f"fwd+bwd {fmt_rate(r['fb_rate'])} (ratio {r['fb_over_fwd']:.2f}x, grads finite {r['grads_finite']}); "
                   f"warm-up {r['warmup_s']} s", flush=True)
+            if "warp_adj_fb_s" in r:
+                print(f"       {'':7s} {'':>4s} CPU s: fwd {r['fwd_cpu_s']}, fwd+bwd {r['fb_cpu_s']} "
+                      f"({r['fb_cpu_s'] / r['fwd_cpu_s']:.2f}x); with warp's adjoints: fwd+bwd ratio "
+                      f"{r['warp_adj_fb_over_fwd']:.2f}x ({r['warp_adj_fb_cpu_s'] / r['fwd_cpu_s']:.2f}x CPU s); "
+                      f"twist grads hand vs warp rel {r['hand_vs_warp_twist_grad_rel']:.2e}", flush=True)
             if "nograph_fwd_rate" in r:
                 print(f"       {'':7s} {'':>4s} without CUDA graphs: fwd {fmt_rate(r['nograph_fwd_rate'])}, fwd+bwd "
                       f"{fmt_rate(r['nograph_fb_rate'])}; graphs vs not: max |dx| {r['graphs_vs_nograph_max_dx']:.2e} m, "
@@ -699,7 +721,7 @@ def main() -> None:
         r = profile_kernels(a.profile, a.profile_device or (devices[0] if devices else "cpu"))
         results["profile"] = r
         save()
-        for mode in ("fwd", "fwd+bwd"):
+        for mode in ("fwd", "fwd+bwd", "fwd+bwd warp adjoints"):
             m = r[mode]
             top = ", ".join(f"{k} {v:.2f}" for k, v in list(m["kernels_ms_per_substep"].items())[:8])
             print(f"profile {r['device']} {r['size']} {mode}: {m['total_ms_per_substep']:.2f} ms/substep; "

@@ -25,7 +25,7 @@ MIN_WALL_CELLS = 1.6
 # kind: (size parameter, its default, the fewest grid cells it may span)
 THIN_PARTS = {"knife": ("thickness", 0.004, MIN_BLADE_CELLS), "slicer": ("thickness", 0.004, MIN_BLADE_CELLS),
               "cup": ("wall", 0.004, MIN_WALL_CELLS), "carton": ("wall", 0.004, MIN_WALL_CELLS)}
-WALL_CELLS = 3          # psag.sim.SimConfig.bound
+WALL_CELLS = sim.WALL_CELLS
 ROOM = "room"
 
 
@@ -68,12 +68,9 @@ def _inside_mesh(mesh: o3d.geometry.TriangleMesh, points: np.ndarray) -> np.ndar
 def build_world(spec: SceneSpec, cfg: CorpusConfig, seed: int, video: str) -> World:
     box = spec.sim_box
     # the spec's box is where material may go; the engine's grid adds its wall layer around it
-    pad = WALL_CELLS
-    if cfg.sim.res <= 2 * pad + 4:
+    if cfg.sim.res <= 2 * WALL_CELLS + 4:
         raise CorpusError(f"video {video!r}: sim.res {cfg.sim.res} leaves no room inside the {WALL_CELLS}-cell walls")
-    lo, hi = np.asarray(box["lo"], float), np.asarray(box["hi"], float)
-    dx = float(np.max(hi - lo)) / (cfg.sim.res - 2 * pad)
-    lo, hi = lo - pad * dx, hi + pad * dx
+    lo, hi, dx = sim.padded_box(box["lo"], box["hi"], cfg.sim.res)
     geometry = build_objects(spec, seed)
     for i, o in enumerate(spec.objects):   # thicken blades and walls to what the grid resolves
         thin = THIN_PARTS.get(o.kind)
@@ -115,8 +112,8 @@ def build_world(spec: SceneSpec, cfg: CorpusConfig, seed: int, video: str) -> Wo
         sim_bodies.append(sim.ParticleBody(o.name, mat, pts, particle_volume=spacing ** 3))
         bodies[o.name] = Body(o.name, o, colors, slice(start, start + len(pts)))
         start += len(pts)
-    # the profile's dt is an upper bound: stiffer materials on finer grids step shorter (CFL 0.45)
-    dt = min(cfg.sim.dt, min(0.45 * dx / b.material.wave_speed for b in sim_bodies))
+    # the profile's dt is an upper bound: stiffer materials on finer grids step shorter
+    dt = min(cfg.sim.dt, sim.stable_dt(dx, [b.material for b in sim_bodies]))
     config = sim.SimConfig(box_lo=tuple(lo), box_hi=tuple(hi), res=cfg.sim.res, dt=dt, bound=WALL_CELLS,
                            substeps=_substeps(cfg, dt), damping=float(box.get("damping", 0.0)),
                            wall_friction=float(box.get("wall_friction", 0.5)))

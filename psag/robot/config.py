@@ -58,8 +58,14 @@ class RobotConfig:
 
     @property
     def mpm_substeps(self) -> int:
-        """MPM substeps per Drake <-> MPM exchange, from the two time steps."""
-        return mpm_substeps(self.control_dt, self.mpm_dt_max)
+        """MPM substeps per Drake <-> MPM exchange, from the two time steps (where the material's
+        stable time step does not bind; the co-simulation uses ``mpm_substeps_at``)."""
+        return self.mpm_substeps_at(float("inf"))
+
+    def mpm_substeps_at(self, stable_dt: float) -> int:
+        """MPM substeps per exchange when the MPM step must also stay under ``stable_dt``
+        (psag.sim.stable_dt of the world's materials and grid)."""
+        return mpm_substeps(self.control_dt, min(self.mpm_dt_max, stable_dt))
 
 
 def load_robot_config(params_path="params.yaml", profile: str | None = None) -> RobotConfig:

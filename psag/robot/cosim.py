@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from psag.robot.config import RobotConfig, mpm_substeps
+from psag.robot.config import RobotConfig
 
 
 @dataclass
@@ -33,13 +33,17 @@ class MpmCoupling:
     substeps: int | None = None
     dt: float | None = None
 
-    def sim_config(self, cfg: RobotConfig):
+    def time_step(self, cfg: RobotConfig) -> tuple[int, float]:
+        """(MPM substeps per exchange, MPM dt): robot.mpm_dt_max and the materials' stable step."""
         import psag.sim as sim
         probe = sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=cfg.control_dt, substeps=1)
-        cfl = min(0.5 * probe.dx / b.material.wave_speed for b in self.bodies)
-        self.substeps = mpm_substeps(cfg.control_dt, min(cfg.mpm_dt_max, cfl))
-        self.dt = cfg.control_dt / self.substeps
-        return sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=self.dt, substeps=self.substeps,
+        substeps = cfg.mpm_substeps_at(sim.stable_dt(probe.dx, [b.material for b in self.bodies]))
+        return substeps, cfg.control_dt / substeps
+
+    def sim_config(self, cfg: RobotConfig):
+        import psag.sim as sim
+        substeps, dt = self.time_step(cfg)
+        return sim.SimConfig(self.box_lo, self.box_hi, self.res, dt=dt, substeps=substeps,
                              damping=self.damping, wall_friction=self.wall_friction)
 
     def min_wall(self) -> float:
@@ -71,7 +75,9 @@ class MpmCoupling:
         import psag.sim as sim
         colliders = self.colliders(scenario, tool_poses)
         self.carved_bodies = carve(self.bodies, colliders)
-        scene = sim.Scene(self.sim_config(cfg), bodies=self.carved_bodies, colliders=colliders)
+        config = self.sim_config(cfg)
+        self.substeps, self.dt = config.substeps, config.dt  # what the simulator made here runs at
+        scene = sim.Scene(config, bodies=self.carved_bodies, colliders=colliders)
         return sim.Simulator(scene, device=self.device)
 
     @staticmethod
@@ -182,15 +188,12 @@ def scenario_coupling(scenario, res: int = 24, margin: float = 0.04, device: str
             corners = np.array([[x, y, z] for x in (a[0], b[0]) for y in (a[1], b[1]) for z in (a[2], b[2])])
             w = corners @ R.T + np.asarray(ob.pose.pos)
             lo, hi = np.minimum(lo, w.min(0)), np.maximum(hi, w.max(0))
-    bound = 3  # psag.sim's wall layer, in cells, at each side of the box
-    interior = res - 2 * bound
     # The longest side fixes dx: x/y span the objects plus margins, z runs from the table top
-    # (the box floor) to the objects' top plus a margin; walls are added outside both.
+    # (the box floor) to the objects' top plus a margin; psag.sim's walls are added outside both.
     span = np.array([hi[0] - lo[0] + 2 * margin, hi[1] - lo[1] + 2 * margin, hi[2] + margin])
-    dx = span.max() / interior
     c = 0.5 * (lo + hi)
-    lo = np.array([c[0] - span[0] / 2 - bound * dx, c[1] - span[1] / 2 - bound * dx, -bound * dx])
-    hi = np.array([c[0] + span[0] / 2 + bound * dx, c[1] + span[1] / 2 + bound * dx, span[2] + bound * dx])
+    lo, hi, _ = sim.padded_box([c[0] - span[0] / 2, c[1] - span[1] / 2, 0.0],
+                               [c[0] + span[0] / 2, c[1] + span[1] / 2, span[2]], res)
     box_lo, box_hi = tuple(lo), tuple(hi)
     tools = [a.holds for a in scenario.arms if a.holds]
     fixtures = [f.name for f in scenario.fixtures if f.name != "table" and _intersects(f, lo, hi)]

@@ -20,6 +20,7 @@ import warp as wp
 from .kernels import base_node, bspline, bspline_grad, eye33, kirchhoff, plastic_return, zero33
 
 
+
 @wp.kernel
 def stress(F: wp.array(dtype=wp.mat33), C: wp.array(dtype=wp.mat33), model: wp.array(dtype=int),
            mu: wp.array(dtype=float), lam: wp.array(dtype=float), visc: wp.array(dtype=float),
@@ -78,7 +79,9 @@ def p2g_adjoint(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.ar
                        + adj_grid_mu[b[0] + i, b[1] + j, b[2] + k] * mf)
                 g_mv = g_mv + w * a_mv
                 g_affine = g_affine + w * wp.outer(a_mv, dpos)
-                g_fx = g_fx + a_w * gw - (w * dx) * (wp.transpose(affine) * a_mv)
+                g_fx = g_fx + a_w * gw
+    # dpos's own share, summed outside the loop: sum_n w_n dx affine^T a_mv_n = dx affine^T g_mv
+    g_fx = g_fx - dx * (wp.transpose(affine) * g_mv)
     adj_x[p] = adj_x[p] + g_fx * inv_dx
     adj_v[p] = adj_v[p] + m * g_mv
     adj_C[p] = adj_C[p] + m * g_affine
@@ -101,7 +104,7 @@ def g2p_adjoint(x: wp.array(dtype=wp.vec3), grid_v: wp.array3d(dtype=wp.vec3), l
     a_x = adj_x_out[p]
     a_nv = dt * a_x + adj_v_out[p]
     a_nC = adj_C_out[p]
-    a_nCt = wp.transpose(a_nC)
+    nv = wp.vec3(0.0, 0.0, 0.0)
     g_fx = wp.vec3(0.0, 0.0, 0.0)
     for i in range(3):
         for j in range(3):
@@ -114,5 +117,8 @@ def g2p_adjoint(x: wp.array(dtype=wp.vec3), grid_v: wp.array3d(dtype=wp.vec3), l
                 a_C_dpos = a_nC * dpos
                 wp.atomic_add(adj_grid_v, b[0] + i, b[1] + j, b[2] + k, w * a_nv + kw * a_C_dpos)
                 a_w = wp.dot(gv, a_nv) + 4.0 * inv_dx * wp.dot(gv, a_C_dpos)
-                g_fx = g_fx + a_w * gw - kw * (a_nCt * gv)
+                g_fx = g_fx + a_w * gw
+                nv = nv + w * gv
+    # dpos's own share, summed outside the loop: sum_n 4 inv_dx w_n a_nC^T gv_n = 4 inv_dx a_nC^T nv
+    g_fx = g_fx - (4.0 * inv_dx) * (wp.transpose(a_nC) * nv)
     adj_x[p] = adj_x[p] + a_x + g_fx * inv_dx

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .sizing import stable_dt
+
 
 class SimulationDiverged(RuntimeError):
     """The particle state became non-finite or moved more than a cell in one substep."""
@@ -13,8 +15,8 @@ class SimulationDiverged(RuntimeError):
 
 
 def stability_limits(sim) -> dict[str, float]:
-    """Largest stable dt per material (CFL on the dilatational wave speed, factor 0.5)."""
-    return {m.name: 0.5 * sim.dx / m.wave_speed for m in sim.scene.materials}
+    """Largest stable dt per material (sizing.stable_dt: CFL on the dilatational wave speed)."""
+    return {m.name: stable_dt(sim.dx, [m]) for m in sim.scene.materials}
 
 
 def diagnose(sim, twist_table: np.ndarray, vmax: float, n_bad: int) -> str:

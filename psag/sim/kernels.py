@@ -22,6 +22,7 @@ CAPSULE = wp.constant(3)
 CUP = wp.constant(4)
 TRAY = wp.constant(5)
 MESH = wp.constant(6)
+SHAPE_IDS = {"box": 0, "sphere": 1, "cylinder": 2, "capsule": 3, "cup": 4, "tray": 5, "mesh": 6}  # the ids above
 
 MIN_STRETCH = wp.constant(0.05)
 
@@ -459,9 +460,7 @@ def shape_volume(shape, device) -> tuple[wp.array, wp.vec3, float]:
 
 
 def shape_kind(shape) -> int:
-    from .shapes import KINDS
-
-    return KINDS[shape.kind]
+    return SHAPE_IDS[shape.kind]
 
 
 def eval_shape_sdf(shape, points: np.ndarray, frame_pos=(0, 0, 0), frame_quat=(1, 0, 0, 0),

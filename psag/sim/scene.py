@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .materials import Material
+from .sizing import WALL_CELLS
 from .shapes import Shape, _unit_quat, quat_to_matrix
 
 
@@ -27,7 +28,7 @@ class SimConfig:
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     damping: float = 0.0
     wall_friction: float = 0.5
-    bound: int = 3  # cells of the wall layer at each side of the box
+    bound: int = WALL_CELLS  # cells of the wall layer at each side of the box
     # thickness (in cells) of the layer outside a collider over which its contact fades out;
     # 0 is hard contact, whose response does not depend smoothly on the collider pose
     contact_softness: float = 0.2

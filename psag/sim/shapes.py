@@ -9,7 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-KINDS = {"box": 0, "sphere": 1, "cylinder": 2, "capsule": 3, "cup": 4, "tray": 5, "mesh": 6}
+# the kernels' ids of the kinds; shapes import the kernels, never the other way round
+from .kernels import SHAPE_IDS as KINDS
+from .kernels import eval_shape_sdf
 
 
 def _unit_quat(quat) -> tuple[float, float, float, float]:
@@ -113,8 +115,6 @@ class Shape:
     # --- host-side evaluation -----------------------------------------------------------------
     def sdf(self, points_local) -> np.ndarray:
         """Signed distance of points given in this shape's collider frame (negative inside)."""
-        from .kernels import eval_shape_sdf
-
         return eval_shape_sdf(self, np.asarray(points_local, dtype=np.float32).reshape(-1, 3))
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -259,18 +259,19 @@ class Simulator:
         wp.launch(A.p2g_adjoint, dim=self.n, device=d, record_tape=False,
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
                           p["visc"], p["fric"], self.lo, self.inv_dx, self.cfg.dt, grid.mv.grad, grid.m.grad,
-                          grid.mu.grad, src.x.grad, src.v.grad, src.C.grad, self._adj_tau])
+                          grid.mu.grad, src.x.grad, src.v.grad, src.C.grad, self._tau.grad])
         wp.launch(A.stress, dim=self.n, device=d, record_tape=False, adjoint=True,
-                  inputs=[src.F, src.C, self.p_model, p["mu"], p["lam"], p["visc"]], outputs=[self._scratch33],
+                  inputs=[src.F, src.C, self.p_model, p["mu"], p["lam"], p["visc"]], outputs=[self._tau],
                   adj_inputs=[src.F.grad, src.C.grad, None, p["mu"].grad, p["lam"].grad, p["visc"].grad],
-                  adj_outputs=[self._adj_tau])
+                  adj_outputs=[self._tau.grad])
 
     def _g2p_reverse(self, src: DeviceState, dst: DeviceState, grid_v, out) -> None:
         """g2p's adjoint: the plastic return's (warp's, through its SVD), then the 27-node scatter."""
         p, d, dt = self.p, self.device, self.cfg.dt
+        # (its replay rewrites dst.F with the value the forward gave it, read by no later reverse)
         wp.launch(A.plastic, dim=self.n, device=d, record_tape=False, adjoint=True,
                   inputs=[dst.C, src.F, self.p_model, p["mu"], p["lam"], p["ys"], p["alpha"], dt],
-                  outputs=[self._scratch33],
+                  outputs=[dst.F],
                   adj_inputs=[dst.C.grad, src.F.grad, None, p["mu"].grad, p["lam"].grad, p["ys"].grad, None, dt],
                   adj_outputs=[dst.F.grad])
         wp.launch(A.g2p_adjoint, dim=self.n, device=d, record_tape=False,
@@ -516,9 +517,9 @@ class Simulator:
             if a.grad is not None:
                 a.grad.zero_()
         states = [self._new_state(True) for _ in range(min(L, N) + 1)]
-        # the reverse kernels' scratch: dL/dtau, and the outputs the adjoint launches' replays write
-        self._adj_tau = wp.zeros(self.n, dtype=wp.mat33, device=d)
-        self._scratch33 = wp.zeros(self.n, dtype=wp.mat33, device=d)
+        # p2g's stress for the reverse, and in its .grad dL/dtau. Each adjoint launch passes an
+        # output's adjoint as that output's own .grad: warp 1.0.x reads that, not adj_outputs.
+        self._tau = wp.zeros(self.n, dtype=wp.mat33, device=d, requires_grad=True)
         tape = None
         grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
         discard = _Accum(self.n_col, d)

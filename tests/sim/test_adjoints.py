@@ -1,0 +1,64 @@
+"""The hand-written reverses of p2g and g2p (psag/sim/adjoints.py) against warp's generated
+adjoints of the same kernels (Simulator(adjoints="warp")), on small CPU scenes.
+
+The two paths sum the same terms in another order, so they differ by float32 rounding, which the
+backward then carries through the SVDs of the plastic returns. How much that is depends on the
+scene, so the yardstick is measured, not assumed: warp's own gradients of the same scene with the
+particles stored in reverse order (every atomic sum then adds in another order). The hand path
+must be as close to warp's as warp's is to itself under that reordering (and, where the
+material has no SVD, close to 1e-5)."""
+import numpy as np
+import pytest
+
+import psag.sim as sim
+
+T, SUBSTEPS = 3, 10
+
+
+def _scene(material: str, reverse: bool, knife: bool):
+    cfg = sim.SimConfig(box_lo=(0, 0, 0), box_hi=(0.2, 0.2, 0.2), res=20, dt=2e-4, substeps=SUBSTEPS)
+    block = sim.ParticleBody.fill("b", sim.material(material), [sim.Shape.box((0.03, 0.03, 0.02))],
+                                  pos=(0.1, 0.1, 0.05), spacing=cfg.dx / 2, seed=1)
+    pts = block.points[::-1].copy() if reverse else block.points
+    body = sim.ParticleBody("b", block.material, pts, particle_volume=(cfg.dx / 2) ** 3)
+    tools = [sim.Collider("press", [sim.Shape.box((0.05, 0.05, 0.03))], pos=(0.1, 0.1, 0.095), friction=0.3,
+                          push_out=False)]
+    if knife:  # a blade with push-out: g2p's outputs are then the push-out's intermediate stages
+        tools.append(sim.Collider("knife", [sim.Shape.box((0.002, 0.05, 0.03))], pos=(0.08, 0.1, 0.09),
+                                  friction=0.3))
+    return sim.Scene(cfg, [body], tools)
+
+
+def _gradients(material: str, adjoints: str, reverse: bool = False, knife: bool = False):
+    s = sim.Simulator(_scene(material, reverse, knife), adjoints=adjoints)
+    tw = np.zeros((T, len(s.tool_names), 6))
+    tw[:, :, 0], tw[:, :, 2] = 0.05, -0.5  # down into the block while sliding: contact and yield
+    r = s.rollout(tw, grad=True, segment=16, record=[1, T - 1])  # two segments, one cut through a step
+    rng = np.random.default_rng(0)
+    w = rng.normal(size=(s.n, 3)).astype(np.float32)
+    wF = rng.normal(size=(s.n, 3, 3)).astype(np.float32)
+    order = slice(None, None, -1) if reverse else slice(None)
+    # a loss on every field, so that each of the reverses' outputs is differentiated
+    g = s.backward(r, {T - 1: {"x": w[order], "F": wF[order], "C": 0.01 * wF[order]}, 1: {"v": w[order]}})
+    out = {"twists": g.twists, **{f: g.initial_state[f][order] for f in "xvCF"},
+           **{f"pose.{k}": v for k, v in g.initial_pose.items()},
+           **{f"{m}.{k}": np.float64(v) for m, d in g.material.items() for k, v in d.items()}}
+    return out
+
+
+def _rel(a, b):
+    return float(np.abs(np.asarray(a) - np.asarray(b)).max() / (np.abs(np.asarray(a)).max() or 1.0))
+
+
+@pytest.mark.parametrize("material, knife", [("jelly", True), ("dough", False), ("play_sand", False)])
+def test_hand_adjoints_match_warp_autodiff(material, knife):
+    warp = _gradients(material, "warp", knife=knife)
+    hand = _gradients(material, "hand", knife=knife)
+    noise = _gradients(material, "warp", reverse=True, knife=knife)
+    assert np.abs(warp["twists"]).max() > 0 and np.abs(warp["x"]).max() > 0
+    for key in warp:
+        assert np.all(np.isfinite(hand[key])), key
+        yardstick = max(2.0 * _rel(warp[key], noise[key]), 1e-5)
+        assert _rel(warp[key], hand[key]) <= yardstick, (key, _rel(warp[key], hand[key]), yardstick)
+    if material == "jelly":  # no SVD in the loop: float32 rounding alone
+        assert max(_rel(warp[k], hand[k]) for k in ("twists", "x", "v", "C", "F")) < 1e-5
