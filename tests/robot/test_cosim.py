@@ -44,7 +44,7 @@ def _window(ps, log):
 def _expected_substeps(cfg, ps, E):
     _, _, dx = ps.box()
     lam_2mu = E * (1 - ps.nu) / ((1 + ps.nu) * (1 - 2 * ps.nu))
-    dt_cfl = 0.5 * dx / np.sqrt(lam_2mu / ps.density)      # CFL on the P-wave speed
+    dt_cfl = 0.45 * dx / np.sqrt(lam_2mu / ps.density)     # CFL 0.45 (psag.sim.CFL) on the P-wave speed
     return int(np.ceil(cfg.control_dt / min(cfg.mpm_dt_max, dt_cfl) - 1e-9))
 
 
