@@ -11,7 +11,9 @@ Sizes (grid cells along the box, particles): twin 32^3 (~6k), 48 48^3 (~20k), 96
 
 What is printed, in particle-substeps per second (particles x substeps / wall seconds):
   engine fwd      Simulator.rollout(twists)                         (grad=False)
-  engine fwd+bwd  Simulator.rollout(twists, grad=True) + backward()  (checkpointed, segment 32)
+  engine fwd+bwd  Simulator.rollout(twists, grad=True) + backward()  (checkpointed, segment 32),
+                  with the hand-written adjoints of p2g and g2p, and (same run, the reference)
+                  Simulator(adjoints="warp"): warp's generated adjoints of every kernel
   peer fwd        a plain Taichi MLS-MPM of the same scene written below (same grid, particles, dt,
                   neo-Hookean + von Mises return on the Hencky strain, a box collider with Coulomb
                   friction, walls): forward only; each (size, arch, threads) in its own process
