@@ -520,7 +520,6 @@ class Simulator:
         # p2g's stress for the reverse, and in its .grad dL/dtau. Each adjoint launch passes an
         # output's adjoint as that output's own .grad: warp 1.0.x reads that, not adj_outputs.
         self._tau = wp.zeros(self.n, dtype=wp.mat33, device=d, requires_grad=True)
-        tape = None
         grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
         discard = _Accum(self.n_col, d)
         boxes = t["boxes"]  # (T, shapes, 6), from the rollout
