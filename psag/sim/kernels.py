@@ -22,6 +22,7 @@ CAPSULE = wp.constant(3)
 CUP = wp.constant(4)
 TRAY = wp.constant(5)
 MESH = wp.constant(6)
+SHAPE_IDS = {"box": 0, "sphere": 1, "cylinder": 2, "capsule": 3, "cup": 4, "tray": 5, "mesh": 6}  # the ids above
 
 MIN_STRETCH = wp.constant(0.05)
 
@@ -216,6 +217,14 @@ def bspline(fx: wp.vec3) -> wp.mat33:
     w2 = wp.vec3(0.5 * (fx[0] - 0.5) * (fx[0] - 0.5), 0.5 * (fx[1] - 0.5) * (fx[1] - 0.5),
                  0.5 * (fx[2] - 0.5) * (fx[2] - 0.5))
     return wp.mat33(w0[0], w0[1], w0[2], w1[0], w1[1], w1[2], w2[0], w2[1], w2[2])
+
+
+@wp.func
+def bspline_grad(fx: wp.vec3) -> wp.mat33:
+    """d bspline(fx) / d fx, laid out as bspline's (each weight depends on its own axis only)."""
+    return wp.mat33(fx[0] - 1.5, fx[1] - 1.5, fx[2] - 1.5,
+                    -2.0 * (fx[0] - 1.0), -2.0 * (fx[1] - 1.0), -2.0 * (fx[2] - 1.0),
+                    fx[0] - 0.5, fx[1] - 0.5, fx[2] - 0.5)
 
 
 @wp.func
@@ -451,9 +460,7 @@ def shape_volume(shape, device) -> tuple[wp.array, wp.vec3, float]:
 
 
 def shape_kind(shape) -> int:
-    from .shapes import KINDS
-
-    return KINDS[shape.kind]
+    return SHAPE_IDS[shape.kind]
 
 
 def eval_shape_sdf(shape, points: np.ndarray, frame_pos=(0, 0, 0), frame_quat=(1, 0, 0, 0),
