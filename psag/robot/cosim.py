@@ -192,8 +192,8 @@ def scenario_coupling(scenario, res: int = 24, margin: float = 0.04, device: str
     # (the box floor) to the objects' top plus a margin; psag.sim's walls are added outside both.
     span = np.array([hi[0] - lo[0] + 2 * margin, hi[1] - lo[1] + 2 * margin, hi[2] + margin])
     c = 0.5 * (lo + hi)
-    lo, hi, _ = sim.padded_box([c[0] - span[0] / 2, c[1] - span[1] / 2, 0.0],
-                               [c[0] + span[0] / 2, c[1] + span[1] / 2, span[2]], res)
+    lo, hi, dx = sim.padded_box([c[0] - span[0] / 2, c[1] - span[1] / 2, 0.0],
+                                [c[0] + span[0] / 2, c[1] + span[1] / 2, span[2]], res)
     box_lo, box_hi = tuple(lo), tuple(hi)
     tools = [a.holds for a in scenario.arms if a.holds]
     fixtures = [f.name for f in scenario.fixtures if f.name != "table" and _intersects(f, lo, hi)]
