@@ -44,6 +44,7 @@ stages:
       - psag/corpus/world.py
       - psag/geometry.py
       - psag/sim/__init__.py
+      - psag/sim/adjoints.py
       - psag/sim/diagnostics.py
       - psag/sim/init.py
       - psag/sim/kernels.py
@@ -53,6 +54,7 @@ stages:
       - psag/sim/scene.py
       - psag/sim/shapes.py
       - psag/sim/simulator.py
+      - psag/sim/sizing.py
       - psag/sim/state.py
       - psag/stage.py
     params:
