@@ -71,9 +71,9 @@ SHAPES = """
 import pathlib, sys
 from psag.config import load_config
 from psag.corpus.config import CorpusConfig
-from psag.graph.config import GraphConfig
+from psag.shapes.config import ShapesConfig
 from psag.shapes.train import train
-cfg = load_config("graph", GraphConfig, "params.yaml", "ci")
+cfg = load_config("shapes", ShapesConfig, "params.yaml", "ci")
 train(cfg, load_config("corpus", CorpusConfig, "params.yaml", "ci").videos, pathlib.Path(OUT), progress=False)
 """
 
@@ -83,8 +83,6 @@ def test_ci_shape_library_and_encoder_are_byte_identical_across_processes(tmp_pa
     for seed in (1, 2):
         out = tmp_path / f"run{seed}"
         in_process(SHAPES.replace("OUT", repr(str(out))), seed)
-        summary = json.loads((out / "summary.json").read_text())
-        (out / "summary.json").unlink()  # its timings differ; the rest is compared below
-        runs.append((digests(out), {k: v for k, v in summary.items() if not k.endswith("_seconds")}))
-    assert set(runs[0][0]) == {"library.npz", "encoder.pt", "embeddings.npy"}
+        runs.append(digests(out))
+    assert {"library.npz", "encoder.pt", "embeddings.npy", "summary.json"} <= set(runs[0])
     assert runs[0] == runs[1]
