@@ -378,6 +378,21 @@ class Simulator:
         self._pose_host[i] = np.concatenate([p, q / np.linalg.norm(q)])
         self._write_pose_row(self._poses, 0, self._pose_host)
 
+    def snapshot(self) -> dict:
+        """Where the simulation stands (particle state, tool poses, clock), for :meth:`restore`:
+        trajectory optimization starts every iteration of a segment from the same state."""
+        return {"state": self._states[0].to_host(), "poses": self._pose_host.copy(), "time": self.time,
+                "steps_done": self.steps_done}
+
+    def restore(self, snap: dict) -> None:
+        """Go back to a :meth:`snapshot` of this simulator."""
+        if snap["state"]["x"].shape != (self.n, 3) or snap["poses"].shape != self._pose_host.shape:
+            raise ValueError("restore: the snapshot is of another scene")
+        self._states[0].load(snap["state"])
+        self._pose_host = snap["poses"].copy()
+        self._write_pose_row(self._poses, 0, self._pose_host)
+        self.time, self.steps_done = snap["time"], snap["steps_done"]
+
     def _collider_index(self, name: str) -> int:
         if name not in self.collider_names:
             raise KeyError(f"no collider named {name!r}; colliders: {self.collider_names}")

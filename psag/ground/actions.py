@@ -1,0 +1,110 @@
+"""Actions: which nodes the twin drives, and their reference twists per action step.
+
+A node is actuated when it is rigid or a hand, touches material in the PSAG (a contact edge with a
+deformable node or one of its pieces), and moves over the video: its smoothed reference travels
+more than `moving_m` or turns more than 10 degrees (the tool; the container in a pour; the holding
+hand where it moves). Its reference pose at the action-step boundaries is its pose in its
+receptacle's frame (the PSAG's `receptacle`) carried by the receptacle's pose in the twin (its pose at
+the twin's first frame when the receptacle is still, its own reference when it moves). A twist
+(v of the node origin, omega; world) per action step carries one boundary pose onto the next.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from psag.ground.errors import GroundError
+from psag.ground.reference import TABLE_CATEGORIES, Psag, Track
+
+TURN_RAD = np.radians(10.0)
+MAX_CELLS_PER_SUBSTEP = 0.3     # psag.sim.diagnostics: faster tools destabilise the explicit step
+
+
+@dataclass
+class Schedule:
+    """Action steps over the twin's window: step k spans [t0 + k dt, t0 + (k + 1) dt)."""
+    t0: float
+    dt: float
+    n_steps: int
+    subtask_of_step: np.ndarray          # (n_steps,) subtask index
+
+    def times(self) -> np.ndarray:
+        return self.t0 + self.dt * np.arange(self.n_steps + 1)
+
+    def steps_of(self, subtask: int) -> np.ndarray:
+        return np.where(self.subtask_of_step == subtask)[0]
+
+
+def schedule(psag: Psag, action_dt: float) -> Schedule:
+    t0, t1 = float(psag.times[0]), float(psag.times[-1])
+    n = max(1, int(round((t1 - t0) / action_dt)))
+    mids = t0 + action_dt * (np.arange(n) + 0.5)
+    sub = np.zeros(n, int)
+    for s in psag.subtasks:
+        sub[mids >= s.t_start] = s.index
+    return Schedule(t0, action_dt, n, sub)
+
+
+def material_nodes(psag: Psag) -> set[str]:
+    """Deformable nodes and their pieces."""
+    out = set()
+    for n, t in psag.tracks.items():
+        root = t
+        while root.parent and root.parent in psag.tracks:
+            root = psag.tracks[root.parent]
+        if root.deformable:
+            out.add(n)
+    return out
+
+
+def _moves(t: Track, moving_m: float) -> bool:
+    p = t.T[:, :3, 3]
+    if np.max(np.linalg.norm(p - p[0], axis=1)) > moving_m:
+        return True
+    rel = np.einsum("ji,njk->nik", t.T[0, :3, :3], t.T[:, :3, :3])
+    return bool(np.max(np.linalg.norm(Rotation.from_matrix(rel).as_rotvec(), axis=1)) > TURN_RAD)
+
+
+def actuated_nodes(psag: Psag, moving_m: float, sigma_frames: float) -> list[str]:
+    mat = material_nodes(psag)
+    touching = {n for c in psag.contacts for n in (c.src, c.dst) if {c.src, c.dst} & mat} - mat
+    out = []
+    for n in sorted(touching):
+        t = psag.tracks.get(n)
+        if t is None or t.deformable or t.category in TABLE_CATEGORIES:
+            continue
+        if _moves(t.smoothed(sigma_frames), moving_m):
+            out.append(n)
+    if not out:
+        raise GroundError(f"video {psag.video!r}: the PSAG has no actuated node (no rigid node or hand that touches "
+                          f"material and moves more than {moving_m} m); there is nothing to ground")
+    return out
+
+
+def reference_poses(psag: Psag, node: str, times: np.ndarray, sigma_frames: float, actuated: list[str]) -> np.ndarray:
+    """(len(times), 4, 4) world poses of `node` from its pose in its receptacle's frame."""
+    t = psag.tracks[node].smoothed(sigma_frames)
+    rec = psag.tracks.get(t.receptacle) if t.receptacle and t.receptacle != node else None
+    if rec is None:
+        return np.stack([t.pose_at(x) for x in times])
+    rec = rec.smoothed(sigma_frames)
+    rec_twin = (lambda x: rec.pose_at(x)) if rec.node in actuated else (lambda x: rec.pose_at(times[0]))
+    return np.stack([rec_twin(x) @ np.linalg.inv(rec.pose_at(x)) @ t.pose_at(x) for x in times])
+
+
+def twists_from_poses(P: np.ndarray, dt: float) -> np.ndarray:
+    """(K, 6) twists carrying P[k] onto P[k + 1] in dt (v of the origin, omega; world)."""
+    v = (P[1:, :3, 3] - P[:-1, :3, 3]) / dt
+    w = Rotation.from_matrix(np.einsum("nij,nkj->nik", P[1:, :3, :3], P[:-1, :3, :3])).as_rotvec() / dt
+    return np.concatenate([v, w], axis=1)
+
+
+def limit_speed(tw: np.ndarray, radius: float, dx: float, dt_substep: float) -> tuple[np.ndarray, int]:
+    """Twists scaled down where a point `radius` from the origin would move more than the engine's
+    stable 0.3 cells per substep; returns them and how many were limited."""
+    vmax = MAX_CELLS_PER_SUBSTEP * dx / dt_substep
+    speed = np.linalg.norm(tw[..., :3], axis=-1) + np.linalg.norm(tw[..., 3:], axis=-1) * radius
+    f = np.minimum(1.0, vmax / np.maximum(speed, 1e-12))
+    return tw * f[..., None], int(np.sum(f < 1.0))
