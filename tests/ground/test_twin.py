@@ -1,0 +1,94 @@
+"""The twin and the actions from a small hand-made PSAG: dough on a board, a rolling pin that presses
+it, the hand that holds the pin."""
+import numpy as np
+import pytest
+
+import psag.sim as sim
+from psag.ground.actions import actuated_nodes, reference_poses, schedule, twists_from_poses
+from psag.ground.config import GroundConfig
+from psag.ground.errors import GroundError
+from psag.ground.reference import Contact, Psag, Subtask, Track
+from psag.ground.twin import Library, build_twin
+from psag.shapes.library import CATEGORIES, make_shape
+
+TIMES = np.arange(11) * 0.1
+
+
+def _library():
+    shapes = [make_shape(c, 7919, 256) for c in ("dough", "rolling_pin", "board")]
+    return Library(np.stack([s.points for s in shapes]), [s.category for s in shapes],
+                   np.array([s.seed for s in shapes]), [s.size for s in shapes])
+
+
+def _track(node, label, role, category, index, positions, scale, receptacle=None):
+    T = np.tile(np.eye(4), (len(positions), 1, 1))
+    T[:, :3, 3] = positions
+    return Track(node, label, role, None, category, index, receptacle, np.arange(len(positions)),
+                 TIMES[: len(positions)], T, np.tile(scale, (len(positions), 1)))
+
+
+def _psag(pin_moves=True):
+    lib = _library()
+    d = lib.points[0]
+    dough_scale = d.max(0) - d.min(0)
+    z_pin = np.linspace(0.09, 0.06, len(TIMES)) if pin_moves else np.full(len(TIMES), 0.09)
+    tracks = {
+        "dough": _track("dough", "dough", "object", "dough", 0, np.tile([0, 0, 0.015 + dough_scale[2] / 2], (11, 1)),
+                        dough_scale, "board"),
+        "rolling_pin": _track("rolling_pin", "rolling_pin", "tool", "rolling_pin", 1,
+                              np.stack([np.zeros(11), np.zeros(11), z_pin], 1), lib.points[1].max(0) - lib.points[1].min(0),
+                              "board"),
+        "board": _track("board", "board", "receptacle", "board", 2, np.zeros((11, 3)), np.array([0.3, 0.2, 0.015])),
+        "hand": _track("hand", "hand", "hand", None, None, np.stack([np.zeros(11), np.full(11, 0.15), z_pin], 1),
+                       np.array([0.08, 0.04, 0.03])),
+    }
+    top = tracks["dough"].T[0, :3, 3] + [0, 0, dough_scale[2] / 2]
+    contacts = [Contact(f, "rolling_pin", "dough", top[None], None) for f in range(5, 11)]
+    contacts += [Contact(f, "hand", "rolling_pin", np.zeros((1, 3)), None) for f in range(11)]
+    subs = [Subtask(0, 0, 5, 0.0, 0.5, "approach", "start", None, None, 5, [("rolling_pin", "dough")]),
+            Subtask(1, 5, 11, 0.5, 1.1, "press", "contact_made", "rolling_pin", "dough", 10, [("rolling_pin", "dough")])]
+    return Psag("roll_test", TIMES, tracks, contacts, [], subs), lib
+
+
+def test_actuated_nodes_are_the_moving_tools_touching_material():
+    psag, _ = _psag()
+    assert actuated_nodes(psag, 0.01, 0.0) == ["rolling_pin"]
+
+
+def test_no_actuated_node_is_a_clear_error():
+    psag, _ = _psag(pin_moves=False)
+    with pytest.raises(GroundError, match="roll_test.*no actuated node"):
+        actuated_nodes(psag, 0.01, 0.0)
+
+
+def test_twin_from_the_psag_alone():
+    psag, lib = _psag()
+    cfg = GroundConfig(res=16, particles=400)
+    tw = build_twin(psag, cfg, lib, ["rolling_pin"], 0.0, 0.0)
+    assert tw.bodies == {"dough": "dough"}
+    assert tw.actuated == ["rolling_pin"]
+    assert tw.colliders["rolling_pin"].kinematic and not tw.colliders["board"].kinematic
+    assert "hand" not in tw.colliders                        # it only holds the pin
+    body = tw.scene.bodies[0]
+    assert body.material.model == sim.MATERIALS["dough"].model
+    assert body.material.density == pytest.approx(sim.MATERIALS["dough"].density * cfg.mass_scale)
+    assert tw.scene.config.gravity[2] == pytest.approx(-9.81 / cfg.mass_scale)
+    # particles fill the dough's retrieved shape at its pose and size, above the board
+    ext = body.points.max(0) - body.points.min(0)
+    np.testing.assert_allclose(ext, psag.tracks["dough"].scale[0], rtol=0.25)
+    assert body.points[:, 2].min() > 0.015 - 1e-3
+    assert 200 < len(body.points) < 1200
+    # the box floor is the table top; the time step divides the action step
+    c = tw.scene.config
+    assert c.box_lo[2] + c.bound * c.dx == pytest.approx(0.0)
+    assert c.substeps * c.dt == pytest.approx(cfg.action_dt)
+
+
+def test_reference_twists_follow_the_reference():
+    psag, _ = _psag()
+    sched = schedule(psag, 0.2)
+    P = reference_poses(psag, "rolling_pin", sched.times(), 0.0, ["rolling_pin"])
+    tw = twists_from_poses(P, sched.dt)
+    # the pin descends 3 cm over 1 s
+    np.testing.assert_allclose(tw[:, 2], -0.03, atol=1e-9)
+    assert list(sched.subtask_of_step) == [0, 0, 1, 1, 1]
