@@ -102,6 +102,36 @@ depth:
   seed: 0
   report_frames: 4
 
+ground:
+  # learning to simulate (Eq. 1): a coarse twin of each PSAG, Adam on the actuated nodes' twists per subtask
+  sources: [graph]           # PSAGs grounded (graph_gt: the upper bound of ground-truth perception, into data/ground_gt/)
+  shapes_dir: data/shapes/default
+  res: 24                    # grid cells along the longest side of the material's box
+  particles: 2000            # material points over all deformable nodes
+  margin_m: 0.02
+  cfl: 0.45
+  dt_max: 0.001
+  mass_scale: 4.0            # solids: density x4, gravity /4 (weights and stresses kept, dt x2); off with fluid
+  fluid_sound_speed: 5.0     # m/s, a fluid's numerical bulk modulus lowered to it
+  damping: 0.0
+  min_tool_cells: 2.0
+  action_dt: 0.2             # s: one twist per actuated node per action step (5 Hz)
+  smooth_frames: 1.5
+  moving_m: 0.01
+  lambda1: 1.0               # contact KL + separation of a cut
+  lambda2: 1.0               # pose distance to the reference (receptacle frame)
+  lambda3: 0.05              # work of the actions (1/J)
+  contact_tau_cells: 0.5
+  contact_sigma_m: 0.008
+  separation_gap_cells: 1.0
+  rotation_length_m: 0.05
+  iterations: 4              # Adam steps per subtask with contact
+  lr: 0.01
+  segment: 64
+  seed: 0
+  device: cpu
+  evaluate: true
+
 profiles:
   ci:
     perceive: {report_frames: 3}
@@ -124,15 +154,18 @@ profiles:
       library: {per_category: 3, surface_points: 512}
       encoder: {epochs: 6, views_per_shape: 3}
       dir: data/shapes/ci
+    ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25, shapes_dir: data/shapes/ci}
   default:
     perceive: {}
     depth: {}
     corpus: {}
     graph: {}
     shapes: {}
+    ground: {}
   paper:
     perceive: {}
     depth: {gaps: [1, 2, 4, 8, 16, 32], points_per_pair: 4000, iterations: 1000}
     corpus: {}
     graph: {}
     shapes: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, dir: data/shapes/paper}
+    ground: {res: 48, particles: 20000, mass_scale: 1.0, action_dt: 0.1, iterations: 30, shapes_dir: data/shapes/paper}

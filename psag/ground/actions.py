@@ -1,7 +1,8 @@
 """Actions: which nodes the twin drives, and their reference twists per action step.
 
-A node is actuated when it is rigid or a hand, touches material in the PSAG (a contact edge with a
-deformable node or one of its pieces), and moves over the video: its smoothed reference travels
+A node is actuated when it is a hand or a rigid node of role `tool` (the role the PSAG infers for
+what the hand wields), touches material in the PSAG (a contact edge with a deformable node or one
+of its pieces), and moves over the video: its smoothed reference travels
 more than `moving_m` or turns more than 10 degrees (the tool; the container in a pour; the holding
 hand where it moves). Its reference pose at the action-step boundaries is its pose in its
 receptacle's frame (the PSAG's `receptacle`) carried by the receptacle's pose in the twin (its pose at
@@ -73,12 +74,12 @@ def actuated_nodes(psag: Psag, moving_m: float, sigma_frames: float) -> list[str
     out = []
     for n in sorted(touching):
         t = psag.tracks.get(n)
-        if t is None or t.deformable or t.category in TABLE_CATEGORIES:
+        if t is None or t.deformable or t.category in TABLE_CATEGORIES or not (t.is_hand or t.role == "tool"):
             continue
         if _moves(t.smoothed(sigma_frames), moving_m):
             out.append(n)
     if not out:
-        raise GroundError(f"video {psag.video!r}: the PSAG has no actuated node (no rigid node or hand that touches "
+        raise GroundError(f"video {psag.video!r}: the PSAG has no actuated node (no hand or rigid tool that touches "
                           f"material and moves more than {moving_m} m); there is nothing to ground")
     return out
 

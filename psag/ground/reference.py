@@ -4,7 +4,8 @@ A node's reference trajectory is its pose per frame (world; the depth-source PSA
 table frame, z up, table top at z = 0), smoothed over frames (positions by a Gaussian, rotations by
 a Gaussian on the rotation vectors about the first frame's pose) and interpolated in time.
 Roles the twin needs are derived from what the PSAG has: a node is a hand by its label, deformable
-by the category of its retrieved shape (psag.shapes.library.DEFORMABLE), a piece when it has a parent.
+by the category of its retrieved shape (psag.shapes.library.DEFORMABLE) unless the PSAG's role for
+it is `tool` (what the hand wields is rigid in the five tasks), a piece when it has a parent.
 """
 from __future__ import annotations
 
@@ -57,7 +58,8 @@ class Track:
 
     @property
     def deformable(self) -> bool:
-        return self.category in DEFORMABLE
+        """Material by its retrieved category; what the hand wields (role tool) is taken as rigid."""
+        return self.category in DEFORMABLE and self.role != "tool"
 
     @property
     def rigid(self) -> bool:

@@ -191,14 +191,25 @@ def collider_shapes(track: Track, lib: Library | None, dx: float, min_cells: flo
     ext = pts.max(0) - pts.min(0)
     s = np.clip(scale / np.maximum(ext, 1e-6), 0.5, 2.0)
     thin = THIN_PARTS.get(lib.categories[idx])
-    g = lib.geometry(idx, (thin[0], min_cells * dx / float(s.min())) if thin else None)
-    c = pts.mean(0)
-    if not g.shapes:
-        notes.append(f"{track.node}: its shape ({lib.categories[idx]}) has no solid, a box of its size")
-        return [sim.Shape.box(np.maximum(scale / 2, min_cells * dx / 2), tuple((pts.min(0) + pts.max(0)) / 2))], None
-    shapes = [_scaled_shape(k, kw, s, c, dx) for k, kw in g.shapes]
-    cavity = _scaled_shape(*g.cavity, s, c, dx) if g.cavity is not None else None
-    return shapes, cavity
+    box = [sim.Shape.box(np.maximum(scale / 2, min_cells * dx / 2), tuple((pts.min(0) + pts.max(0)) / 2))], None
+    try:
+        cells = (min_cells if thin[0] == "thickness" else thin[2]) if thin else 0.0   # blades; walls as the corpus
+        g = lib.geometry(idx, (thin[0], cells * dx / float(s.min())) if thin else None)
+        c = pts.mean(0)
+        if not g.shapes:
+            notes.append(f"{track.node}: its shape ({lib.categories[idx]}) has no solid, a box of its size")
+            return box
+        shapes = [_scaled_shape(k, kw, s, c, dx) for k, kw in g.shapes]
+        for sh in shapes:           # the engine's own limit on shells (psag.sim.Simulator)
+            wall = {"cup": 2, "tray": 3}.get(sh.kind)
+            if wall is not None and sh.params[wall] < 1.5 * dx:
+                raise ValueError(f"{sh.kind} wall {sh.params[wall]:.4f} m under 1.5 cells")
+        cavity = _scaled_shape(*g.cavity, s, c, dx) if g.cavity is not None else None
+        return shapes, cavity
+    except ValueError as exc:      # walls thickened past the shape's size at this grid: its box
+        notes.append(f"{track.node}: its shape ({lib.categories[idx]}) does not resolve at dx = {dx:.4f} m ({exc}), "
+                     f"a box of its size")
+        return box
 
 
 def material_box(psag: Psag, bodies: list[Track], margin: float) -> tuple[np.ndarray, np.ndarray]:
