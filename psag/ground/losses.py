@@ -9,7 +9,8 @@
   between their centroids; cost = sum over particle pairs across it closer than `gap` of
   (1 - d / gap)^2, divided by the smaller part's count (zero once the parts are `gap` apart).
 - D, pose distance: |p - p_ref|^2 / l^2 + |theta|^2 per actuated node (theta the rotation vector of
-  R R_ref^T) and |c - c_ref|^2 / l^2 per body centroid, averaged over the action steps. The poses
+  R R_ref^T) and |c - c_ref|^2 / l^2 per body centroid (where the PSAG sees the body, before its first
+  split), averaged over the action steps. The poses
   are those in the receptacle's frame, which is rigid, so distances there equal these.
 - E, energy: the work the actions do on the material, W_k = -T (f_k . v_k + tau_k . omega_k), f, tau
   the engine's wrench of the material on the tool (exactly the engine's work per step). Its gradient

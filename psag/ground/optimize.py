@@ -114,7 +114,7 @@ class Problem:
         # ... and the bodies' centroids (through the engine), up to the body's first split
         for b, ref in self.body_refs.items():
             for k in range(n_s):
-                if goal.steps[k] >= self.split_step.get(b, 10 ** 9):
+                if goal.steps[k] >= self.split_step.get(b, 10 ** 9) or not np.all(np.isfinite(ref[k])):
                     continue
                 st = r.states[k]
                 sel = st.of(b)
@@ -201,8 +201,7 @@ def ground(psag: Psag, twin: Twin, sched: Schedule, cfg: GroundConfig, sigma_fra
     for j in range(len(twin.actuated)):
         ref_tw[:, j], nl = limit_speed(ref_tw[:, j], radius[j], twin.dx, s.cfg.dt)
         limited += nl
-    body_refs_all = {b: np.stack([psag.tracks[b].smoothed(sigma_frames).pose_at(t)[:3, 3] for t in times[1:]])
-                     for b in twin.bodies}
+    body_refs_all = {b: _seen_centroids(psag.tracks[b].smoothed(sigma_frames), times[1:]) for b in twin.bodies}
     split_step = {}
     for f, parent, _ in psag.splits:
         b = root_of(psag, parent)
@@ -228,6 +227,15 @@ def ground(psag: Psag, twin: Twin, sched: Schedule, cfg: GroundConfig, sigma_fra
         wrench[steps], work[steps] = r_best.wrench, r_best.work
     return Grounding(twin, sched, ref_tw, twists, poses, wrench, work, history, limited,
                      {k: round(v, 2) for k, v in clock.items()})
+
+
+def _seen_centroids(track, times: np.ndarray) -> np.ndarray:
+    """The body's reference centroid at each time, NaN where the PSAG does not see it (no reference)."""
+    out = np.stack([track.pose_at(t)[:3, 3] for t in times])
+    half = 0.5 * (track.times[1] - track.times[0]) if len(track.times) > 1 else 0.0
+    unseen = (times < track.times[0] - half) | (times > track.times[-1] + half)
+    out[unseen] = np.nan
+    return out
 
 
 def optimize_subtask(problem: "Problem", tw0: np.ndarray, iters: int, radius: list[float], video: str,
