@@ -110,8 +110,8 @@ ground:
   particles: 2000            # material points over all deformable nodes
   margin_m: 0.02
   cfl: 0.45
-  dt_max: 0.001
-  mass_scale: 4.0            # solids: density x4, gravity /4 (weights and stresses kept, dt x2); off with fluid
+  dt_max: 0.002
+  mass_scale: 16.0           # solids: density x16, gravity /16 (weights and stresses kept, dt x4); off with fluid
   fluid_sound_speed: 5.0     # m/s, a fluid's numerical bulk modulus lowered to it
   damping: 0.0
   min_tool_cells: 2.0

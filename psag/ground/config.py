@@ -28,8 +28,8 @@ class GroundConfig:
     particles: int = 2000           # material points over all deformable nodes (lattice spacing <= dx / 2)
     margin_m: float = 0.02          # room around the material's extent over the video
     cfl: float = 0.45               # dt = cfl * dx / fastest wave speed ...
-    dt_max: float = 1.0e-3          # ... at most this
-    mass_scale: float = 4.0         # solids only, and only in a twin without fluid (1 = off)
+    dt_max: float = 2.0e-3          # ... at most this
+    mass_scale: float = 16.0        # solids only, and only in a twin without fluid (1 = off)
     fluid_sound_speed: float = 5.0  # m/s, bulk modulus of fluids lowered to reach it (0 = preset)
     damping: float = 0.0            # grid damping (1/s)
     min_tool_cells: float = 2.0     # rigid colliders are dilated to at least this many cells thick

@@ -6,8 +6,8 @@
   The material is the engine preset of the node's category (`PRESETS`), never the scene's.
 - Colliders: each rigid node (not the table, whose top is the box floor) with the engine solids of
   its retrieved library shape (blades and container walls thickened to what the grid resolves, as
-  the corpus does), stretched per axis to the node's size; a rigid node whose shape has no solid,
-  and every hand that touches material, is a box of its size. Actuated nodes (actions.py) are
+  the corpus does), stretched per axis to the node's size; a rigid node whose shape has no solid
+  is a box of its size, and a hand that touches material a box of half its size (its palm). Actuated nodes (actions.py) are
   kinematic; the rest are static. A hand that moves material grips it (no push-out), as a
   holding hand does in the corpus.
 - Box: the material's extent over the video plus a margin, its floor on the table top (z = 0) when
@@ -34,6 +34,7 @@ PRESETS = {"avocado": "avocado_flesh", "pizza": "pizza", "cucumber": "cucumber",
            "dough": "dough", "liquid": "water", "banana": "banana"}
 WALL_CELLS = 3                  # psag.sim.SimConfig.bound
 FRICTION = {"tool": 0.3, "static": 0.8, "hand": 2.0}
+HAND_PALM = 0.5                 # a hand collider's size, as a share of the extent of its points
 
 
 @dataclass
@@ -222,9 +223,9 @@ def material_box(psag: Psag, bodies: list[Track], margin: float) -> tuple[np.nda
             root = psag.tracks[root].parent
         if root not in names:
             continue
-        r = 0.5 * np.linalg.norm(t.scale, axis=1)
-        lo = np.minimum(lo, (t.T[:, :3, 3] - r[:, None]).min(0))
-        hi = np.maximum(hi, (t.T[:, :3, 3] + r[:, None]).max(0))
+        half = np.einsum("nij,nj->ni", np.abs(t.T[:, :3, :3]), 0.5 * t.scale)   # its box's world half extents
+        lo = np.minimum(lo, (t.T[:, :3, 3] - half).min(0))
+        hi = np.maximum(hi, (t.T[:, :3, 3] + half).max(0))
     lo, hi = lo - margin, hi + margin
     return lo, hi
 
@@ -275,8 +276,9 @@ def build_twin(psag: Psag, cfg: GroundConfig, lib: Library | None, actuated: lis
         kin = n in actuated
         T = t.pose_at(t0)
         if t.is_hand:
-            shapes, cavity = [sim.Shape.box(np.maximum(t.scale_at(t0) / 2, cfg.min_tool_cells * dx / 2))], None
-            notes.append(f"{n}: a hand, a box of its size")
+            # a hand's points span the fingers that wrap what it holds; the palm that bears on it is smaller
+            shapes, cavity = [sim.Shape.box(np.maximum(HAND_PALM * t.scale_at(t0) / 2, cfg.min_tool_cells * dx / 2))], None
+            notes.append(f"{n}: a hand, a box of {HAND_PALM:g} times its size (its palm)")
         else:
             shapes, cavity = collider_shapes(t, lib, dx, cfg.min_tool_cells, notes)
         kind = "hand" if t.is_hand else ("tool" if kin else "static")
