@@ -116,7 +116,7 @@ ground:
   damping: 0.0
   min_tool_cells: 2.0
   action_dt: 0.2             # s: one twist per actuated node per action step (5 Hz)
-  smooth_frames: 1.5
+  smooth_frames: 2.0
   moving_m: 0.01
   lambda1: 1.0               # contact KL + separation of a cut
   lambda2: 1.0               # pose distance to the reference (receptacle frame)

@@ -86,6 +86,29 @@ class Track:
         return np.array([np.interp(t, self.times, self.scale[:, a]) for a in range(3)])
 
 
+FLIPS = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
+
+
+def without_flips(track: Track, centre: np.ndarray, length: float = 0.05) -> Track:
+    """A rigid node's poses are fitted up to the half turns of its box about the box's axes (a knife
+    fits as well edge up as edge down); frame by frame, the equivalent placement closest to the
+    previous frame's (rotation angle, plus displacement / `length`) is kept. `centre`: the box
+    centre in the node frame, about which the half turns act."""
+    T = track.T.copy()
+    turns = []
+    for D in FLIPS:
+        F = np.eye(4)
+        F[:3, :3] = D
+        F[:3, 3] = centre - D @ centre
+        turns.append(F)
+    for i in range(1, len(T)):
+        cands = [T[i] @ F for F in turns]
+        cost = [np.linalg.norm(Rotation.from_matrix(C[:3, :3] @ T[i - 1, :3, :3].T).as_rotvec())
+                + np.linalg.norm(C[:3, 3] - T[i - 1, :3, 3]) / length for C in cands]
+        T[i] = cands[int(np.argmin(cost))]
+    return Track(**{**track.__dict__, "T": T})
+
+
 def interp_pose(times: np.ndarray, T: np.ndarray, t: float) -> np.ndarray:
     """Pose at time t between poses T (n, 4, 4) at `times`: linear in position, slerp in rotation,
     held outside [times[0], times[-1]]."""

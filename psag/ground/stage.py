@@ -63,13 +63,16 @@ def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
     from psag.ground import augment, evaluate, figures, tables
     from psag.ground.actions import actuated_nodes, schedule
     from psag.ground.optimize import ground
-    from psag.ground.reference import load_psag
+    from psag.ground.reference import load_psag, without_flips
     from psag.ground.twin import Library, build_twin
 
     video = item.id
     t_start = time.perf_counter()
     psag = load_psag(pathlib.Path(inputs["psag"]), video)
     lib = Library.load(pathlib.Path(inputs["shapes"]).parent)
+    for n, t in psag.tracks.items():        # rigid fits are up to their box's half turns: keep them continuous
+        if t.rigid and t.shape_index is not None:
+            psag.tracks[n] = without_flips(t, lib.box_centre(int(t.shape_index), t.scale[0]))
     sigma = cfg.smooth_frames
     actuated = actuated_nodes(psag, cfg.moving_m, sigma)
     sched = schedule(psag, cfg.action_dt)

@@ -54,6 +54,14 @@ class Library:
         return cls(lib["points"].astype(float), [str(c) for c in lib["categories"]], lib["seeds"],
                    [json.loads(str(s)) for s in lib["sizes"]])
 
+    def box_centre(self, index: int, scale: np.ndarray) -> np.ndarray:
+        """Centre of a rigid node's box in its frame: the library shape stretched to the node's size
+        (as collider_shapes stretches it)."""
+        pts = self.points[index]
+        c = pts.mean(0)
+        s = np.clip(scale / np.maximum(pts.max(0) - pts.min(0), 1e-6), 0.5, 2.0)
+        return c + (0.5 * (pts.min(0) + pts.max(0)) - c) * s
+
     def geometry(self, index: int, thin: tuple[str, float] | None = None):
         """The library instance's geometry (psag.corpus.objects), rebuilt from its seed and size;
         `thin = (size key, least value)` thickens a blade or a wall."""

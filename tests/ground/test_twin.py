@@ -92,3 +92,19 @@ def test_reference_twists_follow_the_reference():
     # the pin descends 3 cm over 1 s
     np.testing.assert_allclose(tw[:, 2], -0.03, atol=1e-9)
     assert list(sched.subtask_of_step) == [0, 0, 1, 1, 1]
+
+
+def test_half_turn_fits_are_made_continuous():
+    """A knife fitted edge-up in one frame (a half turn about its box's x axis) is turned back."""
+    from psag.ground.reference import without_flips
+
+    psag, _ = _psag()
+    t = psag.tracks["rolling_pin"]
+    centre = np.array([0.01, 0.0, 0.02])
+    F = np.eye(4)
+    F[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    F[:3, 3] = centre - F[:3, :3] @ centre
+    flipped = t.T.copy()
+    flipped[4] = flipped[4] @ F
+    u = without_flips(Track(**{**t.__dict__, "T": flipped}), centre)
+    np.testing.assert_allclose(u.T, t.T, atol=1e-12)
