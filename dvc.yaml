@@ -338,3 +338,105 @@ stages:
       - reports/depth:
           cache: false
           persist: true
+  ground:
+    # per video: the twin of its PSAG, Eq. 1 per subtask (Adam on the actuated nodes' twists), the augmented
+    # PSAG with forces on the edges; evaluation against the corpus's recorded wrench and by replay in its scene
+    cmd: .venv/bin/psag run ground --profile ${profile}
+    deps:
+      - data/graph
+      - data/graph_gt        # read when ground.sources holds graph_gt
+      - data/shapes
+      - data/corpus          # evaluation only: meta.json, wrench.parquet, nodes.parquet
+      - psag/corpus/scenes   # evaluation only: the replay's scene
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/contact_sheet.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/reader.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/stage.py
+      - psag/corpus/success.py
+      - psag/corpus/world.py
+      - psag/depth/__init__.py
+      - psag/depth/reader.py
+      - psag/geometry.py
+      - psag/graph/__init__.py
+      - psag/graph/anchor.py
+      - psag/graph/clean.py
+      - psag/graph/errors.py
+      - psag/graph/points.py
+      - psag/graph/reader.py
+      - psag/ground/__init__.py
+      - psag/ground/actions.py
+      - psag/ground/augment.py
+      - psag/ground/config.py
+      - psag/ground/errors.py
+      - psag/ground/evaluate.py
+      - psag/ground/figures.py
+      - psag/ground/losses.py
+      - psag/ground/metrics.py
+      - psag/ground/optimize.py
+      - psag/ground/reference.py
+      - psag/ground/stage.py
+      - psag/ground/tables.py
+      - psag/ground/twin.py
+      - psag/perception/__init__.py
+      - psag/perception/contracts.py
+      - psag/perception/errors.py
+      - psag/perception/reader.py
+      - psag/shapes/__init__.py
+      - psag/shapes/library.py
+      - psag/sim/__init__.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/state.py
+      - psag/stage.py
+    params:
+      - profile
+      - ground
+      - profiles.ci.ground
+      - profiles.default.ground
+      - profiles.paper.ground
+    outs:
+      - data/ground:         # the grounded PSAG of data/graph
+          persist: true
+      - data/ground_gt:      # of data/graph_gt (ground.sources)
+          persist: true
+    metrics:
+      - reports/metrics/ground.json:
+          cache: false
+    plots:
+      - reports/ground:
+          cache: false
+          persist: true

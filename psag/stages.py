@@ -15,9 +15,10 @@ PIPELINE: dict[str, str] = {
     "perceive": "psag.perception.stage",
     "depth": "psag.depth.stage",
     "graph": "psag.graph.stage",
+    "ground": "psag.ground.stage",       # learning to simulate: the grounded PSAG
 }
 # stages of the design still to be built (`psag stages` lists them as such)
-PLANNED = ("ground", "transfer", "execute", "evaluate", "report")
+PLANNED = ("transfer", "execute", "evaluate", "report")
 
 
 def available() -> list[str]:

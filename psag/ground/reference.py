@@ -16,7 +16,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation, Slerp
 
-from psag.contracts import EDGES, NODES, SUBTASKS
+from psag.graph.reader import read_psag
 from psag.ground.errors import GroundError
 from psag.shapes.library import DEFORMABLE
 
@@ -186,7 +186,7 @@ def load_psag(folder: pathlib.Path, video: str) -> Psag:
     missing = [f for f in ("nodes.parquet", "edges.parquet", "subtasks.parquet") if not (folder / f).is_file()]
     if missing:
         raise GroundError(f"video {video!r}: the PSAG in {folder} lacks {', '.join(missing)}; run the graph stage")
-    nodes, edges, subtasks = (c.read(folder / f"{c.name}.parquet") for c in (NODES, EDGES, SUBTASKS))
+    nodes, edges, subtasks = read_psag(folder)
     rows = nodes.to_pylist()
     if not rows:
         raise GroundError(f"video {video!r}: the PSAG has no nodes")
