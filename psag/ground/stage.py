@@ -31,7 +31,7 @@ def _build(source: str) -> str:
 
 
 def items(cfg: GroundConfig, ws: Workspace) -> list[Item]:
-    from psag.corpus.stage import spec_file
+    from psag.corpus.scene import spec_path
 
     out = []
     plain = to_plain(cfg)
@@ -45,7 +45,7 @@ def items(cfg: GroundConfig, ws: Workspace) -> list[Item]:
                 for f in EVAL_FILES:
                     inputs[f"corpus_{f.split('.')[0]}"] = corpus / f
                 scene = json.loads((corpus / "meta.json").read_text())["params"]["video"]["scene"]
-                inputs["corpus_scene"] = spec_file(scene)
+                inputs["corpus_scene"] = spec_path(scene)
             params = {k: v for k, v in plain.items() if k != "sources"}
             out.append(Item(id=video, params={**params, "video": video, "source": source}, inputs=inputs,
                             out_dir=ws.data(SOURCES[source]) / video, build=_build(source), reports=ws.reports("ground")))
