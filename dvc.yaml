@@ -366,7 +366,6 @@ stages:
       - psag/corpus/__init__.py
       - psag/corpus/camera.py
       - psag/corpus/config.py
-      - psag/corpus/contact_sheet.py
       - psag/corpus/demo.py
       - psag/corpus/errors.py
       - psag/corpus/groundtruth.py
@@ -378,7 +377,6 @@ stages:
       - psag/corpus/render.py
       - psag/corpus/scene.py
       - psag/corpus/scripts.py
-      - psag/corpus/stage.py
       - psag/corpus/success.py
       - psag/corpus/world.py
       - psag/depth/__init__.py
