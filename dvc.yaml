@@ -369,6 +369,8 @@ stages:
       - flows/cached.py
       - flows/hashing.py
       - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
       - flows/stage_flow.py
       - psag/__init__.py
       - psag/closure.py
@@ -425,6 +427,7 @@ stages:
       - psag/shapes/__init__.py
       - psag/shapes/library.py
       - psag/sim/__init__.py
+      - psag/sim/adjoints.py
       - psag/sim/diagnostics.py
       - psag/sim/init.py
       - psag/sim/kernels.py
@@ -434,6 +437,7 @@ stages:
       - psag/sim/scene.py
       - psag/sim/shapes.py
       - psag/sim/simulator.py
+      - psag/sim/sizing.py
       - psag/sim/state.py
       - psag/stage.py
     params:
