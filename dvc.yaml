@@ -69,6 +69,7 @@ stages:
     metrics:
       - reports/metrics/corpus.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
     plots:
       - reports/corpus:
           cache: false
@@ -125,6 +126,7 @@ stages:
     metrics:
       - reports/metrics/shapes.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
   graph:
     cmd: .venv/bin/psag run graph --profile ${profile}
     deps:
@@ -206,6 +208,7 @@ stages:
     metrics:
       - reports/metrics/graph.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
     plots:
       - reports/graph:
           cache: false
@@ -272,6 +275,7 @@ stages:
     metrics:
       - reports/metrics/perceive.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
     plots:
       - reports/perceive:
           cache: false
@@ -350,6 +354,7 @@ stages:
     metrics:
       - reports/metrics/depth.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
     plots:
       - reports/depth:
           cache: false
@@ -454,6 +459,7 @@ stages:
     metrics:
       - reports/metrics/ground.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
     plots:
       - reports/ground:
           cache: false

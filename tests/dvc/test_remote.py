@@ -34,7 +34,7 @@ def test_push_from_one_clone_pull_into_another(tmp_path):
     _run(first, str(DVC), "init", "-q")
     shutil.copy(ROOT / ".dvc" / "config", first / ".dvc" / "config")
     (first / "dvc.yaml").write_text(
-        "stages:\n  make:\n    cmd: python -c \"import pathlib; pathlib.Path('out').mkdir(exist_ok=True);"
+        f"stages:\n  make:\n    cmd: {sys.executable} -c \"import pathlib; pathlib.Path('out').mkdir(exist_ok=True);"
         " pathlib.Path('out/a.bin').write_bytes(bytes(range(256)) * 40)\"\n"
         "    outs:\n      - out:\n          persist: true\n")
     _run(first, str(DVC), "repro", "-q")
