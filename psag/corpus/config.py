@@ -31,6 +31,11 @@ class RenderConfig:
             raise ValueError(f"render.hfov_deg must lie in [10, 120], got {self.hfov_deg}")
         if self.contact_sheet_frames < 1:
             raise ValueError("render.contact_sheet_frames must be >= 1")
+        # a hand-held wobble of inf or NaN renders NaN camera poses and zero depth (seen with .inf)
+        if not (math.isfinite(self.shake_m) and 0.0 <= self.shake_m <= 0.05):
+            raise ValueError(f"render.shake_m must be a finite amplitude in [0, 0.05] m, got {self.shake_m}")
+        if not (math.isfinite(self.shake_deg) and 0.0 <= self.shake_deg <= 10.0):
+            raise ValueError(f"render.shake_deg must be a finite angle in [0, 10] deg, got {self.shake_deg}")
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from psag.corpus.objects import KINDS, Geometry, build
 from psag.geometry import pose_matrix, quat_euler_deg
 
 SCENES_DIR = pathlib.Path(__file__).parent / "scenes"
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]   # relative spec paths start here, as the README says
 PHYSICS = ("none", "static", "tool", "material")
 TASKS = ("cutting_avocado", "cutting_vegetable", "pouring_liquid", "rolling_dough", "slicing_pizza")
 
@@ -89,13 +90,21 @@ class SceneSpec:
 
 
 def resolve_spec_path(scene: str, root: pathlib.Path | None = None) -> pathlib.Path:
-    """A spec named `scene`: a path to a YAML file, or a name under psag/corpus/scenes/."""
+    """A spec named `scene`: a path to a YAML file (relative ones from the repository root, not the
+    current folder), or a name under psag/corpus/scenes/ (which may not leave that folder)."""
     p = pathlib.Path(scene)
-    for cand in ([p] if p.suffix in (".yaml", ".yml") else []) + [SCENES_DIR / f"{scene}.yaml"]:
-        cand = cand if cand.is_absolute() or root is None else root / cand
+    root = REPO_ROOT if root is None else root
+    cands = [p if p.is_absolute() else root / p] if p.suffix in (".yaml", ".yml") else []
+    named = SCENES_DIR / f"{scene}.yaml"
+    if not p.suffix:
+        if not named.resolve().is_relative_to(SCENES_DIR.resolve()):
+            raise CorpusError(f"scene spec {scene!r}: a scene name may not leave {SCENES_DIR} "
+                              "(give a path to a .yaml file instead)")
+        cands.append(named)
+    for cand in cands:
         if cand.is_file():
             return cand
-    raise CorpusError(f"scene spec {scene!r}: no file {p if p.suffix else SCENES_DIR / (scene + '.yaml')}")
+    raise CorpusError(f"scene spec {scene!r}: no file {cands[0] if cands else named}")
 
 
 def spec_path(scene: str) -> pathlib.Path:
@@ -104,7 +113,7 @@ def spec_path(scene: str) -> pathlib.Path:
         return resolve_spec_path(scene)
     except CorpusError:
         p = pathlib.Path(scene)
-        return p if p.suffix in (".yaml", ".yml") else SCENES_DIR / f"{scene}.yaml"
+        return (p if p.is_absolute() else REPO_ROOT / p) if p.suffix in (".yaml", ".yml") else SCENES_DIR / f"{scene}.yaml"
 
 
 def load_spec(scene: str, video: str = "") -> SceneSpec:
