@@ -38,3 +38,12 @@ def test_an_unbounded_wobble_is_refused_naming_the_key(tmp_path, key, value):
     path.write_text(f"corpus:\n  videos: {{v: {{scene: rolling_dough}}}}\n  render: {{{key}: {value}}}\n")
     with pytest.raises(ConfigError, match=rf"render\.{key} must be a finite"):
         load_config("corpus", CorpusConfig, path)
+
+
+@pytest.mark.parametrize("video", ["vidéo", "../up", "a b", ".hidden"])
+def test_one_video_id_rule_at_config_load(tmp_path, video):
+    """The id rule of the flow (psag.stage.check_id) is the config's: a bad id stops before any server starts."""
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump({"corpus": {"videos": {video: {"scene": "rolling_dough"}}}}, allow_unicode=True))
+    with pytest.raises(ConfigError, match="must be letters, digits"):
+        load_config("corpus", CorpusConfig, path)
