@@ -430,6 +430,7 @@ stages:
       - psag/perception/errors.py
       - psag/perception/reader.py
       - psag/shapes/__init__.py
+      - psag/shapes/config.py
       - psag/shapes/library.py
       - psag/sim/__init__.py
       - psag/sim/adjoints.py

@@ -105,7 +105,6 @@ depth:
 ground:
   # learning to simulate (Eq. 1): a coarse twin of each PSAG, Adam on the actuated nodes' twists per subtask
   sources: [graph]           # PSAGs grounded (graph_gt: the upper bound of ground-truth perception, into data/ground_gt/)
-  shapes_dir: data/shapes/default
   res: 24                    # grid cells along the longest side of the material's box
   particles: 2000            # material points over all deformable nodes
   margin_m: 0.02
@@ -154,7 +153,7 @@ profiles:
       library: {per_category: 3, surface_points: 512}
       encoder: {epochs: 6, views_per_shape: 3}
       dir: data/shapes/ci
-    ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25, shapes_dir: data/shapes/ci}
+    ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25}
   default:
     perceive: {}
     depth: {}
@@ -168,4 +167,4 @@ profiles:
     corpus: {}
     graph: {}
     shapes: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, dir: data/shapes/paper}
-    ground: {res: 48, particles: 20000, mass_scale: 1.0, action_dt: 0.1, iterations: 30, shapes_dir: data/shapes/paper}
+    ground: {res: 48, particles: 20000, mass_scale: 1.0, action_dt: 0.1, iterations: 30}

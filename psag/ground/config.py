@@ -22,7 +22,6 @@ class GroundConfig:
     # the PSAGs grounded: data/<source>/<video>/ for each source (graph_gt: the upper bound from
     # ground-truth perception), written to data/ground/<video>/ and data/ground_gt/<video>/
     sources: tuple[str, ...] = ("graph",)
-    shapes_dir: str = "data/shapes/default"     # the shape library the graph stage retrieved from
     # --- the digital twin
     res: int = 24                   # grid cells along the longest side of the material's box
     particles: int = 2000           # material points over all deformable nodes (lattice spacing <= dx / 2)

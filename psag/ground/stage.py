@@ -30,6 +30,12 @@ def _build(source: str) -> str:
     return "" if source == "graph" else source.removeprefix("graph_")
 
 
+def _library(ws: Workspace) -> pathlib.Path:
+    """The shape library the graph stage retrieved from (the shapes stage's output of this profile)."""
+    from psag.shapes.config import ShapesConfig
+    return ws.root / ws.config("shapes", ShapesConfig).dir / "library.npz"
+
+
 def items(cfg: GroundConfig, ws: Workspace) -> list[Item]:
     from psag.corpus.scene import spec_path
 
@@ -39,7 +45,7 @@ def items(cfg: GroundConfig, ws: Workspace) -> list[Item]:
         root = ws.data(source)
         videos = sorted(p.name for p in root.iterdir() if (p / "nodes.parquet").is_file()) if root.is_dir() else []
         for video in videos:
-            inputs = {"psag": root / video, "shapes": ws.root / cfg.shapes_dir / "library.npz"}
+            inputs = {"psag": root / video, "shapes": _library(ws)}
             corpus = ws.data("corpus") / video
             if cfg.evaluate and all((corpus / f).is_file() for f in EVAL_FILES):
                 for f in EVAL_FILES:
@@ -53,8 +59,7 @@ def items(cfg: GroundConfig, ws: Workspace) -> list[Item]:
 
 
 def check(cfg: GroundConfig, ws: Workspace) -> None:
-    lib = ws.root / cfg.shapes_dir / "library.npz"
-    require({"shape library": lib}, "ground", "(all)", "run the shapes stage of this profile")
+    require({"shape library": _library(ws)}, "ground", "(all)", "run the shapes stage of this profile")
     for source in cfg.sources:
         require({f"{source} PSAGs": ws.data(source)}, "ground", "(all)", "run the graph stage")
 
