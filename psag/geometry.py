@@ -10,6 +10,26 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 
+def unit_quat(quat) -> tuple[float, float, float, float]:
+    """(w, x, y, z) scaled to unit norm; a zero or non-finite quaternion is an error."""
+    q = np.asarray(quat, dtype=np.float64).reshape(4)
+    n = np.linalg.norm(q)
+    if not np.isfinite(n) or n < 1e-9:
+        raise ValueError(f"quaternion {tuple(q)} is not a rotation (zero or non-finite norm)")
+    return tuple(float(v) for v in q / n)
+
+
+def quat_to_matrix(quat) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z), written out (the engine's colliders use it:
+    the same bits as before the move, where scipy's route could differ in the last one)."""
+    w, x, y, z = quat
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
 def rotation(quat_wxyz) -> np.ndarray:
     w, x, y, z = np.asarray(quat_wxyz, dtype=float)
     return Rotation.from_quat([x, y, z, w]).as_matrix()

@@ -172,7 +172,7 @@ def _scaled_shape(kind: str, kw: dict, s: np.ndarray, c: np.ndarray, dx: float) 
         v = c + (np.asarray(kw["vertices"], float) - c) * s
         voxel = min(dx / 3, float(np.ptp(v, axis=0).max()) / 48)
         return sim.Shape.mesh(v, kw["faces"], pos=tuple(pos), quat=quat, voxel=voxel)
-    from psag.sim.shapes import quat_to_matrix
+    from psag.geometry import quat_to_matrix
 
     sl = np.abs(quat_to_matrix(quat).T) @ s        # the stretch along the solid's own axes
     if kind == "box":
@@ -342,7 +342,7 @@ def _reaches(col: sim.Collider, lo: np.ndarray, hi: np.ndarray, kinematic: bool)
     """Whether a static collider can touch the box (a kinematic one always may)."""
     if kinematic:
         return True
-    from psag.sim.shapes import quat_to_matrix
+    from psag.geometry import quat_to_matrix
 
     R, p = quat_to_matrix(col.quat), np.asarray(col.pos)
     for s in col.shapes:

@@ -6,9 +6,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from psag.geometry import quat_to_matrix, unit_quat
+
 from .materials import Material
+from .shapes import Shape
 from .sizing import WALL_CELLS
-from .shapes import Shape, _unit_quat, quat_to_matrix
 
 
 @dataclass(frozen=True)
@@ -90,7 +92,7 @@ class Collider:
         if not shapes:
             raise ValueError(f"collider {self.name!r}: needs at least one shape")
         object.__setattr__(self, "shapes", shapes)
-        object.__setattr__(self, "quat", _unit_quat(self.quat))
+        object.__setattr__(self, "quat", unit_quat(self.quat))
         object.__setattr__(self, "pos", tuple(float(v) for v in self.pos))
         if self.friction < 0:
             raise ValueError(f"collider {self.name!r}: friction must be non-negative")
@@ -144,7 +146,7 @@ class ParticleBody:
         pts = grid[inside]
         if len(pts) == 0:
             raise ValueError(f"particle body {name!r}: the shapes contain no lattice point at spacing {spacing}")
-        R = quat_to_matrix(_unit_quat(quat))
+        R = quat_to_matrix(unit_quat(quat))
         return ParticleBody(name, material, pts @ R.T + np.asarray(pos, float), velocity, spacing ** 3)
 
 

@@ -10,16 +10,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # the kernels' ids of the kinds; shapes import the kernels, never the other way round
+from psag.geometry import quat_to_matrix, unit_quat
+
 from .kernels import SHAPE_IDS as KINDS
 from .kernels import eval_shape_sdf
-
-
-def _unit_quat(quat) -> tuple[float, float, float, float]:
-    q = np.asarray(quat, dtype=np.float64).reshape(4)
-    n = np.linalg.norm(q)
-    if not np.isfinite(n) or n < 1e-9:
-        raise ValueError(f"quaternion {tuple(q)} is not a rotation (zero or non-finite norm)")
-    return tuple(float(v) for v in q / n)
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +41,7 @@ class Shape:
             raise ValueError(f"cup shape: wall {p[2]} must be thinner than the radius {p[0]}")
         if self.kind == "tray" and p[3] >= min(p[0], p[1]):
             raise ValueError(f"tray shape: wall {p[3]} must be thinner than the half extents {tuple(p[:2])}")
-        object.__setattr__(self, "quat", _unit_quat(self.quat))
+        object.__setattr__(self, "quat", unit_quat(self.quat))
         object.__setattr__(self, "pos", tuple(float(v) for v in self.pos))
 
     # --- constructors -------------------------------------------------------------------------
@@ -130,13 +124,3 @@ class Shape:
             c = np.zeros(3)
         c = np.asarray(self.pos) + quat_to_matrix(self.quat) @ c
         return c - r, c + r
-
-
-def quat_to_matrix(quat) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = quat
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])

@@ -331,7 +331,7 @@ class Simulator:
         for si, (s, shape) in enumerate(zip(self._shapes, self._shape_list)):
             c = s["c"]
             pos, quat = pose_host[c, :3], pose_host[c, 3:]
-            from .shapes import quat_to_matrix
+            from psag.geometry import quat_to_matrix
 
             lo, hi = shape.bounds()
             centre, radius = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
