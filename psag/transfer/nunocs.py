@@ -1,0 +1,62 @@
+"""NUNOCS retargeting: a pose trajectory relative to a demonstration object, carried onto a test object.
+
+A canonical frame per object: the origin at its centre of mass (the centre of its box in the
+object's frame, which for the category shapes of this project is the centre of the solid), the
+axes the category's canonical axes (the fitted category frame; principal axes for deformables),
+and per-axis normalised coordinates n = (p - com) / extents (NUNOCS, Wang et al. 2019: each axis
+scaled on its own, so a longer board stretches the path along its length only). A tool pose
+relative to the demonstration's object is mapped to the test object by keeping its NUNOCS
+position and its orientation relative to the object's axes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CanonicalFrame:
+    world_from_object: np.ndarray     # (4,4) the object's frame (category frame or principal axes)
+    com: np.ndarray                   # (3,) centre of mass in the object's frame
+    extents: np.ndarray               # (3,) box extents along the object's axes (m)
+
+    def __post_init__(self):
+        e = np.asarray(self.extents, float)
+        if e.shape != (3,) or not np.all(e > 0) or not np.all(np.isfinite(e)):
+            raise ValueError(f"NUNOCS frame: extents must be 3 positive numbers, got {self.extents!r}")
+        R = np.asarray(self.world_from_object, float)[:3, :3]
+        if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+            raise ValueError("NUNOCS frame: world_from_object must be a rigid transform (right-handed rotation)")
+
+    @staticmethod
+    def of_box(world_from_object: np.ndarray, lo, hi) -> "CanonicalFrame":
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        return CanonicalFrame(np.asarray(world_from_object, float), (lo + hi) / 2, hi - lo)
+
+    def to_nunocs(self, points_world: np.ndarray) -> np.ndarray:
+        T = np.asarray(self.world_from_object, float)
+        local = (np.atleast_2d(points_world) - T[:3, 3]) @ T[:3, :3]
+        return (local - self.com) / self.extents
+
+    def from_nunocs(self, n: np.ndarray) -> np.ndarray:
+        T = np.asarray(self.world_from_object, float)
+        local = self.com + np.atleast_2d(n) * self.extents
+        return local @ T[:3, :3].T + T[:3, 3]
+
+
+def retarget_poses(tool_world: np.ndarray, demo_frames: list[CanonicalFrame], test: CanonicalFrame) -> np.ndarray:
+    """(T,4,4) world poses of a tool: tool_world[t] relative to demo_frames[t] (the demonstration's
+    object at that time), carried onto the test object: same NUNOCS position, same orientation
+    relative to the object's axes."""
+    tool_world = np.asarray(tool_world, float)
+    if len(tool_world) != len(demo_frames):
+        raise ValueError(f"retarget: {len(tool_world)} tool poses but {len(demo_frames)} object frames")
+    R_test = np.asarray(test.world_from_object, float)[:3, :3]
+    out = np.tile(np.eye(4), (len(tool_world), 1, 1))
+    for t, (X, f) in enumerate(zip(tool_world, demo_frames)):
+        n = f.to_nunocs(X[:3, 3][None])
+        out[t, :3, 3] = test.from_nunocs(n)[0]
+        R_demo = np.asarray(f.world_from_object, float)[:3, :3]
+        out[t, :3, :3] = R_test @ R_demo.T @ X[:3, :3]
+    return out

@@ -1,0 +1,48 @@
+"""NUNOCS carries points and poses between differently sized objects exactly."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+
+
+def _pose(rotvec, t):
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rotvec).as_matrix()
+    T[:3, 3] = t
+    return T
+
+
+def test_a_known_point_maps_between_two_boxes_of_different_size():
+    # box A: 0.3 x 0.2 x 0.02 with its frame at the top-face centre (a cutting board's frame)
+    A = CanonicalFrame.of_box(_pose([0, 0, 0.3], [0.1, -0.2, 0.02]), [-0.15, -0.1, -0.02], [0.15, 0.1, 0.0])
+    B = CanonicalFrame.of_box(_pose([0.1, -0.2, 1.2], [0.5, 0.1, 0.03]), [-0.2, -0.06, -0.015], [0.2, 0.06, 0.0])
+    # the point 5 cm above A's top face, a quarter along its length and at its far side edge
+    local_A = np.array([-0.15 + 0.25 * 0.3, 0.1, 0.05])
+    pA = local_A @ A.world_from_object[:3, :3].T + A.world_from_object[:3, 3]
+    n = A.to_nunocs(pA)
+    # expected by hand: the same fractions of B's box, and 5 cm scaled by B's thickness / A's (0.015 / 0.02)
+    local_B = np.array([-0.2 + 0.25 * 0.4, 0.06, 0.05 * 0.015 / 0.02])
+    expected = local_B @ B.world_from_object[:3, :3].T + B.world_from_object[:3, 3]
+    np.testing.assert_allclose(B.from_nunocs(n)[0], expected, atol=1e-12)
+    np.testing.assert_allclose(n[0], [0.25 - 0.5, 0.5, 0.05 / 0.02 + 0.5], atol=1e-12)
+    # the box's corners map onto the corners
+    np.testing.assert_allclose(B.from_nunocs(A.to_nunocs(A.from_nunocs(np.array([[0.5, 0.5, 0.5]])))),
+                               B.from_nunocs(np.array([[0.5, 0.5, 0.5]])), atol=1e-12)
+
+
+def test_retargeted_pose_keeps_orientation_relative_to_the_object():
+    A = CanonicalFrame.of_box(_pose([0, 0, 0.0], [0, 0, 0]), [-0.1, -0.1, -0.1], [0.1, 0.1, 0.1])
+    B = CanonicalFrame.of_box(_pose([0, 0, np.pi / 2], [1, 0, 0]), [-0.2, -0.1, -0.1], [0.2, 0.1, 0.1])
+    tool = _pose([np.pi, 0, 0], [0.1, 0.0, 0.2])      # edge down, above A's +x face
+    out = retarget_poses(tool[None], [A], B)[0]
+    np.testing.assert_allclose(out[:3, 3], [1.0, 0.2, 0.2], atol=1e-12)   # B's +x (world +y) face, 0.2 m long
+    np.testing.assert_allclose(out[:3, :3], B.world_from_object[:3, :3] @ tool[:3, :3], atol=1e-12)
+
+
+def test_bad_frames_are_refused():
+    with pytest.raises(ValueError, match="extents"):
+        CanonicalFrame(np.eye(4), np.zeros(3), np.array([0.1, 0.0, 0.1]))
+    with pytest.raises(ValueError, match="2 tool poses"):
+        retarget_poses(np.tile(np.eye(4), (2, 1, 1)), [CanonicalFrame(np.eye(4), np.zeros(3), np.ones(3))],
+                       CanonicalFrame(np.eye(4), np.zeros(3), np.ones(3)))
