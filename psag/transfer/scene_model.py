@@ -1,0 +1,172 @@
+"""The test scene as fitted objects: fused multi-camera cloud, segmentation, per-object fit.
+
+The eight depth images are deprojected with the calibrated extrinsics and fused into one cloud
+(cropped to the cell's workspace, voxel-downsampled). Segmentation is geometric, no mask from
+anywhere: the table is the dominant plane (open3d RANSAC), what lies within `table_clearance_m`
+of it goes (the calibration board too); the rest is clustered (open3d DBSCAN); a cluster holding
+a large horizontal plane is a support with things on it (the cutting board) and is split at that
+plane. Each cluster gets its category from the graph stage's shape retrieval and is fitted as
+the graph stage fits a node (psag.graph.fit): a rigid category as its retrieved shape scaled to
+the cluster's extents, oriented box candidates refined by ICP, in the category's frame; a
+deformable one by its centroid and principal axes. Everything is at real size, in the cell frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import open3d as o3d
+
+from psag.graph.fit import fit_rigid, principal_pose, scaled_model
+from psag.graph.points import backproject
+from psag.transfer.errors import TransferError
+
+
+@dataclass(frozen=True)
+class SegmentConfig:
+    workspace_lo: tuple = (0.05, -0.35, -0.05)   # the cell's work volume (cell frame, m)
+    workspace_hi: tuple = (0.95, 0.35, 0.45)
+    voxel_m: float = 0.003
+    table_clearance_m: float = 0.007              # above the table plane: the board's print is 3 mm thick
+    plane_distance_m: float = 0.004               # RANSAC inlier band
+    cluster_eps_m: float = 0.012
+    cluster_min_points: int = 8
+    min_object_points: int = 60
+    support_min_fraction: float = 0.3             # a cluster whose top plane holds this share is a support ...
+    support_min_extent_m: float = 0.12            # ... and spans this much
+    support_clearance_m: float = 0.005            # what stands this far above a support's plane is on it
+    icp_max_distance_m: float = 0.01
+    icp_iterations: int = 40
+    fit_points: int = 1500
+    seed: int = 0
+
+
+@dataclass
+class FittedObject:
+    id: str                       # <category>_<k>, k by decreasing point count within the category
+    category: str
+    deformable: bool
+    similarity: float
+    points: np.ndarray            # (n,3) its cluster, cell frame
+    T: np.ndarray                 # cell from the object's frame (category frame, or principal axes)
+    model: np.ndarray             # (m,3) fitted shape in the object's frame (deformable: its points)
+    residual: float = float("nan")   # ICP mean residual (rigid)
+
+    @property
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) of the model in the object's frame: its real-size box, what NUNOCS normalises by."""
+        return self.model.min(0), self.model.max(0)
+
+    @property
+    def extents(self) -> np.ndarray:
+        lo, hi = self.box
+        return hi - lo
+
+
+@dataclass
+class SceneModel:
+    cloud: np.ndarray             # (N,3) fused, cropped, downsampled
+    colors: np.ndarray            # (N,3) in [0, 1]
+    table_plane: np.ndarray       # (4,) a x + b y + c z + d = 0, normal up
+    objects: list[FittedObject] = field(default_factory=list)
+
+    def find(self, category: str) -> list[FittedObject]:
+        return sorted((o for o in self.objects if o.category == category), key=lambda o: -o.similarity)
+
+
+def fuse(depths: list[np.ndarray], rgbs: list[np.ndarray], K: np.ndarray, world_from_camera: dict[int, np.ndarray],
+         cfg: SegmentConfig) -> tuple[np.ndarray, np.ndarray]:
+    """One cloud (points, colours) of every calibrated camera's valid depth, cropped and downsampled."""
+    pts, cols = [], []
+    for c, T in sorted(world_from_camera.items()):
+        d = depths[c]
+        ok = d > 0
+        P = backproject(d.astype(float), K, T)
+        pts.append(P[ok])
+        cols.append(rgbs[c][ok].astype(float) / 255.0)
+    P, C = np.concatenate(pts), np.concatenate(cols)
+    lo, hi = np.asarray(cfg.workspace_lo), np.asarray(cfg.workspace_hi)
+    inside = np.all((P >= lo) & (P <= hi), axis=1)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P[inside]))
+    pcd.colors = o3d.utility.Vector3dVector(C[inside])
+    pcd = pcd.voxel_down_sample(cfg.voxel_m)
+    pcd, _ = pcd.remove_statistical_outlier(16, 2.5)
+    return np.asarray(pcd.points).copy(), np.asarray(pcd.colors).copy()
+
+
+def _plane(points: np.ndarray, dist: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    o3d.utility.random.seed(seed)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    plane, inl = pcd.segment_plane(dist, 3, 500)
+    plane = np.asarray(plane, float)
+    if plane[2] < 0:
+        plane = -plane
+    return plane / np.linalg.norm(plane[:3]), np.asarray(inl, int)
+
+
+def _clusters(points: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
+    if len(points) < cfg.cluster_min_points:
+        return []
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    lab = np.asarray(pcd.cluster_dbscan(cfg.cluster_eps_m, cfg.cluster_min_points))
+    out = [points[lab == k] for k in range(lab.max() + 1)]
+    return sorted((c for c in out if len(c) >= cfg.min_object_points), key=len, reverse=True)
+
+
+def split_supports(cluster: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
+    """A cluster with a large horizontal plane near its bottom: the support, and what stands on it."""
+    if len(cluster) < 3 * cfg.min_object_points:
+        return [cluster]
+    plane, inl = _plane(cluster, cfg.plane_distance_m, cfg.seed)
+    flat = plane[2] > 0.97
+    if not flat or len(inl) < cfg.support_min_fraction * len(cluster):
+        return [cluster]
+    ext = np.ptp(cluster[inl][:, :2], axis=0)
+    if ext.min() < cfg.support_min_extent_m:
+        return [cluster]
+    h = cluster @ plane[:3] + plane[3]
+    above = h > cfg.support_clearance_m
+    support = cluster[~above]
+    rest = _clusters(cluster[above], cfg)
+    return [support] + [p for r in rest for p in split_supports(r, cfg)]
+
+
+def segment(cloud: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Table plane and the object clusters above it."""
+    if len(cloud) < 100:
+        raise TransferError(f"segmentation: the fused cloud holds {len(cloud)} points in the workspace")
+    plane, _ = _plane(cloud, cfg.plane_distance_m, cfg.seed)
+    if plane[2] < 0.95:
+        raise TransferError(f"segmentation: the dominant plane (normal {np.round(plane[:3], 3).tolist()}) is not the table")
+    h = cloud @ plane[:3] + plane[3]
+    objects = cloud[h > cfg.table_clearance_m]
+    return plane, [p for c in _clusters(objects, cfg) for p in split_supports(c, cfg)]
+
+
+def _thin(points: np.ndarray, n: int) -> np.ndarray:
+    return points if len(points) <= n else points[np.linspace(0, len(points) - 1, n).astype(int)]
+
+
+def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig) -> FittedObject:
+    """The cluster's category (shape retrieval) and its pose and real size, as the graph stage fits a node."""
+    r = retriever.retrieve([points])
+    if r.deformable:
+        c, axes, ext, lo = principal_pose(points)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = axes, c
+        return FittedObject("", r.category, True, r.similarity, points, T, (points - c) @ axes)
+    seen = principal_pose(points)[2]
+    model = scaled_model(r.points, seen)
+    fit = fit_rigid(_thin(points, cfg.fit_points), model, None, cfg.icp_max_distance_m, cfg.icp_iterations)
+    return FittedObject("", r.category, False, r.similarity, points, fit.T, model, fit.residual)
+
+
+def build_scene_model(depths, rgbs, K, world_from_camera, retriever, cfg: SegmentConfig) -> SceneModel:
+    cloud, colors = fuse(depths, rgbs, K, world_from_camera, cfg)
+    plane, clusters = segment(cloud, cfg)
+    objs = [fit_object(c, retriever, cfg) for c in clusters]
+    count: dict[str, int] = {}
+    for o in objs:                       # clusters come largest first
+        count[o.category] = count.get(o.category, 0) + 1
+        o.id = f"{o.category}_{count[o.category]}"
+    return SceneModel(cloud, colors, plane, objs)

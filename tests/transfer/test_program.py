@@ -1,0 +1,69 @@
+"""The robot program: IK through Drake along key poses, checks, and the files round-trip."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from psag.transfer.errors import TransferError
+from psag.transfer.program import ArmProgram, Program, plan_arm, read_program, write_program
+
+
+def _X(pos, rpy_deg):
+    X = np.eye(4)
+    X[:3, :3] = Rotation.from_euler("xyz", rpy_deg, degrees=True).as_matrix()
+    X[:3, 3] = pos
+    return X
+
+
+def test_program_round_trips(tmp_path):
+    rng = np.random.default_rng(0)
+    arms = {}
+    for a, n in (("left", 4), ("right", 6)):
+        t = np.arange(n) * 0.002
+        X = np.stack([_X(rng.uniform(-0.5, 0.5, 3), rng.uniform(-180, 180, 3)) for _ in range(n)])
+        arms[a] = ArmProgram(a, "knife" if a == "right" else None, t, rng.normal(size=(n, 7)), rng.normal(size=(n, 7)),
+                             X, rng.normal(size=(n, 3)))
+    header = {"robot": "two Franka Panda", "control_period_s": 0.002, "scenario": "cut_vegetable",
+              "arms": {"right": {"tool": "knife"}, "left": {"tool": None}}}
+    p = Program("cut_vegetable", 0.002, arms, header)
+    write_program(p, tmp_path)
+    back = read_program(tmp_path)
+    assert back.header == header and back.control_dt == 0.002 and sorted(back.arms) == ["left", "right"]
+    for a, ap in arms.items():
+        b = back.arms[a]
+        assert b.tool == ap.tool
+        for k in ("t", "q", "qd", "force", "tool_pose"):
+            np.testing.assert_allclose(getattr(b, k), getattr(ap, k), atol=1e-12, err_msg=f"{a}.{k}")
+
+
+@pytest.fixture(scope="module")
+def iks():
+    from psag.robot.config import RobotConfig
+    from psag.robot.ik import DiffIK, PoseIK
+    from psag.robot.scenario import load_scenario
+    sc, cfg = load_scenario("cut_vegetable"), RobotConfig(ik_restarts=3)
+    return sc, PoseIK(sc, cfg), DiffIK(sc, "right", cfg)
+
+
+def test_plan_arm_tracks_key_poses_within_a_millimetre(iks):
+    sc, pose_ik, diff_ik = iks
+    t_key = np.array([0.0, 0.1, 0.2])
+    X_key = np.stack([_X([0.5, 0.0, 0.2], [180, 0, 90]), _X([0.5, 0.0, 0.17], [180, 0, 90]),
+                      _X([0.52, 0.0, 0.15], [180, 0, 100])])
+    ap, q_full = plan_arm(pose_ik, diff_ik, "right", t_key, X_key, np.zeros((3, 3)), 0.002,
+                          pose_ik.station.default_q())
+    assert len(ap.t) == 101 and ap.q.shape == (101, 7)
+    assert max(r[0] for r in ap.key_residuals) < 1.0
+    assert ap.track_residual_mm.max() < 1.0 and ap.track_residual_deg.max() < 0.5
+    # FK of the key solution is the key pose (independent of the tracking)
+    from psag.robot.ik import pose_error
+    from pydrake.math import RigidTransform
+    dp, da = pose_error(pose_ik.tool_pose(q_full, "right"), RigidTransform(X_key[-1]))
+    assert dp < 1e-3 and da < 1.0
+
+
+def test_unreachable_key_pose_is_a_clear_error(iks):
+    sc, pose_ik, diff_ik = iks
+    with pytest.raises(TransferError, match="key pose 1 .*unreachable"):
+        plan_arm(pose_ik, diff_ik, "right", np.array([0.0, 0.1]),
+                 np.stack([_X([0.5, 0.0, 0.2], [180, 0, 90]), _X([1.6, 0.0, 0.2], [180, 0, 90])]),
+                 np.zeros((2, 3)), 0.002, pose_ik.station.default_q())
