@@ -99,6 +99,7 @@ class CellRender:
     scene: str
     task: str
     K: np.ndarray                    # (3,3) shared by the cameras
+    world_from_board: np.ndarray     # where the board was laid in the cell (the cell layout, measured once)
     rgb: np.ndarray                  # (C,H,W,3) uint8
     depth: np.ndarray                # (C,H,W) float32 m, 0 = no depth
     board: BoardLayout
@@ -190,7 +191,7 @@ def render_cell(spec: SceneSpec, cfg: CellConfig, seed: int = 0) -> CellRender:
         depth.append(sensor_depth(f, cam, img, cfg.noise, rng))
     truth = dict(world_from_camera=[c.world_from_camera.tolist() for c in cams], world_from_board=Tb.tolist(),
                  scene_origin=list(cfg.scene_origin), objects=truth_objects)
-    return CellRender(spec.name, spec.task, cams[0].K, np.stack(rgb), np.stack(depth).astype(np.float32), cfg.board, truth)
+    return CellRender(spec.name, spec.task, cams[0].K, Tb, np.stack(rgb), np.stack(depth).astype(np.float32), cfg.board, truth)
 
 
 def _print_board(f: Frame, cam: Camera, Tb: np.ndarray, tex: np.ndarray, cfg: CellConfig, board_id: int,
@@ -266,7 +267,7 @@ def write_cell(r: CellRender, folder: pathlib.Path) -> dict[str, pathlib.Path]:
     d[...] = r.depth
     d.attrs.update(units="m", invalid=0.0)
     g.attrs.update(scene=r.scene, task=r.task, K=np.asarray(r.K).tolist(), width=W, height=H, cameras=C,
-                   board=asdict(r.board), board_dictionary="DICT_APRILTAG_36h11",
+                   board=asdict(r.board), world_from_board=np.asarray(r.world_from_board).tolist(), board_dictionary="DICT_APRILTAG_36h11",
                    frames="OpenCV cameras (x right, y down, z forward); depth is z along the optical axis")
     gt = folder / "cell_gt.json"
     tmp = gt.with_suffix(".tmp")
@@ -294,7 +295,7 @@ class CellView:
             raise CorpusError(f"cell view {self.folder}: no cell.zarr (render the cell first)")
         self._g = zarr.open_group(str(path), mode="r")
         a = dict(self._g.attrs)
-        for key in ("K", "cameras", "board", "scene", "task"):
+        for key in ("K", "cameras", "board", "world_from_board", "scene", "task"):
             if key not in a:
                 raise CorpusError(f"cell view {path}: attribute {key!r} missing")
         self.scene, self.task = a["scene"], a["task"]
@@ -302,6 +303,7 @@ class CellView:
         self.n_cameras = int(a["cameras"])
         self.size = (int(a["width"]), int(a["height"]))
         self.board = BoardLayout(**a["board"])
+        self.world_from_board = np.asarray(a["world_from_board"], float)
 
     def rgb(self, i: int) -> np.ndarray:
         return self._g["rgb"][i]

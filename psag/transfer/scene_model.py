@@ -34,7 +34,7 @@ class SegmentConfig:
     min_object_points: int = 60
     support_min_fraction: float = 0.3             # a cluster whose top plane holds this share is a support ...
     support_min_extent_m: float = 0.12            # ... and spans this much
-    support_clearance_m: float = 0.005            # what stands this far above a support's plane is on it
+    support_clearance_m: float = 0.007            # what stands this far above a support's plane is on it
     icp_max_distance_m: float = 0.01
     icp_iterations: int = 40
     fit_points: int = 1500
@@ -126,9 +126,15 @@ def split_supports(cluster: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
         return [cluster]
     h = cluster @ plane[:3] + plane[3]
     above = h > cfg.support_clearance_m
-    support = cluster[~above]
-    rest = _clusters(cluster[above], cfg)
-    return [support] + [p for r in rest for p in split_supports(r, cfg)]
+    band = (h > cfg.plane_distance_m) & ~above
+    rest = [p for r in _clusters(cluster[above], cfg) for p in split_supports(r, cfg)]
+    rest = grow_down(rest, cluster[band], cfg.voxel_m * 1.5)
+    taken = np.zeros(len(cluster), bool)
+    if rest:
+        from scipy.spatial import cKDTree
+        d, _ = cKDTree(np.concatenate(rest)).query(cluster)
+        taken = d == 0
+    return [cluster[~above & ~taken]] + rest
 
 
 def segment(cloud: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -140,7 +146,34 @@ def segment(cloud: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray, list[np.
         raise TransferError(f"segmentation: the dominant plane (normal {np.round(plane[:3], 3).tolist()}) is not the table")
     h = cloud @ plane[:3] + plane[3]
     objects = cloud[h > cfg.table_clearance_m]
-    return plane, [p for c in _clusters(objects, cfg) for p in split_supports(c, cfg)]
+    clusters = [p for c in _clusters(objects, cfg) for p in split_supports(c, cfg)]
+    band = cloud[(h > cfg.plane_distance_m) & (h <= cfg.table_clearance_m)]
+    return plane, grow_down(clusters, band, cfg.voxel_m * 1.5)
+
+
+def grow_down(clusters: list[np.ndarray], band: np.ndarray, radius: float, passes: int = 4) -> list[np.ndarray]:
+    """Give each cluster back its foot: the points of the band just above the table that connect
+    to it (within `radius`, a few passes), so a box standing on the table keeps its full height."""
+    from scipy.spatial import cKDTree
+
+    if len(band) == 0 or not clusters:
+        return clusters
+    owner = np.full(len(band), -1)
+    tree = cKDTree(band)
+    fronts = list(clusters)
+    for _ in range(passes):
+        grew = False
+        for k, front in enumerate(fronts):
+            if len(front) == 0:
+                continue
+            idx = np.unique(np.concatenate([np.asarray(i, int) for i in tree.query_ball_point(front, radius)] + [np.zeros(0, int)]))
+            idx = idx[owner[idx] < 0]
+            owner[idx] = k
+            fronts[k] = band[idx]
+            grew |= len(idx) > 0
+        if not grew:
+            break
+    return [np.concatenate([c, band[owner == k]]) for k, c in enumerate(clusters)]
 
 
 def _thin(points: np.ndarray, n: int) -> np.ndarray:

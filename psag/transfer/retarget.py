@@ -1,0 +1,102 @@
+"""The demonstration's tool trajectory, read from its PSAG, relative to its anchor object.
+
+The anchor is the PSAG's receptacle (the object acted on: the board, the cup), or, where the
+receptacle is a hand (the avocado held by the other hand), the object. Its canonical frame is
+taken where it is first seen, before the tool acts on it; the tool's category-frame poses of
+every frame it is seen in are expressed relative to that frame. The canonical frame of a rigid
+node: its category frame, the centre of its fitted shape's box as the CoM (the library shape the
+graph stage retrieved, scaled per axis to the node's extents), the node's extents; of a
+deformable node: its centroid and principal axes and extents.
+"""
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from psag.contracts import EDGES, NODES
+from psag.corpus.transforms import pose_matrix
+from psag.graph.build import is_hand
+from psag.shapes.library import DEFORMABLE
+from psag.transfer.errors import TransferError
+from psag.transfer.nunocs import CanonicalFrame
+
+
+@dataclass
+class DemoTrajectory:
+    video: str
+    tool: str                     # node id
+    tool_label: str
+    anchor: str                   # node id
+    anchor_label: str
+    anchor_role: str
+    times: np.ndarray             # (T,) s
+    tool_world: np.ndarray        # (T,4,4) demo world (the PSAG's table frame)
+    force: np.ndarray             # (T,3) N, force the tool exerts on the anchor side (zeros where the PSAG has none)
+    has_force: bool
+    anchor_frame: CanonicalFrame
+
+
+def _rows(nodes, node: str) -> list[dict]:
+    return sorted((r for r in nodes if r["node"] == node), key=lambda r: r["frame"])
+
+
+def _frame(row: dict, library_points: np.ndarray | None) -> CanonicalFrame:
+    T = pose_matrix(row["pos_world"], row["quat_world"])
+    scale = np.asarray(row["scale"], float)
+    cat, idx = row.get("shape_category"), row.get("shape_index")
+    if cat is None or cat in DEFORMABLE or idx is None or library_points is None:
+        return CanonicalFrame(T, np.zeros(3), scale)
+    pts = library_points[int(idx)]
+    lo, hi = pts.min(0), pts.max(0)
+    cen = pts.mean(0)
+    com = cen + ((lo + hi) / 2 - cen) * scale / np.maximum(hi - lo, 1e-9)
+    return CanonicalFrame(T, com, scale)
+
+
+def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | None) -> DemoTrajectory:
+    nodes_path = pathlib.Path(psag_dir) / "nodes.parquet"
+    if not nodes_path.is_file():
+        raise TransferError(f"video {video!r}: no PSAG at {psag_dir} (nodes.parquet missing); run its stage first")
+    nodes = NODES.read(nodes_path).to_pylist()
+    tools = sorted({r["node"] for r in nodes if r["role"] == "tool"}, key=lambda n: -len(_rows(nodes, n)))
+    if not tools:
+        raise TransferError(f"video {video!r}: the PSAG has no tool node (roles: {sorted({r['role'] for r in nodes})})")
+    tool = tools[0]
+    rec = next((r["receptacle"] for r in nodes if r["receptacle"]), None)
+    anchor = rec if rec is not None and not is_hand(rec) else None
+    if anchor is None:
+        objs = sorted({r["node"] for r in nodes if r["role"] == "object" and r["parent"] is None},
+                      key=lambda n: -len(_rows(nodes, n)))
+        if not objs:
+            raise TransferError(f"video {video!r}: the PSAG's receptacle is {rec!r} and it has no object node to anchor on")
+        anchor = objs[0]
+    arows, trows = _rows(nodes, anchor), _rows(nodes, tool)
+    frame = _frame(arows[0], library_points)
+    times = np.array([r["time"] for r in trows], float)
+    tool_world = np.stack([pose_matrix(r["pos_world"], r["quat_world"]) for r in trows])
+    force, has_force = _tool_force(video, psag_dir, tool, [r["frame"] for r in trows])
+    return DemoTrajectory(video, tool, trows[0]["label"], anchor, arows[0]["label"], arows[0]["role"], times,
+                          tool_world, force, has_force, frame)
+
+
+def _tool_force(video: str, psag_dir: pathlib.Path, tool: str, frames: list[int]) -> tuple[np.ndarray, bool]:
+    """Per frame, the sum of the forces the tool exerts (edges with src = tool); zeros where the
+    PSAG carries none (the graph stage leaves them null until `ground` fills them)."""
+    path = pathlib.Path(psag_dir) / "edges.parquet"
+    F = np.zeros((len(frames), 3))
+    if not path.is_file():
+        return F, False
+    at = {f: i for i, f in enumerate(frames)}
+    seen = False
+    for e in EDGES.read(path).to_pylist():
+        if e["force"] is None or e["frame"] not in at:
+            continue
+        if e["src"] == tool:
+            F[at[e["frame"]]] += e["force"]
+            seen = True
+        elif e["dst"] == tool:
+            F[at[e["frame"]]] -= e["force"]
+            seen = True
+    return F, seen

@@ -1,0 +1,191 @@
+"""One test scene through transfer: the cell's view, calibration, scene model, retargeting, the program.
+
+`run_scene` writes into `out_dir`: cell/ (the cell's view and, apart, its ground truth),
+scene_model.json (the fitted objects), trajectory.parquet-free program (program.parquet +
+program.json), metrics.json (against the cell's ground truth); pictures into `reports_dir`.
+Estimation never opens cell_gt.json: only psag.transfer.evaluate does, through CellView.
+"""
+from __future__ import annotations
+
+import pathlib
+import time
+
+import numpy as np
+
+from psag.config import to_plain
+from psag.contracts import write_json
+from psag.corpus.cell import CellView, render_cell, write_cell
+from psag.corpus.scene import load_spec
+from psag.corpus.transforms import pose_matrix, quat, quat_euler_deg
+from psag.transfer.calibration import calibrate
+from psag.transfer.config import SCENARIOS, TransferConfig
+from psag.transfer.errors import TransferError
+from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
+from psag.transfer.retarget import read_demo
+from psag.transfer.scene_model import SceneModel, build_scene_model
+
+CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
+
+
+def render_scene(cfg: TransferConfig, scene: str, out_dir: pathlib.Path) -> CellView:
+    """The corpus side: the test scene as the cell's cameras see it."""
+    spec = load_spec(f"test/{scene}", scene)
+    write_cell(render_cell(spec, cfg.cell, cfg.seed), out_dir / "cell")
+    return CellView(out_dir / "cell")
+
+
+def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
+    rgbs = [view.rgb(i) for i in range(view.n_cameras)]
+    depths = [view.depth(i) for i in range(view.n_cameras)]
+    poses, problems = calibrate(rgbs, view.K, view.board, view.world_from_board)
+    model = build_scene_model(depths, rgbs, view.K, {c: p.world_from_camera for c, p in poses.items()}, retriever,
+                              cfg.segment)
+    return poses, problems, model
+
+
+def test_frame(obj) -> CanonicalFrame:
+    if obj.deformable:
+        return CanonicalFrame(obj.T, np.zeros(3), obj.extents)
+    lo, hi = obj.box
+    return CanonicalFrame.of_box(obj.T, lo, hi)
+
+
+def pick_anchor(model: SceneModel, label: str, scene: str):
+    found = model.find(label)
+    if not found:
+        raise TransferError(f"scene {scene!r}: no {label!r} found among the fitted objects "
+                            f"({', '.join(o.id for o in model.objects) or 'none'})")
+    return found[0]
+
+
+def robot_tool(scenario, cfg: TransferConfig) -> tuple[str, str]:
+    """(arm, tool) of the scenario's arm that carries the task's PSAG tool (a tool with a mount in cfg.tools)."""
+    held = [(a.name, a.holds) for a in scenario.arms if a.holds in cfg.tools]
+    if len(held) != 1:
+        raise TransferError(f"scenario {scenario.name!r}: expected one arm holding a tool of {sorted(cfg.tools)}, got {held}")
+    return held[0]
+
+
+def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
+                  has_force: bool) -> tuple[Program, dict]:
+    from psag.robot import panda
+    from psag.robot.ik import DiffIK, PoseIK
+    from psag.robot.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIOS[task])
+    arm, tool = robot_tool(scenario, cfg)
+    m = cfg.tools[tool]
+    X_mount = pose_matrix(m.pos, quat_euler_deg(m.rpy_deg))
+    keys = np.arange(0, len(times), cfg.key_stride)
+    if keys[-1] != len(times) - 1:
+        keys = np.r_[keys, len(times) - 1]
+    X_key = X_tool[keys] @ X_mount
+    pose_ik = PoseIK(scenario, cfg.robot)
+    diff_ik = DiffIK(scenario, arm, cfg.robot)
+    ap, _ = plan_arm(pose_ik, diff_ik, arm, times[keys], X_key, force[keys], cfg.robot.control_dt,
+                     pose_ik.station.default_q())
+    ap.tool = tool
+    arms = {arm: ap}
+    q_default = pose_ik.station.default_q()
+    for a in scenario.arms:
+        if a.name != arm:
+            X_hold = pose_ik.tool_pose(q_default, a.name).GetAsMatrix4() if a.holds else np.eye(4)
+            arms[a.name] = hold_arm(a.name, np.asarray(a.q0), ap.t, X_hold)
+            arms[a.name].tool = a.holds
+    # arm-arm clearance over the program, with both arms where they are at each checked step
+    every = max(1, int(round(CLEARANCE_EVERY_S / cfg.robot.control_dt)))
+    clear = []
+    for s in list(range(0, len(ap.t), every)) + [len(ap.t) - 1]:
+        q = q_default.copy()
+        for a in scenario.arms:
+            pose_ik.plant.SetPositionsInArray(pose_ik.station.arms[a.name].model, arms[a.name].q[s], q)
+        clear.append(pose_ik.min_distance(q))
+    lo, hi, vel, _ = panda.joint_limits()
+    header = {"robot": "two Franka Panda arms (pybullet_data URDF), tools on the flange through a force/torque sensor",
+              "scenario": scenario.name, "task": task, "control_period_s": cfg.robot.control_dt,
+              "frames": {"world": "the cell frame = the robot station's world (z up, table top at z = 0)",
+                         "tool": "each arm's tool frame as in its scenario (psag/robot/scenarios)",
+                         "quaternion": "w, x, y, z"},
+              "units": {"time": "s", "q": "rad", "qd": "rad/s", "tool_pos": "m", "force": "N"},
+              "joints": list(panda.JOINTS),
+              "arms": {a.name: {"tool": a.holds, "drives_psag_tool": a.name == arm,
+                                "base": {"pos": list(a.base.pos), "quat": list(a.base.quat)}} for a in scenario.arms},
+              "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
+    p = Program(scenario.name, cfg.robot.control_dt, arms, header)
+    limits = checks(p, lo, hi, vel)
+    facts = {"arm": arm, "tool": tool, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+             "ik_success_rate": 1.0,
+             "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
+             "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
+             "worst_track_residual_mm": round(float(ap.track_residual_mm.max()), 4),
+             "worst_track_residual_deg": round(float(ap.track_residual_deg.max()), 4),
+             "min_arm_clearance_m": round(float(min(clear)), 4), "limits": limits,
+             "within_limits": all(v["joint_margin_rad"] >= -1e-6 and v["velocity_margin_rad_s"] >= -1e-6
+                                  for v in limits.values())}
+    return p, facts
+
+
+def model_json(model: SceneModel) -> dict:
+    return {"table_plane": model.table_plane.round(6).tolist(),
+            "objects": [{"id": o.id, "category": o.category, "deformable": o.deformable,
+                         "similarity": round(o.similarity, 4), "points": int(len(o.points)),
+                         "pos": o.T[:3, 3].round(5).tolist(), "quat": quat(o.T[:3, :3]).round(6).tolist(),
+                         "box_lo": o.box[0].round(5).tolist(), "box_hi": o.box[1].round(5).tolist(),
+                         "icp_residual_m": None if o.deformable else round(o.residual, 6)} for o in model.objects]}
+
+
+def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_dir: pathlib.Path,
+              out_dir: pathlib.Path, reports_dir: pathlib.Path, evaluate: bool = True) -> tuple[dict, dict]:
+    """(metrics, facts) of one test scene; a TransferError names the scene and what is missing."""
+    from psag.graph.retrieval import Retriever
+    from psag.transfer import evaluate as E
+    from psag.transfer import figures
+
+    facts, t0 = {}, time.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    view = render_scene(cfg, scene, out_dir)
+    facts["render_s"] = round(time.perf_counter() - t0, 2)
+    retriever = Retriever.load(shapes_dir)
+    t1 = time.perf_counter()
+    poses, problems, model = scene_model_of(view, retriever, cfg)
+    facts["perceive_s"] = round(time.perf_counter() - t1, 2)
+    write_json(out_dir / "scene_model.json", model_json(model))
+    metrics: dict = {"scene": scene, "task": view.task, "cameras_calibrated": len(poses), "calibration_problems": problems,
+                     "psag_source": cfg.psag_source, "reoptimised": False,
+                     "reoptimisation": "not run: psag.ground (Eq. 1) is not on this branch"}
+    if evaluate and view.has_ground_truth:
+        spec = load_spec(f"test/{scene}", scene)
+        truth = view.ground_truth()
+        metrics["calibration"] = E.calibration_errors(poses, truth)
+        metrics["objects"] = E.object_errors(model, spec, cfg.seed, truth, cfg.match_m, cfg.round_tol)
+    video = cfg.videos.get(view.task)
+    if video is None:
+        raise TransferError(f"scene {scene!r}: no demonstration video for task {view.task!r} in transfer.videos")
+    demo = read_demo(video, psag_dir, retriever.points)
+    anchor = pick_anchor(model, demo.anchor_label, scene)
+    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), test_frame(anchor))
+    metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
+                           "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
+                           "frames": int(len(demo.times))}
+    figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
+    t2 = time.perf_counter()
+    try:
+        program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force)
+    except TransferError as exc:
+        metrics["program"] = {"ik_success_rate": 0.0, "error": str(exc)}
+        write_json(out_dir / "metrics.json", metrics)
+        raise TransferError(f"scene {scene!r}: {exc}") from None
+    facts["program_s"] = round(time.perf_counter() - t2, 2)
+    write_program(program, out_dir)
+    metrics["program"] = pf
+    write_json(out_dir / "metrics.json", metrics)
+    figures.tool_path_picture(view, poses, program, X_tool, reports_dir / f"{scene}_path.png")
+    return metrics, facts
+
+
+def params_of(cfg: TransferConfig, scene: str) -> dict:
+    p = to_plain(cfg)
+    p.pop("scenes")
+    p["scene"] = scene
+    return p
