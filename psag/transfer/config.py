@@ -42,7 +42,9 @@ class TransferConfig:
     scenes: tuple[str, ...] = TEST_SCENES
     videos: dict[str, str] = field(default_factory=lambda: {t: t for t in SCENARIOS})
     seed: int = 0
-    psag_source: str = "graph"              # graph: data/graph/<video>/ (no forces); ground: data/ground/<video>/
+    # graph: data/graph/<video>/ (no forces); graph_gt: the upper bound of ground-truth perception;
+    # ground: data/ground/<video>/ (the grounded PSAG)
+    psag_source: str = "graph"
     shapes_dir: str = "data/shapes/default"
     cell: CellConfig = CellConfig()
     segment: SegmentConfig = SegmentConfig()
@@ -60,7 +62,7 @@ class TransferConfig:
         bad = sorted(set(self.videos) - set(SCENARIOS))
         if bad:
             raise ValueError(f"videos: {bad[0]!r} is not a task (tasks: {sorted(SCENARIOS)})")
-        if self.psag_source not in ("graph", "ground"):
-            raise ValueError(f"psag_source must be 'graph' or 'ground', got {self.psag_source!r}")
+        if self.psag_source not in ("graph", "graph_gt", "ground"):
+            raise ValueError(f"psag_source must be 'graph', 'graph_gt' or 'ground', got {self.psag_source!r}")
         if self.key_stride < 1 or not (self.match_m > 0 and math.isfinite(self.match_m)):
             raise ValueError("key_stride must be >= 1 and match_m positive")

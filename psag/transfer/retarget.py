@@ -1,7 +1,8 @@
 """The demonstration's tool trajectory, read from its PSAG, relative to its anchor object.
 
 The anchor is the PSAG's receptacle (the object acted on: the board, the cup), or, where the
-receptacle is a hand (the avocado held by the other hand), the object. Its canonical frame is
+receptacle is a hand (the avocado held by the other hand) or none was inferred, the object, else
+another whole, non-hand body. Its canonical frame is
 taken where it is first seen, before the tool acts on it; the tool's category-frame poses of
 every frame it is seen in are expressed relative to that frame. The canonical frame of a rigid
 node: its category frame, the centre of its fitted shape's box as the CoM (the library shape the
@@ -64,14 +65,9 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
     if not tools:
         raise TransferError(f"video {video!r}: the PSAG has no tool node (roles: {sorted({r['role'] for r in nodes})})")
     tool = tools[0]
-    rec = next((r["receptacle"] for r in nodes if r["receptacle"]), None)
-    anchor = rec if rec is not None and not is_hand(rec) else None
+    anchor = _anchor(nodes, tool)
     if anchor is None:
-        objs = sorted({r["node"] for r in nodes if r["role"] == "object" and r["parent"] is None},
-                      key=lambda n: -len(_rows(nodes, n)))
-        if not objs:
-            raise TransferError(f"video {video!r}: the PSAG's receptacle is {rec!r} and it has no object node to anchor on")
-        anchor = objs[0]
+        raise TransferError(f"video {video!r}: the PSAG has no object besides hands and its tool to anchor on")
     arows, trows = _rows(nodes, anchor), _rows(nodes, tool)
     frame = _frame(arows[0], library_points)
     times = np.array([r["time"] for r in trows], float)
@@ -79,6 +75,20 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
     force, has_force = _tool_force(video, psag_dir, tool, [r["frame"] for r in trows])
     return DemoTrajectory(video, tool, trows[0]["label"], anchor, arows[0]["label"], arows[0]["role"], times,
                           tool_world, force, has_force, frame)
+
+
+ANCHOR_ROLES = ("receptacle", "object", "other")
+
+
+def _anchor(nodes: list[dict], tool: str) -> str | None:
+    """The receptacle unless it is a hand; else the object; else another still object (whole bodies,
+    not pieces), the one seen longest."""
+    for role in ANCHOR_ROLES:
+        cands = sorted({r["node"] for r in nodes if r["role"] == role and r["parent"] is None
+                        and r["node"] != tool and not is_hand(r["node"])}, key=lambda n: -len(_rows(nodes, n)))
+        if cands:
+            return cands[0]
+    return None
 
 
 def _tool_force(video: str, psag_dir: pathlib.Path, tool: str, frames: list[int]) -> tuple[np.ndarray, bool]:

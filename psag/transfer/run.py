@@ -51,12 +51,23 @@ def test_frame(obj) -> CanonicalFrame:
     return CanonicalFrame.of_box(obj.T, lo, hi)
 
 
-def pick_anchor(model: SceneModel, label: str, scene: str):
+SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of the demo anchor's may stand in for it
+
+
+def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
+    """The test object of the anchor's category (best retrieval first); failing that, of its size
+    (sorted extents all within SIZE_MATCH, the closest in log size): (object, how it matched)."""
     found = model.find(label)
-    if not found:
-        raise TransferError(f"scene {scene!r}: no {label!r} found among the fitted objects "
-                            f"({', '.join(o.id for o in model.objects) or 'none'})")
-    return found[0]
+    if found:
+        return found[0], "category"
+    want = np.log(np.sort(extents))
+    near = [(float(np.abs(np.log(np.sort(o.extents)) - want).max()), o) for o in model.objects]
+    near = sorted((d, k, o) for k, (d, o) in enumerate(near) if d <= np.log(SIZE_MATCH))
+    if near:
+        return near[0][2], "size"
+    raise TransferError(f"scene {scene!r}: no {label!r} (nor an object of its size, extents "
+                        f"{np.round(extents, 3).tolist()} m) among the fitted objects "
+                        f"({', '.join(o.id for o in model.objects) or 'none'})")
 
 
 def robot_tool(scenario, cfg: TransferConfig) -> tuple[str, str]:
@@ -68,7 +79,11 @@ def robot_tool(scenario, cfg: TransferConfig) -> tuple[str, str]:
 
 
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
-                  has_force: bool) -> tuple[Program, dict]:
+                  has_force: bool, tool_label: str) -> tuple[Program, dict]:
+    """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
+    tool). Where the PSAG retrieved the tool as another category (its node frame then is not the
+    tool's category frame), only the path's positions are kept and the tool holds the scenario's
+    start orientation; the facts say which."""
     from psag.robot import panda
     from psag.robot.ik import DiffIK, PoseIK
     from psag.robot.scenario import load_scenario
@@ -80,7 +95,14 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
     keys = np.arange(0, len(times), cfg.key_stride)
     if keys[-1] != len(times) - 1:
         keys = np.r_[keys, len(times) - 1]
-    X_key = X_tool[keys] @ X_mount
+    if tool_label == tool:
+        X_key, orientation = X_tool[keys] @ X_mount, "psag"
+    else:
+        X_key = np.tile(np.eye(4), (len(keys), 1, 1))
+        X_key[:, :3, 3] = X_tool[keys, :3, 3]
+        start = scenario.arm(arm).start
+        X_key[:, :3, :3] = pose_matrix(start.pos, start.quat)[:3, :3] if start else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
+        orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
     ap, _ = plan_arm(pose_ik, diff_ik, arm, times[keys], X_key, force[keys], cfg.robot.control_dt,
@@ -114,7 +136,7 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
               "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
     p = Program(scenario.name, cfg.robot.control_dt, arms, header)
     limits = checks(p, lo, hi, vel)
-    facts = {"arm": arm, "tool": tool, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+    facts = {"arm": arm, "tool": tool, "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
              "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
@@ -163,15 +185,17 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
     if video is None:
         raise TransferError(f"scene {scene!r}: no demonstration video for task {view.task!r} in transfer.videos")
     demo = read_demo(video, psag_dir, retriever.points)
-    anchor = pick_anchor(model, demo.anchor_label, scene)
+    anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
     X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), test_frame(anchor))
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
+                           "anchor_matched_by": matched,
                            "frames": int(len(demo.times))}
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
     try:
-        program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force)
+        program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force,
+                                    demo.tool_label)
     except TransferError as exc:
         metrics["program"] = {"ik_success_rate": 0.0, "error": str(exc)}
         write_json(out_dir / "metrics.json", metrics)
