@@ -4,7 +4,8 @@ Calibration: each camera's estimated pose against the true one (mm, deg).
 Objects: every true object the cell shows (the table, which segmentation removes, and objects
 hidden inside others aside) is matched to the fitted object whose box centre is nearest (within
 `match_m`); both are compared as oriented boxes from their surface points (the true mesh, the
-fitted model posed, or a deformable's own cluster): box-centre distance, per-axis size error, and
+fitted model posed: a deformable's is its trimmed cluster with its base): box-centre distance, per-axis size error
+(the largest over the axes, and their mean: a 15 mm board's thickness is within the sensor's noise), and
 an orientation error that honours the box's symmetries: axes whose true extents are within
 `round_tol` of each other form a symmetric pair (only the third axis counts), a body round in all
 three has no orientation, and axis signs never count.
@@ -85,7 +86,7 @@ def object_errors(model: SceneModel, spec: SceneSpec, seed: int, truth: CellTrut
     surfaces = true_surfaces(spec, seed, truth)
     fitted = []
     for o in model.objects:
-        pts = o.points if o.deformable else o.model @ o.T[:3, :3].T + o.T[:3, 3]
+        pts = o.model @ o.T[:3, :3].T + o.T[:3, 3]
         fitted.append((o, box_of(pts)))
     out = {}
     for name, pts in sorted(surfaces.items()):
@@ -98,10 +99,11 @@ def object_errors(model: SceneModel, spec: SceneSpec, seed: int, truth: CellTrut
             continue
         o, (ce, Ae, ee) = best
         rot = orientation_error_deg(Ae, A, ext, round_tol)
+        rel = np.abs(np.sort(ee) - np.sort(ext)) / np.sort(ext)      # per axis, extents matched by size
         out[name] = {"found": True, "kind": truth.objects[name]["kind"], "fitted": o.id, "category": o.category,
                      "category_correct": o.category == truth.objects[name]["kind"],
                      "position_mm": round(float(np.linalg.norm(ce - c)) * 1e3, 2),
                      "rotation_deg": None if rot is None else round(rot, 2),
-                     "size_error": round(float(np.max(np.abs(np.sort(ee) - np.sort(ext)) / np.sort(ext))), 4),
+                     "size_error": round(float(np.max(rel)), 4), "size_error_mean": round(float(np.mean(rel)), 4),
                      "true_extents_m": np.round(ext, 4).tolist(), "fitted_extents_m": np.round(ee, 4).tolist()}
     return out

@@ -15,7 +15,7 @@ def _stats(v: list[float]) -> dict | None:
 
 
 def summarize_scenes(per: dict[str, dict | None]) -> dict:
-    cal_mm, cal_deg, pos, rot, size, cat = [], [], [], [], [], []
+    cal_mm, cal_deg, pos, rot, size, size_mean, cat = [], [], [], [], [], [], []
     anchor_pos, anchor_rot, anchor_size = [], [], []
     prog = {}
     for scene, m in per.items():
@@ -32,6 +32,7 @@ def summarize_scenes(per: dict[str, dict | None]) -> dict:
             pos.append(o["position_mm"])
             rot.append(o["rotation_deg"])
             size.append(o["size_error"])
+            size_mean.append(o["size_error_mean"])
             cat.append(bool(o["category_correct"]))
             if o.get("fitted") == test_anchor:
                 anchor_pos.append(o["position_mm"])
@@ -56,6 +57,7 @@ def summarize_scenes(per: dict[str, dict | None]) -> dict:
         "objects": {"found": f"{sum(o.get('found', False) for o in found)}/{len(found)}",
                     "category_accuracy": round(float(np.mean(cat)), 3) if cat else None,
                     "position_mm": _stats(pos), "rotation_deg": _stats(rot), "size_error": _stats(size),
+                    "size_error_mean_over_axes": _stats(size_mean),
                     "position_within_goal": within(pos, GOALS["pose_mm"]),
                     "rotation_within_goal": within(rot, GOALS["pose_deg"]),
                     "size_within_goal": within(size, GOALS["size"])},

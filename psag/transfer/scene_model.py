@@ -35,6 +35,9 @@ class SegmentConfig:
     support_min_fraction: float = 0.3             # a cluster whose top plane holds this share is a support ...
     support_min_extent_m: float = 0.12            # ... and spans this much
     support_clearance_m: float = 0.007            # what stands this far above a support's plane is on it
+    rest_gap_m: float = 0.012                     # a cluster whose lowest point is this near a plane rests on it
+    base_ring_m: float = 0.006                    # its lowest points within this of its bottom are dropped onto it
+    trim_quantile: float = 0.01                   # extents from the [q, 1 - q] quantiles along the principal axes
     icp_max_distance_m: float = 0.01
     icp_iterations: int = 40
     fit_points: int = 1500
@@ -113,8 +116,9 @@ def _clusters(points: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
     return sorted((c for c in out if len(c) >= cfg.min_object_points), key=len, reverse=True)
 
 
-def split_supports(cluster: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
-    """A cluster with a large horizontal plane near its bottom: the support, and what stands on it."""
+def split_supports(cluster: np.ndarray, cfg: SegmentConfig, planes: list | None = None) -> list[np.ndarray]:
+    """A cluster with a large horizontal plane near its bottom: the support, and what stands on it
+    (the support's plane is appended to `planes`)."""
     if len(cluster) < 3 * cfg.min_object_points:
         return [cluster]
     plane, inl = _plane(cluster, cfg.plane_distance_m, cfg.seed)
@@ -127,7 +131,9 @@ def split_supports(cluster: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
     h = cluster @ plane[:3] + plane[3]
     above = h > cfg.support_clearance_m
     band = (h > cfg.plane_distance_m) & ~above
-    rest = [p for r in _clusters(cluster[above], cfg) for p in split_supports(r, cfg)]
+    if planes is not None:
+        planes.append(plane)
+    rest = [p for r in _clusters(cluster[above], cfg) for p in split_supports(r, cfg, planes)]
     rest = grow_down(rest, cluster[band], cfg.voxel_m * 1.5)
     taken = np.zeros(len(cluster), bool)
     if rest:
@@ -137,8 +143,8 @@ def split_supports(cluster: np.ndarray, cfg: SegmentConfig) -> list[np.ndarray]:
     return [cluster[~above & ~taken]] + rest
 
 
-def segment(cloud: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Table plane and the object clusters above it."""
+def segment(cloud: np.ndarray, cfg: SegmentConfig, planes: list | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Table plane and the object clusters above it (the supports' planes are appended to `planes`)."""
     if len(cloud) < 100:
         raise TransferError(f"segmentation: the fused cloud holds {len(cloud)} points in the workspace")
     plane, _ = _plane(cloud, cfg.plane_distance_m, cfg.seed)
@@ -146,7 +152,7 @@ def segment(cloud: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray, list[np.
         raise TransferError(f"segmentation: the dominant plane (normal {np.round(plane[:3], 3).tolist()}) is not the table")
     h = cloud @ plane[:3] + plane[3]
     objects = cloud[h > cfg.table_clearance_m]
-    clusters = [p for c in _clusters(objects, cfg) for p in split_supports(c, cfg)]
+    clusters = [p for c in _clusters(objects, cfg) for p in split_supports(c, cfg, planes)]
     band = cloud[(h > cfg.plane_distance_m) & (h <= cfg.table_clearance_m)]
     return plane, grow_down(clusters, band, cfg.voxel_m * 1.5)
 
@@ -180,15 +186,45 @@ def _thin(points: np.ndarray, n: int) -> np.ndarray:
     return points if len(points) <= n else points[np.linspace(0, len(points) - 1, n).astype(int)]
 
 
-def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig) -> FittedObject:
-    """The cluster's category (shape retrieval) and its pose and real size, as the graph stage fits a node."""
+def resting_plane(points: np.ndarray, planes: list[np.ndarray], gap: float) -> np.ndarray | None:
+    """The highest of the planes that the cluster's lowest point lies just above (within `gap`)."""
+    best, best_off = None, -np.inf
+    for pl in planes:
+        h = float((points @ pl[:3] + pl[3]).min())
+        if -0.002 <= h < gap and -pl[3] > best_off:
+            best, best_off = pl, -pl[3]
+    return best
+
+
+def with_base(points: np.ndarray, plane: np.ndarray | None, ring_m: float) -> np.ndarray:
+    """The cluster and, for a body resting on `plane`, its lowest ring of points dropped onto the
+    plane: what rests on a support reaches down to it, though no camera sees its underside."""
+    if plane is None:
+        return points
+    h = points @ plane[:3] + plane[3]
+    ring = points[h < h.min() + ring_m]
+    return np.concatenate([points, ring - np.outer(ring @ plane[:3] + plane[3], plane[:3])])
+
+
+def trimmed(points: np.ndarray, q: float) -> np.ndarray:
+    """The points inside the [q, 1 - q] quantile box along their principal axes (sensor noise out of the extents)."""
+    c, A, _, _ = principal_pose(points)
+    local = (points - c) @ A
+    lo, hi = np.quantile(local, q, axis=0), np.quantile(local, 1 - q, axis=0)
+    return points[np.all((local >= lo) & (local <= hi), axis=1)]
+
+
+def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig, rest: np.ndarray | None = None) -> FittedObject:
+    """The cluster's category (shape retrieval) and its pose and real size, as the graph stage fits a node;
+    its extents from the trimmed cluster with its base on the plane it rests on."""
     r = retriever.retrieve([points])
+    full = trimmed(with_base(points, rest, cfg.base_ring_m), cfg.trim_quantile)
     if r.deformable:
-        c, axes, ext, lo = principal_pose(points)
+        c, axes, ext, lo = principal_pose(full)
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = axes, c
-        return FittedObject("", r.category, True, r.similarity, points, T, (points - c) @ axes)
-    seen = principal_pose(points)[2]
+        return FittedObject("", r.category, True, r.similarity, points, T, (full - c) @ axes)
+    seen = principal_pose(full)[2]
     model = scaled_model(r.points, seen)
     fit = fit_rigid(_thin(points, cfg.fit_points), model, None, cfg.icp_max_distance_m, cfg.icp_iterations)
     return FittedObject("", r.category, False, r.similarity, points, fit.T, model, fit.residual)
@@ -196,8 +232,9 @@ def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig) -> FittedObjec
 
 def build_scene_model(depths, rgbs, K, world_from_camera, retriever, cfg: SegmentConfig) -> SceneModel:
     cloud, colors = fuse(depths, rgbs, K, world_from_camera, cfg)
-    plane, clusters = segment(cloud, cfg)
-    objs = [fit_object(c, retriever, cfg) for c in clusters]
+    supports: list[np.ndarray] = []
+    plane, clusters = segment(cloud, cfg, supports)
+    objs = [fit_object(c, retriever, cfg, resting_plane(c, [plane] + supports, cfg.rest_gap_m)) for c in clusters]
     count: dict[str, int] = {}
     for o in objs:                       # clusters come largest first
         count[o.category] = count.get(o.category, 0) + 1
