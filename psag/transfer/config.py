@@ -50,6 +50,7 @@ class TransferConfig:
     segment: SegmentConfig = SegmentConfig()
     robot: RobotConfig = RobotConfig()
     tools: dict[str, ToolMount] = field(default_factory=_default_tools)
+    min_tags: int = 4                       # a camera seeing fewer board tags stays uncalibrated (and unused)
     key_stride: int = 1                     # every key_stride-th PSAG frame is a pose-IK key pose
     match_m: float = 0.05                   # evaluation: a fitted object this near a true one is its estimate
     round_tol: float = 0.12                 # evaluation: extents this close make a symmetric pair of axes

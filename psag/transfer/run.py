@@ -38,7 +38,7 @@ def render_scene(cfg: TransferConfig, scene: str, out_dir: pathlib.Path) -> Cell
 def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
     rgbs = [view.rgb(i) for i in range(view.n_cameras)]
     depths = [view.depth(i) for i in range(view.n_cameras)]
-    poses, problems = calibrate(rgbs, view.K, view.board, view.world_from_board)
+    poses, problems = calibrate(rgbs, view.K, view.board, view.world_from_board, cfg.min_tags)
     model = build_scene_model(depths, rgbs, view.K, {c: p.world_from_camera for c, p in poses.items()}, retriever,
                               cfg.segment)
     return poses, problems, model
@@ -55,14 +55,14 @@ SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of
 
 
 def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
-    """The test object of the anchor's category (best retrieval first); failing that, of its size
+    """The test object of the anchor's category (the closest in size first); failing that, of its size
     (sorted extents all within SIZE_MATCH, the closest in log size): (object, how it matched)."""
-    found = model.find(label)
+    want = np.log(np.sort(extents))
+    size = lambda o: float(np.abs(np.log(np.sort(o.extents)) - want).max())
+    found = sorted(model.find(label), key=size)
     if found:
         return found[0], "category"
-    want = np.log(np.sort(extents))
-    near = [(float(np.abs(np.log(np.sort(o.extents)) - want).max()), o) for o in model.objects]
-    near = sorted((d, k, o) for k, (d, o) in enumerate(near) if d <= np.log(SIZE_MATCH))
+    near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if size(o) <= np.log(SIZE_MATCH))
     if near:
         return near[0][2], "size"
     raise TransferError(f"scene {scene!r}: no {label!r} (nor an object of its size, extents "

@@ -35,7 +35,8 @@ class SegmentConfig:
     support_min_fraction: float = 0.3             # a cluster whose top plane holds this share is a support ...
     support_min_extent_m: float = 0.12            # ... and spans this much
     support_clearance_m: float = 0.007            # what stands this far above a support's plane is on it
-    rest_gap_m: float = 0.012                     # a cluster whose lowest point is this near a plane rests on it
+    rest_gap_m: float = 0.025                     # a cluster whose lowest point is this near a plane rests on it
+                                                  # (a ball on a board shows nothing below ~0.35 r from 40 deg up)
     base_ring_m: float = 0.006                    # its lowest points within this of its bottom are dropped onto it
     trim_quantile: float = 0.01                   # extents from the [q, 1 - q] quantiles along the principal axes
     icp_max_distance_m: float = 0.01
