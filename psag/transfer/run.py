@@ -44,11 +44,32 @@ def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
     return poses, problems, model
 
 
-def test_frame(obj) -> CanonicalFrame:
-    if obj.deformable:
-        return CanonicalFrame(obj.T, np.zeros(3), obj.extents)
+def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> CanonicalFrame:
+    """The test object's canonical frame (origin at its CoM: its box centre, a deformable's centroid);
+    among the axis-sign flips about the CoM that map its fitted shape onto itself (a box's, a round
+    body's; any for a deformable's principal axes, whose signs are arbitrary), the one closest to the
+    demonstration anchor's frame (both worlds are z-up)."""
+    from scipy.spatial import cKDTree
+
+    from psag.graph.fit import SIGN_FLIPS
+
     lo, hi = obj.box
-    return CanonicalFrame.of_box(obj.T, lo, hi)
+    c = np.zeros(3) if obj.deformable else (lo + hi) / 2
+    tree = cKDTree(obj.model)
+    best = None
+    for D in SIGN_FLIPS:
+        if not obj.deformable and not np.array_equal(D, np.eye(3)):
+            gap = float(tree.query((obj.model - c) @ D + c)[0].mean())
+            if gap > symmetric_tol * float(obj.extents.max()):
+                continue
+        M = np.eye(4)
+        M[:3, :3], M[:3, 3] = D, c
+        T = obj.T @ M
+        angle = 0.0 if demo is None else float(np.arccos(np.clip(
+            (np.trace(np.asarray(demo.world_from_object)[:3, :3].T @ T[:3, :3]) - 1) / 2, -1, 1)))
+        if best is None or angle < best[0] - 1e-9:
+            best = (angle, CanonicalFrame(T, np.zeros(3), obj.extents))
+    return best[1]
 
 
 SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of the demo anchor's may stand in for it
@@ -186,11 +207,16 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
         raise TransferError(f"scene {scene!r}: no demonstration video for task {view.task!r} in transfer.videos")
     demo = read_demo(video, psag_dir, retriever.points)
     anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
-    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), test_frame(anchor))
+    frame = test_frame(anchor, demo.anchor_frame)
+    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
                            "anchor_matched_by": matched,
                            "frames": int(len(demo.times))}
+    from psag.transfer.transferred import AnchorMap, write_transferred
+    _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
+                                   AnchorMap(demo.anchor_frame, frame), model, cfg.match_m)
+    metrics["retarget"]["transferred_psag"] = carried
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
     try:

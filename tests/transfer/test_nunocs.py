@@ -46,3 +46,30 @@ def test_bad_frames_are_refused():
     with pytest.raises(ValueError, match="2 tool poses"):
         retarget_poses(np.tile(np.eye(4), (2, 1, 1)), [CanonicalFrame(np.eye(4), np.zeros(3), np.ones(3))],
                        CanonicalFrame(np.eye(4), np.zeros(3), np.ones(3)))
+
+
+def test_test_frame_picks_the_symmetric_flip_closest_to_the_demonstration():
+    from psag.transfer.run import test_frame
+    from psag.transfer.scene_model import FittedObject
+
+    rng = np.random.default_rng(1)
+    box = rng.uniform([-0.15, -0.1, -0.02], [0.15, 0.1, 0.0], (3000, 3))
+    k = rng.integers(0, 3, 3000)
+    faces = np.array([[-0.15, -0.1, -0.02], [0.15, 0.1, 0.0]])
+    side = rng.integers(0, 2, 3000)
+    box[np.arange(3000), k] = faces[side, k]                  # points on the box's faces
+    obj = FittedObject("board_1", "board", False, 1.0, box, _pose([0, 0, 0.1], [0.5, 0, 0.015]), box)
+    demo = CanonicalFrame.of_box(_pose([np.pi, 0, 0], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])  # z down
+    f = test_frame(obj, demo)
+    R = f.world_from_object[:3, :3]
+    assert R[:, 2] @ [0, 0, 1] < -0.99                         # flipped like the demonstration's
+    np.testing.assert_allclose(f.extents, [0.3, 0.2, 0.02], atol=1e-9)
+    # the flipped frame still describes the same box: its corners are the box's corners
+    corners = f.from_nunocs(np.array([[0.5, 0.5, 0.5], [-0.5, -0.5, -0.5]]))
+    local = (corners - obj.T[:3, 3]) @ obj.T[:3, :3]
+    np.testing.assert_allclose(np.sort(local, axis=0), [[-0.15, -0.1, -0.02], [0.15, 0.1, 0.0]], atol=1e-9)
+    # an L-shaped body (a quadrant of the box missing) has no flip symmetry: it keeps its fitted frame
+    wedge = box[~((box[:, 0] > 0) & (box[:, 1] > 0))]
+    obj2 = FittedObject("knife_1", "knife", False, 1.0, wedge, np.eye(4), wedge)
+    f2 = test_frame(obj2, demo)
+    np.testing.assert_allclose(f2.world_from_object[:3, :3], np.eye(3), atol=1e-12)

@@ -1,0 +1,148 @@
+"""The transferred PSAG: the demonstration's graph carried into the cell, at the test objects' size.
+
+Every node but the hands (the robot replaces them) is kept. The anchor becomes the fitted test
+object (its fitted category-frame pose, its real extents); the tool and every other node are carried by the NUNOCS map
+of the anchor (psag.transfer.nunocs: same normalised position, same orientation relative to the
+anchor's axes); a node matched to a fitted test object of its category keeps that object's real
+extents, scaled over time as the demonstration's node changed. Edges keep their NUNOCS contact
+points and relations; their world points, normals and forces are carried by the same map.
+Written as the PSAG contracts (nodes, edges, subtasks) in the cell frame: the input of the
+re-optimisation of Eq. 1 (psag.ground) with the test objects.
+"""
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from psag.contracts import EDGES, NODES, SUBTASKS
+from psag.corpus.transforms import pose_matrix, quat
+from psag.graph.build import is_hand
+from psag.transfer.nunocs import CanonicalFrame
+
+
+class AnchorMap:
+    """Demonstration world -> cell world through the anchor's canonical frames."""
+
+    def __init__(self, demo: CanonicalFrame, test: CanonicalFrame):
+        self.demo, self.test = demo, test
+        self.R = np.asarray(test.world_from_object)[:3, :3] @ np.asarray(demo.world_from_object)[:3, :3].T
+
+    def point(self, p) -> list[float]:
+        return self.test.from_nunocs(self.demo.to_nunocs(np.asarray(p, float)[None]))[0].tolist()
+
+    def points(self, P) -> np.ndarray:
+        return self.test.from_nunocs(self.demo.to_nunocs(np.asarray(P, float)))
+
+    def vector(self, v) -> list[float]:
+        return (self.R @ np.asarray(v, float)).tolist()
+
+    def pose(self, pos, q) -> tuple[list[float], list[float]]:
+        T = pose_matrix(pos, q)
+        return self.point(T[:3, 3]), quat(self.R @ T[:3, :3]).tolist()
+
+
+def first_rows(nodes: list[dict]) -> dict[str, dict]:
+    out = {}
+    for r in sorted(nodes, key=lambda r: r["frame"]):
+        out.setdefault(r["node"], r)
+    return out
+
+
+def match_nodes(nodes: list[dict], skip: set[str], model, amap: AnchorMap, radius: float) -> dict[str, np.ndarray]:
+    """Per whole node (not a hand, not in `skip`): the per-axis size ratio (test / demonstration, where first
+    seen) of the fitted test object of its category nearest its carried position (within `radius`);
+    pieces take their root's ratio."""
+    first = first_rows(nodes)
+    ratio = {}
+    for n, r in first.items():
+        if is_hand(n) or n in skip or r["parent"] is not None:
+            continue
+        p = np.asarray(amap.point(r["pos_world"]))
+        cands = [o for o in model.objects if o.category == r["label"]]
+        best = min(cands, key=lambda o: np.linalg.norm(o.T[:3, 3] - p), default=None)
+        if best is not None and np.linalg.norm(best.T[:3, 3] - p) <= radius:
+            ratio[n] = best.extents / np.maximum(np.asarray(r["scale"], float), 1e-9)
+    for n, r in first.items():
+        root = n
+        while first.get(root, {}).get("parent") is not None:
+            root = first[root]["parent"]
+        if root != n and root in ratio:
+            ratio[n] = ratio[root]
+    return ratio
+
+
+def transfer_nodes(nodes: list[dict], anchor: str, anchor_T: np.ndarray, amap: AnchorMap,
+                   ratios: dict[str, np.ndarray]) -> list[dict]:
+    """Rows of the transferred nodes; `ratios`: node -> per-axis size ratio of its matched test object."""
+    T_anchor = np.asarray(anchor_T, float)
+    out = []
+    for r in nodes:
+        n = r["node"]
+        if is_hand(n):
+            continue
+        row = dict(r)
+        if n == anchor:
+            pos, q, scale = T_anchor[:3, 3].tolist(), quat(T_anchor[:3, :3]).tolist(), amap.test.extents
+        else:
+            pos, q = amap.pose(r["pos_world"], r["quat_world"])
+            s = np.asarray(r["scale"], float)
+            scale = s * ratios[n] if n in ratios else s * _axis_ratio(amap, q)
+        scale = np.asarray(scale, float)
+        row.update(pos_world=list(map(float, pos)), quat_world=list(map(float, q)), scale=scale.tolist(),
+                   size_nunocs=(scale / scale.max()).tolist())
+        out.append(row)
+    # poses in the receptacle's frame, recomputed in the cell
+    by = {(x["frame"], x["node"]): x for x in out}
+    for x in out:
+        rec = by.get((x["frame"], x["receptacle"])) if x["receptacle"] else None
+        if rec is None:
+            x.update(receptacle=None, pos_receptacle=None, quat_receptacle=None)
+            continue
+        T = np.linalg.inv(pose_matrix(rec["pos_world"], rec["quat_world"])) @ pose_matrix(x["pos_world"], x["quat_world"])
+        x.update(pos_receptacle=T[:3, 3].tolist(), quat_receptacle=quat(T[:3, :3]).tolist())
+    return out
+
+
+def _axis_ratio(amap: AnchorMap, q) -> np.ndarray:
+    """An unmatched node's size change: the anchor's per-axis size ratio seen along the node's axes."""
+    ratio = amap.test.extents / amap.demo.extents                # along the anchor's axes
+    R_anchor = np.asarray(amap.test.world_from_object)[:3, :3]
+    A = R_anchor.T @ pose_matrix((0, 0, 0), q)[:3, :3]          # node axes in the anchor's frame
+    return np.sqrt((A ** 2).T @ ratio ** 2)
+
+
+def transfer_edges(edges: list[dict], kept: set[str], amap: AnchorMap) -> list[dict]:
+    out = []
+    for e in edges:
+        if e["src"] not in kept or e["dst"] not in kept:
+            continue
+        r = dict(e)
+        for k in ("closest_src", "closest_dst"):
+            if r[k] is not None:
+                r[k] = amap.point(r[k])
+        if r["contact_points"] is not None:
+            r["contact_points"] = amap.points(r["contact_points"]).astype(np.float32).tolist()
+        for k in ("contact_normal", "force", "torque"):
+            if r[k] is not None:
+                r[k] = amap.vector(r[k])
+        out.append(r)
+    return out
+
+
+def write_transferred(folder: pathlib.Path, psag_dir: pathlib.Path, anchor: str, tool: str, anchor_T: np.ndarray,
+                      amap: AnchorMap,
+                      model, radius: float) -> tuple[dict[str, pathlib.Path], dict]:
+    """The transferred PSAG in `folder`, and what was matched (node -> test object id)."""
+    nodes = NODES.read(psag_dir / "nodes.parquet").to_pylist()
+    edges = EDGES.read(psag_dir / "edges.parquet")
+    subtasks = SUBTASKS.read(psag_dir / "subtasks.parquet")
+    ratios = match_nodes(nodes, {anchor, tool}, model, amap, radius)
+    rows = transfer_nodes(nodes, anchor, anchor_T, amap, ratios)
+    kept = {r["node"] for r in rows}
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {k: folder / f"{k}.parquet" for k in ("nodes", "edges", "subtasks")}
+    NODES.write(rows, paths["nodes"])
+    EDGES.write(transfer_edges(edges.to_pylist(), kept, amap), paths["edges"])
+    SUBTASKS.write(subtasks, paths["subtasks"])
+    return paths, {"matched_nodes": sorted(ratios), "nodes": sorted(kept)}
