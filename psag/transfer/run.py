@@ -99,6 +99,25 @@ def robot_tool(scenario, cfg: TransferConfig) -> tuple[str, str]:
     return held[0]
 
 
+def _angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1)))
+
+
+def consistent_flips(X: np.ndarray, R_first: np.ndarray | None) -> np.ndarray:
+    """The tool's poses with each frame's axis signs chosen among the fit's sign-flip candidates
+    (psag.graph.fit.SIGN_FLIPS, what a box-shaped fit cannot tell apart): the first frame's nearest
+    `R_first` (the robot's start), every later one nearest the frame before, so the path turns smoothly."""
+    from psag.graph.fit import SIGN_FLIPS
+
+    out = X.copy()
+    prev = R_first
+    for k in range(len(X)):
+        if prev is not None:
+            out[k, :3, :3] = min((X[k, :3, :3] @ D for D in SIGN_FLIPS), key=lambda R: _angle(R, prev))
+        prev = out[k, :3, :3]
+    return out
+
+
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
                   has_force: bool, tool_label: str) -> tuple[Program, dict]:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
@@ -116,13 +135,15 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
     keys = np.arange(0, len(times), cfg.key_stride)
     if keys[-1] != len(times) - 1:
         keys = np.r_[keys, len(times) - 1]
+    start = scenario.arm(arm).start
+    R_start = pose_matrix(start.pos, start.quat)[:3, :3] if start else None
     if tool_label == tool:
-        X_key, orientation = X_tool[keys] @ X_mount, "psag"
+        X_cat = consistent_flips(X_tool[keys], None if R_start is None else R_start @ X_mount[:3, :3].T)
+        X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
     else:
         X_key = np.tile(np.eye(4), (len(keys), 1, 1))
         X_key[:, :3, 3] = X_tool[keys, :3, 3]
-        start = scenario.arm(arm).start
-        X_key[:, :3, :3] = pose_matrix(start.pos, start.quat)[:3, :3] if start else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
+        X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
         orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)

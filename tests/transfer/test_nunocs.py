@@ -73,3 +73,18 @@ def test_test_frame_picks_the_symmetric_flip_closest_to_the_demonstration():
     obj2 = FittedObject("knife_1", "knife", False, 1.0, wedge, np.eye(4), wedge)
     f2 = test_frame(obj2, demo)
     np.testing.assert_allclose(f2.world_from_object[:3, :3], np.eye(3), atol=1e-12)
+
+
+def test_consistent_flips_remove_sign_jumps_along_a_path():
+    from psag.transfer.run import consistent_flips
+
+    R0 = Rotation.from_euler("z", 10, degrees=True).as_matrix()
+    turn = [Rotation.from_euler("z", 10 + 5 * k, degrees=True).as_matrix() for k in range(6)]
+    X = np.tile(np.eye(4), (6, 1, 1))
+    for k, R in enumerate(turn):
+        X[k, :3, :3] = R @ (np.diag([1.0, -1.0, -1.0]) if k in (2, 4) else np.eye(3))   # the fit flipped two frames
+        X[k, :3, 3] = [k * 0.01, 0, 0]
+    out = consistent_flips(X, R0)
+    for k, R in enumerate(turn):
+        np.testing.assert_allclose(out[k, :3, :3], R, atol=1e-12)
+        np.testing.assert_allclose(out[k, :3, 3], X[k, :3, 3])
