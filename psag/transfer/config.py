@@ -25,6 +25,8 @@ SCENARIOS = {"cutting_avocado": "cut_avocado", "cutting_vegetable": "cut_vegetab
 class ToolMount:
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)      # robot tool origin in the category frame (m)
     rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)  # its axes (extrinsic xyz, deg)
+    # a tool round about this category axis (a roller): its turning about it is not the robot's to follow
+    spin_axis: tuple[float, float, float] | None = None
 
 
 def _default_tools() -> dict[str, ToolMount]:
@@ -32,8 +34,8 @@ def _default_tools() -> dict[str, ToolMount]:
     # rolling pin and slicer: the roller / wheel axis through the origin, z away from the flange (down);
     # carton: the robot's carton is centred 3.5 cm behind and 9 cm below the pouring lip
     return {"knife": ToolMount((0.0, 0.0, 0.03), (180.0, 0.0, 0.0)),
-            "rolling_pin": ToolMount((0.0, 0.0, 0.0), (180.0, 0.0, 0.0)),
-            "slicer": ToolMount((0.0, 0.0, 0.0), (180.0, 0.0, 0.0)),
+            "rolling_pin": ToolMount((0.0, 0.0, 0.0), (180.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+            "slicer": ToolMount((0.0, 0.0, 0.0), (180.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
             "carton": ToolMount((-0.035, 0.0, -0.09), (0.0, 0.0, 0.0))}
 
 

@@ -118,6 +118,35 @@ def consistent_flips(X: np.ndarray, R_first: np.ndarray | None) -> np.ndarray:
     return out
 
 
+def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector a to unit vector b."""
+    from scipy.spatial.transform import Rotation
+
+    v, c = np.cross(a, b), float(np.clip(a @ b, -1, 1))
+    n = np.linalg.norm(v)
+    if n < 1e-12:
+        return np.eye(3) if c > 0 else Rotation.from_rotvec(np.pi * _any_normal(a)).as_matrix()
+    return Rotation.from_rotvec(v / n * np.arctan2(n, c)).as_matrix()
+
+
+def _any_normal(a: np.ndarray) -> np.ndarray:
+    v = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
+    return v / np.linalg.norm(v)
+
+
+def without_spin(X: np.ndarray, axis, R_first: np.ndarray | None) -> np.ndarray:
+    """The poses of a tool round about its category `axis` with the turning about that axis taken out:
+    each frame's orientation is the previous one swung (smallest rotation) onto the frame's axis
+    direction, the first the robot's start swung likewise."""
+    e = np.asarray(axis, float) / np.linalg.norm(axis)
+    out = X.copy()
+    prev = R_first if R_first is not None else X[0, :3, :3]
+    for k in range(len(X)):
+        prev = _swing(prev @ e, X[k, :3, :3] @ e) @ prev
+        out[k, :3, :3] = prev
+    return out
+
+
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
                   has_force: bool, tool_label: str) -> tuple[Program, dict]:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
@@ -138,7 +167,10 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
     start = scenario.arm(arm).start
     R_start = pose_matrix(start.pos, start.quat)[:3, :3] if start else None
     if tool_label == tool:
-        X_cat = consistent_flips(X_tool[keys], None if R_start is None else R_start @ X_mount[:3, :3].T)
+        R_first = None if R_start is None else R_start @ X_mount[:3, :3].T
+        X_cat = consistent_flips(X_tool[keys], R_first)
+        if m.spin_axis is not None:
+            X_cat = without_spin(X_cat, m.spin_axis, R_first)
         X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
     else:
         X_key = np.tile(np.eye(4), (len(keys), 1, 1))

@@ -88,3 +88,17 @@ def test_consistent_flips_remove_sign_jumps_along_a_path():
     for k, R in enumerate(turn):
         np.testing.assert_allclose(out[k, :3, :3], R, atol=1e-12)
         np.testing.assert_allclose(out[k, :3, 3], X[k, :3, 3])
+
+
+def test_without_spin_keeps_the_axis_and_drops_the_turning_about_it():
+    from psag.transfer.run import without_spin
+
+    # a roller along y rolls (turns about its own axis) while its axis yaws by 20 degrees
+    X = np.tile(np.eye(4), (5, 1, 1))
+    for k in range(5):
+        yaw = Rotation.from_euler("z", 5 * k, degrees=True)
+        X[k, :3, :3] = (yaw * Rotation.from_euler("y", 40 * k, degrees=True)).as_matrix()
+    out = without_spin(X, (0, 1, 0), np.eye(3))
+    for k in range(5):
+        np.testing.assert_allclose(out[k, :3, :3] @ [0, 1, 0], X[k, :3, :3] @ [0, 1, 0], atol=1e-12)
+        np.testing.assert_allclose(out[k, :3, :3], Rotation.from_euler("z", 5 * k, degrees=True).as_matrix(), atol=1e-9)
