@@ -148,11 +148,12 @@ def without_spin(X: np.ndarray, axis, R_first: np.ndarray | None) -> np.ndarray:
 
 
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
-                  has_force: bool, tool_label: str) -> tuple[Program, dict]:
+                  has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> tuple[Program, dict]:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
     tool). Where the PSAG retrieved the tool as another category (its node frame then is not the
     tool's category frame), only the path's positions are kept and the tool holds the scenario's
-    start orientation; the facts say which."""
+    start orientation; the facts say which. The other arm holds its start configuration, or, where it
+    carries a holder (cfg.holders), holds the perceived object at `held_at` (its CoM)."""
     from psag.robot import panda
     from psag.robot.ik import DiffIK, PoseIK
     from psag.robot.scenario import load_scenario
@@ -179,15 +180,26 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
         orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
-    ap, _ = plan_arm(pose_ik, diff_ik, arm, times[keys], X_key, force[keys], cfg.robot.control_dt,
-                     pose_ik.station.default_q())
+    q_default = pose_ik.station.default_q()
+    q_start, held = q_default.copy(), {}
+    for a in scenario.arms:             # a holder holds the perceived object where it is
+        if a.name != arm and a.holds in cfg.holders and held_at is not None and a.start is not None:
+            X_h = pose_matrix(a.start.pos, a.start.quat)
+            X_h[:3, 3] = np.asarray(held_at, float) - X_h[:3, :3] @ np.asarray(cfg.holders[a.holds], float)
+            from psag.robot.ik import UnreachablePose
+            from pydrake.math import RigidTransform
+            try:
+                sol = pose_ik.solve(a.name, RigidTransform(X_h), q_start)
+            except UnreachablePose as exc:
+                raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
+            q_start, held[a.name] = sol.q, sol.q_arm
+    ap, _ = plan_arm(pose_ik, diff_ik, arm, times[keys], X_key, force[keys], cfg.robot.control_dt, q_start)
     ap.tool = tool
     arms = {arm: ap}
-    q_default = pose_ik.station.default_q()
     for a in scenario.arms:
         if a.name != arm:
-            X_hold = pose_ik.tool_pose(q_default, a.name).GetAsMatrix4() if a.holds else np.eye(4)
-            arms[a.name] = hold_arm(a.name, np.asarray(a.q0), ap.t, X_hold)
+            X_hold = pose_ik.tool_pose(q_start, a.name).GetAsMatrix4() if a.holds else np.eye(4)
+            arms[a.name] = hold_arm(a.name, held.get(a.name, np.asarray(a.q0)), ap.t, X_hold)
             arms[a.name].tool = a.holds
     # arm-arm clearance over the program, with both arms where they are at each checked step
     every = max(1, int(round(CLEARANCE_EVERY_S / cfg.robot.control_dt)))
@@ -210,7 +222,7 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
               "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
     p = Program(scenario.name, cfg.robot.control_dt, arms, header)
     limits = checks(p, lo, hi, vel)
-    facts = {"arm": arm, "tool": tool, "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
              "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
@@ -274,7 +286,7 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
     t2 = time.perf_counter()
     try:
         program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force,
-                                    demo.tool_label)
+                                    demo.tool_label, held_at=frame.world_from_object[:3, 3])
     except TransferError as exc:
         metrics["program"] = {"ik_success_rate": 0.0, "error": str(exc)}
         write_json(out_dir / "metrics.json", metrics)
