@@ -458,3 +458,119 @@ stages:
       - reports/ground:
           cache: false
           persist: true
+  transfer:
+    # PSAG-to-real transfer on the ten test scenes (data/transfer/<scene>): the robot cell's view, calibration,
+    # fitted objects, the retargeted and transferred PSAG, the robot program
+    cmd: .venv/bin/psag run transfer --profile ${profile}
+    deps:
+      - data/graph      # transfer.psag_source: graph (default until data/ground is produced), ground, graph_gt (ci)
+      - data/graph_gt
+      - data/shapes
+      - psag/corpus/scenes/test
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/cell.py
+      - psag/corpus/config.py
+      - psag/corpus/errors.py
+      - psag/corpus/hand.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/reader.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/world.py
+      - psag/depth/__init__.py
+      - psag/depth/reader.py
+      - psag/determinism.py
+      - psag/geometry.py
+      - psag/graph/__init__.py
+      - psag/graph/anchor.py
+      - psag/graph/build.py
+      - psag/graph/clean.py
+      - psag/graph/config.py
+      - psag/graph/contacts.py
+      - psag/graph/errors.py
+      - psag/graph/fit.py
+      - psag/graph/hierarchy.py
+      - psag/graph/points.py
+      - psag/graph/reader.py
+      - psag/graph/retrieval.py
+      - psag/graph/subtasks.py
+      - psag/perception/__init__.py
+      - psag/perception/contracts.py
+      - psag/perception/errors.py
+      - psag/perception/reader.py
+      - psag/robot/__init__.py
+      - psag/robot/config.py
+      - psag/robot/geometry.py
+      - psag/robot/ik.py
+      - psag/robot/panda.py
+      - psag/robot/scenario.py
+      - psag/robot/station.py
+      - psag/shapes/__init__.py
+      - psag/shapes/config.py
+      - psag/shapes/encoder.py
+      - psag/shapes/library.py
+      - psag/shapes/train.py
+      - psag/shapes/views.py
+      - psag/sim/__init__.py
+      - psag/sim/adjoints.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/sizing.py
+      - psag/sim/state.py
+      - psag/stage.py
+      - psag/transfer/__init__.py
+      - psag/transfer/calibration.py
+      - psag/transfer/config.py
+      - psag/transfer/errors.py
+      - psag/transfer/evaluate.py
+      - psag/transfer/figures.py
+      - psag/transfer/metrics.py
+      - psag/transfer/nunocs.py
+      - psag/transfer/program.py
+      - psag/transfer/retarget.py
+      - psag/transfer/run.py
+      - psag/transfer/scene_model.py
+      - psag/transfer/stage.py
+      - psag/transfer/transferred.py
+    params:
+      - profile
+      - transfer
+      - profiles.ci.transfer
+      - profiles.default.transfer
+      - profiles.paper.transfer
+    outs:
+      - data/transfer:
+          persist: true
+    metrics:
+      - reports/metrics/transfer.json:
+          cache: false
+    plots:
+      - reports/transfer:
+          cache: false
+          persist: true

@@ -132,6 +132,25 @@ ground:
   device: cpu
   evaluate: true
 
+transfer:
+  # the ten novel-object test scenes (psag/corpus/scenes/test/), each paired with its task's demonstration video
+  scenes: [cutting_avocado_firm, cutting_avocado_large, cutting_vegetable_banana, cutting_vegetable_tomato,
+           pouring_liquid_tall_cup, pouring_liquid_viscous, rolling_dough_large, rolling_dough_stiff,
+           slicing_pizza_flatbread, slicing_pizza_large]
+  videos: {cutting_avocado: cutting_avocado, cutting_vegetable: cutting_vegetable, pouring_liquid: pouring_liquid,
+           rolling_dough: rolling_dough, slicing_pizza: slicing_pizza}
+  psag_source: graph         # graph: data/graph (no forces) until ground's data/ground; graph_gt: upper bound
+  shapes_dir: data/shapes/default
+  seed: 0
+  # the robot cell: eight RGB-D cameras on a ring (D435-like depth noise and holes), an AprilTag 36h11 board
+  cell: {cameras: 8, width: 640, height: 480, hfov_deg: 69.0, ring_radius_m: 0.55, ring_height_m: 0.5,
+         jitter_m: 0.02, jitter_deg: 2.0, scene_origin: [0.5, 0.0, 0.0], board_pos: [0.0, -0.25],
+         board: {cols: 5, rows: 3, tag_m: 0.05, gap_m: 0.01}}
+  segment: {voxel_m: 0.003, table_clearance_m: 0.007, cluster_eps_m: 0.012, min_object_points: 60}
+  min_tags: 4
+  key_stride: 1              # every PSAG frame is a pose-IK key pose; differential IK between at robot.control_dt
+  robot: {control_dt: 0.002, ik_restarts: 12, ik_min_distance: 0.01}
+
 profiles:
   ci:
     perceive: {report_frames: 3}
@@ -155,6 +174,13 @@ profiles:
       encoder: {epochs: 6, views_per_shape: 3}
       dir: data/shapes/ci
     ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25, shapes_dir: data/shapes/ci}
+    transfer:
+      scenes: [slicing_pizza_flatbread, cutting_vegetable_tomato]
+      psag_source: graph_gt    # ci video (96x72) is too coarse for the perceived graph to find the tool
+      shapes_dir: data/shapes/ci
+      cell: {width: 424, height: 240}
+      key_stride: 2
+      robot: {ik_restarts: 4}
   default:
     perceive: {}
     depth: {}
@@ -162,6 +188,7 @@ profiles:
     graph: {}
     shapes: {}
     ground: {}
+    transfer: {}
   paper:
     perceive: {}
     depth: {gaps: [1, 2, 4, 8, 16, 32], points_per_pair: 4000, iterations: 1000}
@@ -169,3 +196,4 @@ profiles:
     graph: {}
     shapes: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, dir: data/shapes/paper}
     ground: {res: 48, particles: 20000, mass_scale: 1.0, action_dt: 0.1, iterations: 30, shapes_dir: data/shapes/paper}
+    transfer: {shapes_dir: data/shapes/paper, cell: {width: 1280, height: 720}, robot: {ik_restarts: 24}}

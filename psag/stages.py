@@ -16,9 +16,10 @@ PIPELINE: dict[str, str] = {
     "depth": "psag.depth.stage",
     "graph": "psag.graph.stage",
     "ground": "psag.ground.stage",       # learning to simulate: the grounded PSAG
+    "transfer": "psag.transfer.stage",   # PSAG-to-real transfer on the test scenes: the robot program
 }
 # stages of the design still to be built (`psag stages` lists them as such)
-PLANNED = ("transfer", "execute", "evaluate", "report")
+PLANNED = ("execute", "evaluate", "report")
 
 
 def available() -> list[str]:

@@ -27,7 +27,7 @@ from psag.corpus.camera import Camera, intrinsics
 from psag.corpus.errors import CorpusError
 from psag.corpus.render import AMBIENT, DIFFUSE, Frame, render, rigid_instance
 from psag.corpus.scene import SceneSpec, build_objects
-from psag.corpus.transforms import look_at, pose_matrix, quat_euler_deg
+from psag.geometry import look_at, pose_matrix, quat_euler_deg
 from psag.corpus.world import room_meshes
 
 DICTIONARY = cv2.aruco.DICT_APRILTAG_36h11
@@ -82,8 +82,8 @@ class CellConfig:
     target_z_m: float = 0.04
     jitter_m: float = 0.02           # mounting error of each camera round its nominal ring pose
     jitter_deg: float = 2.0
-    scene_origin: tuple = (0.5, 0.0, 0.0)   # the scene's table frame in the cell (robot) frame
-    board_pos: tuple = (0.0, -0.25)        # board grid centre on the table, scene frame (m)
+    scene_origin: tuple[float, float, float] = (0.5, 0.0, 0.0)   # the scene's table frame in the cell (robot) frame
+    board_pos: tuple[float, float] = (0.0, -0.25)        # board grid centre on the table, scene frame (m)
     board_yaw_deg: float = 3.0
     board_margin_m: float = 0.012
     texture_px_per_m: float = 2000.0

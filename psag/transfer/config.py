@@ -55,6 +55,8 @@ class TransferConfig:
     min_tags: int = 4                       # a camera seeing fewer board tags stays uncalibrated (and unused)
     # tools that hold the object (the other arm's): where the held object's CoM sits in the tool frame
     holders: dict[str, tuple[float, float, float]] = field(default_factory=lambda: {"avocado_holder": (0.0, 0.0, 0.01)})
+    max_tool_speed_m_s: float = 0.2         # the program is slowed (one factor) to keep the tool within these
+    max_tool_rate_deg_s: float = 45.0
     key_stride: int = 1                     # every key_stride-th PSAG frame is a pose-IK key pose
     match_m: float = 0.05                   # evaluation: a fitted object this near a true one is its estimate
     round_tol: float = 0.12                 # evaluation: extents this close make a symmetric pair of axes

@@ -4,7 +4,7 @@ Key poses (the retargeted trajectory's samples) are solved by Drake's InverseKin
 (psag.robot.ik.PoseIK: joint limits, the clearance between the arms, restarts, each seeded by
 the previous key's solution); between them the tool pose is interpolated (linear position,
 slerp orientation) and tracked by Drake's differential IK (psag.robot.ik.DiffIK) at the control
-period, starting from the first key's solution. Checked: joint position and velocity limits,
+period from the first key's solution. Checked: joint position and velocity limits,
 the tracking residual of every step, the arm-arm clearance over the program. An arm that drives
 no tool of the task holds its start configuration.
 Written as program.parquet (one row per arm and control step, the PROGRAM contract) and
@@ -24,6 +24,7 @@ from psag.contracts import write_json
 from psag.contracts.tables import TableContract
 from psag.transfer.errors import TransferError
 
+SNAP_RAD = 0.2            # a key pose's IK solution farther than this (any joint) from the tracked one: another branch
 VEC3 = pa.list_(pa.float64(), 3)
 QUAT = pa.list_(pa.float64(), 4)
 JOINTS7 = pa.list_(pa.float64(), 7)
@@ -55,6 +56,7 @@ class ArmProgram:
     key_residuals: list = field(default_factory=list)   # (mm, deg) of the pose IK at every key pose
     track_residual_mm: np.ndarray | None = None        # (S,) FK(q) vs commanded
     track_residual_deg: np.ndarray | None = None
+    branch_changes: int = 0       # key poses whose IK solution lies on another branch than the tracked joints
 
 
 @dataclass
@@ -105,13 +107,22 @@ def plan_arm(pose_ik, diff_ik, arm: str, t_key: np.ndarray, X_key: np.ndarray, f
     q = np.zeros((len(t), 7))
     q[0] = keys[0]
     res_mm, res_deg = np.zeros(len(t)), np.zeros(len(t))
+    # differential IK tracks the interpolated path from the first key's solution (it corrects its own
+    # drift within the velocity limits); a key pose whose IK solution lies far from the tracked joints
+    # (another branch of the arm) is counted, not jumped to: a jump would break the velocity limits
+    at_key = {int(round((tk - t[0]) / dt)): k for k, tk in enumerate(t_key)}
+    jumps = 0
     for s in range(1, len(t)):
         q[s], _, _ = diff_ik.step(q[s - 1], RigidTransform(X[s]))
+        if s in at_key and np.max(np.abs(keys[at_key[s]] - q[s])) > SNAP_RAD:
+            jumps += 1
     for s in range(len(t)):
         dp, da = pose_error(diff_ik.tool_pose(q[s]), RigidTransform(X[s]))
         res_mm[s], res_deg[s] = dp * 1e3, da
     qd = np.vstack([np.zeros((1, 7)), np.diff(q, axis=0) / dt])
-    return ArmProgram(arm, None, t, q, qd, X, F, key_res, res_mm, res_deg), q_full
+    ap = ArmProgram(arm, None, t, q, qd, X, F, key_res, res_mm, res_deg)
+    ap.branch_changes = jumps
+    return ap, q_full
 
 
 def hold_arm(arm: str, q0: np.ndarray, t: np.ndarray, tool_pose: np.ndarray) -> ArmProgram:

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from psag.contracts import EDGES, NODES
-from psag.corpus.transforms import pose_matrix
+from psag.graph.reader import read_psag
+from psag.geometry import pose_matrix
 from psag.graph.build import is_hand
 from psag.shapes.library import DEFORMABLE
 from psag.transfer.errors import TransferError
@@ -57,10 +57,10 @@ def _frame(row: dict, library_points: np.ndarray | None) -> CanonicalFrame:
 
 
 def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | None) -> DemoTrajectory:
-    nodes_path = pathlib.Path(psag_dir) / "nodes.parquet"
-    if not nodes_path.is_file():
+    if not (pathlib.Path(psag_dir) / "nodes.parquet").is_file():
         raise TransferError(f"video {video!r}: no PSAG at {psag_dir} (nodes.parquet missing); run its stage first")
-    nodes = NODES.read(nodes_path).to_pylist()
+    nodes_t, edges_t, _ = read_psag(psag_dir)
+    nodes = nodes_t.to_pylist()
     tools = sorted({r["node"] for r in nodes if r["role"] == "tool"}, key=lambda n: -len(_rows(nodes, n)))
     if not tools:
         raise TransferError(f"video {video!r}: the PSAG has no tool node (roles: {sorted({r['role'] for r in nodes})})")
@@ -72,7 +72,7 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
     frame = _frame(arows[0], library_points)
     times = np.array([r["time"] for r in trows], float)
     tool_world = np.stack([pose_matrix(r["pos_world"], r["quat_world"]) for r in trows])
-    force, has_force = _tool_force(video, psag_dir, tool, [r["frame"] for r in trows])
+    force, has_force = _tool_force(edges_t.to_pylist(), tool, [r["frame"] for r in trows])
     return DemoTrajectory(video, tool, trows[0]["label"], anchor, arows[0]["label"], arows[0]["role"], times,
                           tool_world, force, has_force, frame)
 
@@ -91,16 +91,13 @@ def _anchor(nodes: list[dict], tool: str) -> str | None:
     return None
 
 
-def _tool_force(video: str, psag_dir: pathlib.Path, tool: str, frames: list[int]) -> tuple[np.ndarray, bool]:
+def _tool_force(edges: list[dict], tool: str, frames: list[int]) -> tuple[np.ndarray, bool]:
     """Per frame, the sum of the forces the tool exerts (edges with src = tool); zeros where the
     PSAG carries none (the graph stage leaves them null until `ground` fills them)."""
-    path = pathlib.Path(psag_dir) / "edges.parquet"
     F = np.zeros((len(frames), 3))
-    if not path.is_file():
-        return F, False
     at = {f: i for i, f in enumerate(frames)}
     seen = False
-    for e in EDGES.read(path).to_pylist():
+    for e in edges:
         if e["force"] is None or e["frame"] not in at:
             continue
         if e["src"] == tool:

@@ -16,7 +16,7 @@ from psag.config import to_plain
 from psag.contracts import write_json
 from psag.corpus.cell import CellView, render_cell, write_cell
 from psag.corpus.scene import load_spec
-from psag.corpus.transforms import pose_matrix, quat, quat_euler_deg
+from psag.geometry import pose_matrix, quat, quat_euler_deg
 from psag.transfer.calibration import calibrate
 from psag.transfer.config import SCENARIOS, TransferConfig
 from psag.transfer.errors import TransferError
@@ -147,6 +147,18 @@ def without_spin(X: np.ndarray, axis, R_first: np.ndarray | None) -> np.ndarray:
     return out
 
 
+def slowed(t: np.ndarray, X: np.ndarray, speed: float, rate_deg: float) -> tuple[np.ndarray, float]:
+    """Key times stretched by one factor (>= 1) so that no segment asks the tool for more than
+    `speed` (m/s) or `rate_deg` (deg/s): a hand's demonstration may move faster than the arm may."""
+    if len(t) < 2:
+        return t, 1.0
+    dt = np.diff(t)
+    dp = np.linalg.norm(np.diff(X[:, :3, 3], axis=0), axis=1)
+    da = np.degrees([_angle(X[k, :3, :3], X[k + 1, :3, :3]) for k in range(len(X) - 1)])
+    f = max(1.0, float(np.max(dp / dt)) / speed, float(np.max(da / dt)) / rate_deg)
+    return t[0] + (t - t[0]) * f, f
+
+
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
                   has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> tuple[Program, dict]:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
@@ -178,6 +190,7 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
         X_key[:, :3, 3] = X_tool[keys, :3, 3]
         X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
         orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
+    t_key, stretch = slowed(times[keys], X_key, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
     q_default = pose_ik.station.default_q()
@@ -193,7 +206,7 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
             except UnreachablePose as exc:
                 raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
             q_start, held[a.name] = sol.q, sol.q_arm
-    ap, _ = plan_arm(pose_ik, diff_ik, arm, times[keys], X_key, force[keys], cfg.robot.control_dt, q_start)
+    ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start)
     ap.tool = tool
     arms = {arm: ap}
     for a in scenario.arms:
@@ -212,6 +225,7 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
     lo, hi, vel, _ = panda.joint_limits()
     header = {"robot": "two Franka Panda arms (pybullet_data URDF), tools on the flange through a force/torque sensor",
               "scenario": scenario.name, "task": task, "control_period_s": cfg.robot.control_dt,
+              "time_stretch": round(stretch, 4),
               "frames": {"world": "the cell frame = the robot station's world (z up, table top at z = 0)",
                          "tool": "each arm's tool frame as in its scenario (psag/robot/scenarios)",
                          "quaternion": "w, x, y, z"},
@@ -222,10 +236,11 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
               "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
     p = Program(scenario.name, cfg.robot.control_dt, arms, header)
     limits = checks(p, lo, hi, vel)
-    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
              "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
+             "key_poses_on_another_branch": int(ap.branch_changes),
              "worst_track_residual_mm": round(float(ap.track_residual_mm.max()), 4),
              "worst_track_residual_deg": round(float(ap.track_residual_deg.max()), 4),
              "min_arm_clearance_m": round(float(min(clear)), 4), "limits": limits,

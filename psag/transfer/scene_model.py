@@ -24,8 +24,8 @@ from psag.transfer.errors import TransferError
 
 @dataclass(frozen=True)
 class SegmentConfig:
-    workspace_lo: tuple = (0.05, -0.35, -0.05)   # the cell's work volume (cell frame, m)
-    workspace_hi: tuple = (0.95, 0.35, 0.45)
+    workspace_lo: tuple[float, float, float] = (0.05, -0.35, -0.05)   # the cell's work volume (cell frame, m)
+    workspace_hi: tuple[float, float, float] = (0.95, 0.35, 0.45)
     voxel_m: float = 0.003
     table_clearance_m: float = 0.007              # above the table plane: the board's print is 3 mm thick
     plane_distance_m: float = 0.004               # RANSAC inlier band

@@ -16,7 +16,7 @@ import pathlib
 import numpy as np
 
 from psag.contracts import EDGES, NODES, SUBTASKS
-from psag.corpus.transforms import pose_matrix, quat
+from psag.geometry import pose_matrix, quat
 from psag.graph.build import is_hand
 from psag.transfer.nunocs import CanonicalFrame
 
@@ -134,9 +134,10 @@ def write_transferred(folder: pathlib.Path, psag_dir: pathlib.Path, anchor: str,
                       amap: AnchorMap,
                       model, radius: float) -> tuple[dict[str, pathlib.Path], dict]:
     """The transferred PSAG in `folder`, and what was matched (node -> test object id)."""
-    nodes = NODES.read(psag_dir / "nodes.parquet").to_pylist()
-    edges = EDGES.read(psag_dir / "edges.parquet")
-    subtasks = SUBTASKS.read(psag_dir / "subtasks.parquet")
+    from psag.graph.reader import read_psag
+
+    nodes_t, edges, subtasks = read_psag(psag_dir)
+    nodes = nodes_t.to_pylist()
     ratios = match_nodes(nodes, {anchor, tool}, model, amap, radius)
     rows = transfer_nodes(nodes, anchor, anchor_T, amap, ratios)
     kept = {r["node"] for r in rows}

@@ -67,3 +67,12 @@ def test_unreachable_key_pose_is_a_clear_error(iks):
         plan_arm(pose_ik, diff_ik, "right", np.array([0.0, 0.1]),
                  np.stack([_X([0.5, 0.0, 0.2], [180, 0, 90]), _X([1.6, 0.0, 0.2], [180, 0, 90])]),
                  np.zeros((2, 3)), 0.002, pose_ik.station.default_q())
+
+
+def test_slowed_stretches_time_to_the_tool_limits():
+    from psag.transfer.run import slowed
+    t = np.array([0.0, 0.1, 0.2])
+    X = np.stack([_X([0, 0, 0], [0, 0, 0]), _X([0.05, 0, 0], [0, 0, 0]), _X([0.05, 0, 0], [0, 0, 9])])
+    t2, f = slowed(t, X, 0.2, 45.0)          # 0.5 m/s and 90 deg/s asked: 2.5x and 2x
+    assert f == pytest.approx(2.5) and np.allclose(t2, t * 2.5)
+    assert slowed(t, X, 1.0, 180.0)[1] == 1.0
