@@ -41,10 +41,12 @@ def scene_picture(view, poses, model, X_tool, anchor, path: pathlib.Path) -> Non
             for e in _box_edges(o):
                 ax.plot(e[:, i], e[:, j], color=col, lw=1.6 if o is anchor else 0.8)
             ax.text(o.T[i, 3], o.T[j, 3], o.id, color=col, fontsize=7)
-        ax.plot(X_tool[:, i, 3], X_tool[:, j, 3], "m.-", ms=2, lw=0.8, label="retargeted tool path")
+        if X_tool is not None:
+            ax.plot(X_tool[:, i, 3], X_tool[:, j, 3], "m.-", ms=2, lw=0.8, label="retargeted tool path")
         ax.set_aspect("equal")
         ax.set_title(f"{view.scene}: fused cloud of {len(poses)} cameras, {name}", fontsize=9)
-    axes[0].legend(fontsize=7, loc="lower right")
+    if X_tool is not None:
+        axes[0].legend(fontsize=7, loc="lower right")
     _save(fig, path)
 
 

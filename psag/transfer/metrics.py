@@ -41,7 +41,7 @@ def summarize_scenes(per: dict[str, dict | None]) -> dict:
         if m.get("program"):
             prog[scene] = m["program"]
     n = len(per)
-    ok = [p for p in prog.values() if p.get("ik_success_rate") == 1.0 and "error" not in p]
+    ok = [p for p in prog.values() if "error" not in p]
     found = [o for m in per.values() if m for o in (m.get("objects") or {}).values()]
     within = lambda v, g: None if not [x for x in v if x is not None] else round(
         float(np.mean([x <= g for x in v if x is not None])), 3)
@@ -50,7 +50,8 @@ def summarize_scenes(per: dict[str, dict | None]) -> dict:
         "scenes": per,
         "scenes_total": n,
         "scenes_with_program": len(ok),
-        "failed_scenes": sorted(s for s, m in per.items() if not m or s not in {k for k, p in prog.items() if p in ok}),
+        "failed_scenes": {s: (m or {}).get("error", "not run or failed") for s, m in sorted(per.items())
+                          if not m or "error" in m or (m.get("program") or {}).get("error")},
         "calibration": {"position_mm": _stats(cal_mm), "rotation_deg": _stats(cal_deg),
                         "within_goal": within([max(a / GOALS["calibration_mm"], b / GOALS["calibration_deg"])
                                                for a, b in zip(cal_mm, cal_deg)], 1.0)},
@@ -62,7 +63,9 @@ def summarize_scenes(per: dict[str, dict | None]) -> dict:
                     "rotation_within_goal": within(rot, GOALS["pose_deg"]),
                     "size_within_goal": within(size, GOALS["size"])},
         "anchors": {"position_mm": _stats(anchor_pos), "rotation_deg": _stats(anchor_rot), "size_error": _stats(anchor_size)},
-        "program": {"ik_success_rate": round(len(ok) / n, 3) if n else None,
+        "program": {"scenes_with_program": f"{len(ok)}/{n}",
+                    "ik_success_rate": round(float(np.mean([p.get("ik_success_rate", 0.0) for p in prog.values()])), 3)
+                    if prog else None,
                     "worst_key_residual_mm": max((p["worst_key_residual_mm"] for p in ok), default=None),
                     "worst_key_residual_deg": max((p["worst_key_residual_deg"] for p in ok), default=None),
                     "worst_track_residual_mm": max((p["worst_track_residual_mm"] for p in ok), default=None),

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from psag.contracts import write_json
 from psag.contracts.tables import TableContract
-from psag.transfer.errors import TransferError
+from psag.transfer.errors import TransferError, UnreachableKey
 
 SNAP_RAD = 0.2            # a key pose's IK solution farther than this (any joint) from the tracked one: another branch
 VEC3 = pa.list_(pa.float64(), 3)
@@ -97,7 +97,7 @@ def plan_arm(pose_ik, diff_ik, arm: str, t_key: np.ndarray, X_key: np.ndarray, f
         try:
             sol = pose_ik.solve(arm, RigidTransform(X), q_full)
         except UnreachablePose as exc:
-            raise TransferError(f"key pose {k} (t = {t_key[k]:.3f} s): {exc}") from None
+            raise UnreachableKey(f"key pose {k} of {len(X_key)} (t = {t_key[k]:.3f} s): {exc}", k, len(X_key)) from None
         q_full = sol.q
         keys.append(sol.q_arm)
         key_res.append((sol.position_error * 1e3, sol.angle_error_deg))

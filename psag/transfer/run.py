@@ -260,7 +260,9 @@ def model_json(model: SceneModel) -> dict:
 
 def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_dir: pathlib.Path,
               out_dir: pathlib.Path, reports_dir: pathlib.Path, evaluate: bool = True) -> tuple[dict, dict]:
-    """(metrics, facts) of one test scene; a TransferError names the scene and what is missing."""
+    """(metrics, facts) of one test scene. A scene whose object is not found or whose program has a pose
+    out of reach is recorded as failed in its metrics (`error`, no program files); what breaks the
+    cell itself (no camera calibrated, no table) raises."""
     from psag.graph.retrieval import Retriever
     from psag.transfer import evaluate as E
     from psag.transfer import figures
@@ -282,36 +284,48 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
         truth = view.ground_truth()
         metrics["calibration"] = E.calibration_errors(poses, truth)
         metrics["objects"] = E.object_errors(model, spec, cfg.seed, truth, cfg.match_m, cfg.round_tol)
+    try:
+        program = _transfer(cfg, scene, view, poses, model, retriever, psag_dir, out_dir, reports_dir, metrics, facts)
+    except TransferError as exc:
+        # the scene's own failure (its object not found, a pose out of reach): recorded, the others go on
+        from psag.transfer.errors import UnreachableKey
+        metrics["error"] = f"scene {scene!r}: {exc}"
+        metrics["program"] = {"error": str(exc), "ik_success_rate":
+                              round(exc.solved / exc.total, 4) if isinstance(exc, UnreachableKey) else 0.0}
+        program = None
+    write_json(out_dir / "metrics.json", metrics)
+    if program is None:
+        figures.scene_picture(view, poses, model, None, None, reports_dir / f"{scene}_scene.png")
+    return metrics, facts
+
+
+def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, out_dir, reports_dir, metrics, facts):
+    """Retargeting, the transferred PSAG and the program of one scene (metrics filled in place)."""
+    from psag.transfer import figures
+    from psag.transfer.transferred import AnchorMap, write_transferred
+
     video = cfg.videos.get(view.task)
     if video is None:
-        raise TransferError(f"scene {scene!r}: no demonstration video for task {view.task!r} in transfer.videos")
+        raise TransferError(f"no demonstration video for task {view.task!r} in transfer.videos")
     demo = read_demo(video, psag_dir, retriever.points)
     anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
     frame = test_frame(anchor, demo.anchor_frame)
     X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
-                           "anchor_matched_by": matched,
-                           "frames": int(len(demo.times))}
-    from psag.transfer.transferred import AnchorMap, write_transferred
+                           "anchor_matched_by": matched, "frames": int(len(demo.times))}
     _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
                                    AnchorMap(demo.anchor_frame, frame), model, cfg.match_m)
     metrics["retarget"]["transferred_psag"] = carried
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
-    try:
-        program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force,
-                                    demo.tool_label, held_at=frame.world_from_object[:3, 3])
-    except TransferError as exc:
-        metrics["program"] = {"ik_success_rate": 0.0, "error": str(exc)}
-        write_json(out_dir / "metrics.json", metrics)
-        raise TransferError(f"scene {scene!r}: {exc}") from None
+    program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force,
+                                demo.tool_label, held_at=frame.world_from_object[:3, 3])
     facts["program_s"] = round(time.perf_counter() - t2, 2)
     write_program(program, out_dir)
     metrics["program"] = pf
-    write_json(out_dir / "metrics.json", metrics)
     figures.tool_path_picture(view, poses, program, X_tool, reports_dir / f"{scene}_path.png")
-    return metrics, facts
+    return program
 
 
 def params_of(cfg: TransferConfig, scene: str) -> dict:

@@ -6,7 +6,8 @@ objects, retargets the PSAG of its task's demonstration video (data/<psag_source
 `graph` until the grounded PSAG of `ground` is used) onto them and writes the robot program:
 data/transfer/<scene>/ (cell/, scene_model.json, program.parquet, program.json, metrics.json) and
 reports/transfer/<scene>_scene.png, <scene>_path.png. A scene whose object is not found or whose
-pose is unreachable fails alone, with its reason; the summary lists it.
+pose is unreachable fails alone: its metrics.json carries the error and no program is written; the
+summary lists it among failed_scenes with the reason.
 """
 from __future__ import annotations
 
@@ -53,10 +54,11 @@ def run_item(cfg: TransferConfig, item: Item, inputs, out_dir: pathlib.Path) -> 
     _, facts = run_scene(cfg, item.id, pathlib.Path(inputs["psag"]), pathlib.Path(inputs["shapes"]),
                          pathlib.Path(out_dir), reports)
     out_dir = pathlib.Path(out_dir)
-    artifacts = {"metrics": out_dir / "metrics.json", "program": out_dir / "program.parquet",
-                 "header": out_dir / "program.json", "scene_model": out_dir / "scene_model.json",
-                 "cell": out_dir / "cell", "scene_png": reports / f"{item.id}_scene.png",
-                 "path_png": reports / f"{item.id}_path.png"}
+    names = {"metrics": out_dir / "metrics.json", "program": out_dir / "program.parquet",
+             "header": out_dir / "program.json", "scene_model": out_dir / "scene_model.json", "psag": out_dir / "psag",
+             "cell": out_dir / "cell", "scene_png": reports / f"{item.id}_scene.png",
+             "path_png": reports / f"{item.id}_path.png"}
+    artifacts = {k: p for k, p in names.items() if p.exists()}
     return ItemResult(artifacts, {**facts, "seconds": round(time.perf_counter() - t0, 2)})
 
 

@@ -63,7 +63,7 @@ def test_plan_arm_tracks_key_poses_within_a_millimetre(iks):
 
 def test_unreachable_key_pose_is_a_clear_error(iks):
     sc, pose_ik, diff_ik = iks
-    with pytest.raises(TransferError, match="key pose 1 .*unreachable"):
+    with pytest.raises(TransferError, match="key pose 1 of 2 .*unreachable"):
         plan_arm(pose_ik, diff_ik, "right", np.array([0.0, 0.1]),
                  np.stack([_X([0.5, 0.0, 0.2], [180, 0, 90]), _X([1.6, 0.0, 0.2], [180, 0, 90])]),
                  np.zeros((2, 3)), 0.002, pose_ik.station.default_q())
