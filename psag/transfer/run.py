@@ -148,15 +148,17 @@ def without_spin(X: np.ndarray, axis, R_first: np.ndarray | None) -> np.ndarray:
 
 
 def slowed(t: np.ndarray, X: np.ndarray, speed: float, rate_deg: float) -> tuple[np.ndarray, float]:
-    """Key times stretched by one factor (>= 1) so that no segment asks the tool for more than
-    `speed` (m/s) or `rate_deg` (deg/s): a hand's demonstration may move faster than the arm may."""
+    """Key times with every segment stretched just enough that it asks the tool for no more than
+    `speed` (m/s) and `rate_deg` (deg/s): a hand's demonstration may move faster than the arm may,
+    and one quick segment should not slow the whole program. Also the overall stretch (>= 1)."""
     if len(t) < 2:
         return t, 1.0
     dt = np.diff(t)
     dp = np.linalg.norm(np.diff(X[:, :3, 3], axis=0), axis=1)
     da = np.degrees([_angle(X[k, :3, :3], X[k + 1, :3, :3]) for k in range(len(X) - 1)])
-    f = max(1.0, float(np.max(dp / dt)) / speed, float(np.max(da / dt)) / rate_deg)
-    return t[0] + (t - t[0]) * f, f
+    dt2 = np.maximum.reduce([dt, dp / speed, da / rate_deg])
+    t2 = t[0] + np.r_[0.0, np.cumsum(dt2)]
+    return t2, float((t2[-1] - t2[0]) / (t[-1] - t[0]))
 
 
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,

@@ -69,10 +69,12 @@ def test_unreachable_key_pose_is_a_clear_error(iks):
                  np.zeros((2, 3)), 0.002, pose_ik.station.default_q())
 
 
-def test_slowed_stretches_time_to_the_tool_limits():
+def test_slowed_stretches_each_segment_to_the_tool_limits():
     from psag.transfer.run import slowed
-    t = np.array([0.0, 0.1, 0.2])
-    X = np.stack([_X([0, 0, 0], [0, 0, 0]), _X([0.05, 0, 0], [0, 0, 0]), _X([0.05, 0, 0], [0, 0, 9])])
-    t2, f = slowed(t, X, 0.2, 45.0)          # 0.5 m/s and 90 deg/s asked: 2.5x and 2x
-    assert f == pytest.approx(2.5) and np.allclose(t2, t * 2.5)
+    t = np.array([0.0, 0.1, 0.2, 0.3])
+    X = np.stack([_X([0, 0, 0], [0, 0, 0]), _X([0.05, 0, 0], [0, 0, 0]), _X([0.05, 0, 0], [0, 0, 9]),
+                  _X([0.06, 0, 0], [0, 0, 9])])
+    t2, f = slowed(t, X, 0.2, 45.0)          # 0.5 m/s, 90 deg/s, then 0.1 m/s asked: 0.25 s, 0.2 s, 0.1 s
+    np.testing.assert_allclose(t2, [0.0, 0.25, 0.45, 0.55])
+    assert f == pytest.approx(0.55 / 0.3)
     assert slowed(t, X, 1.0, 180.0)[1] == 1.0
