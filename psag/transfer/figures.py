@@ -32,7 +32,7 @@ def _save(fig, path: pathlib.Path) -> None:
 def scene_picture(view, poses, model, X_tool, anchor, path: pathlib.Path) -> None:
     """Top and side views of the fused cloud (its colours), each fitted object's box and the tool path."""
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
-    sub = np.linspace(0, len(model.cloud) - 1, min(len(model.cloud), 40000)).astype(int)
+    sub = np.linspace(0, len(model.cloud) - 1, min(len(model.cloud), 20000)).astype(int)
     P, C = model.cloud[sub], model.colors[sub]
     for ax, (i, j), name in zip(axes, ((0, 1), (0, 2)), ("top (x, y)", "side (x, z)")):
         ax.scatter(P[:, i], P[:, j], c=C, s=0.3, linewidths=0)

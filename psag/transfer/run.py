@@ -86,7 +86,7 @@ def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
     near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if size(o) <= np.log(SIZE_MATCH))
     if near:
         return near[0][2], "size"
-    raise TransferError(f"scene {scene!r}: no {label!r} (nor an object of its size, extents "
+    raise TransferError(f"no {label!r} (nor an object of its size, extents "
                         f"{np.round(extents, 3).tolist()} m) among the fitted objects "
                         f"({', '.join(o.id for o in model.objects) or 'none'})")
 
