@@ -488,13 +488,18 @@ stages:
       - psag/corpus/camera.py
       - psag/corpus/cell.py
       - psag/corpus/config.py
+      - psag/corpus/demo.py
       - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
       - psag/corpus/hand.py
+      - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
       - psag/corpus/reader.py
       - psag/corpus/render.py
       - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/success.py
       - psag/corpus/world.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
@@ -513,6 +518,20 @@ stages:
       - psag/graph/reader.py
       - psag/graph/retrieval.py
       - psag/graph/subtasks.py
+      - psag/ground/__init__.py
+      - psag/ground/actions.py
+      - psag/ground/augment.py
+      - psag/ground/config.py
+      - psag/ground/errors.py
+      - psag/ground/evaluate.py
+      - psag/ground/figures.py
+      - psag/ground/losses.py
+      - psag/ground/metrics.py
+      - psag/ground/optimize.py
+      - psag/ground/reference.py
+      - psag/ground/stage.py
+      - psag/ground/tables.py
+      - psag/ground/twin.py
       - psag/perception/__init__.py
       - psag/perception/contracts.py
       - psag/perception/errors.py
@@ -553,6 +572,7 @@ stages:
       - psag/transfer/metrics.py
       - psag/transfer/nunocs.py
       - psag/transfer/program.py
+      - psag/transfer/reoptimise.py
       - psag/transfer/retarget.py
       - psag/transfer/run.py
       - psag/transfer/scene_model.py

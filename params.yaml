@@ -149,6 +149,7 @@ transfer:
   segment: {voxel_m: 0.003, table_clearance_m: 0.007, cluster_eps_m: 0.012, min_object_points: 60}
   min_tags: 4
   key_stride: 1              # every PSAG frame is a pose-IK key pose; differential IK between at robot.control_dt
+  reoptimise: false          # Eq. 1 again on the transferred PSAG (psag.ground, settings in transfer.ground)
   robot: {control_dt: 0.002, ik_restarts: 12, ik_min_distance: 0.01}
 
 profiles:
@@ -181,6 +182,8 @@ profiles:
       cell: {width: 424, height: 240}
       key_stride: 2
       robot: {ik_restarts: 4}
+      reoptimise: true         # Eq. 1 again in the cell (psag.ground at its ci size): ~1 min a scene here
+      ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25, shapes_dir: data/shapes/ci}
   default:
     perceive: {}
     depth: {}

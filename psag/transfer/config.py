@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from psag.corpus.cell import CellConfig
+from psag.ground.config import GroundConfig
 from psag.robot.config import RobotConfig
 from psag.transfer.scene_model import SegmentConfig
 
@@ -51,6 +52,8 @@ class TransferConfig:
     cell: CellConfig = CellConfig()
     segment: SegmentConfig = SegmentConfig()
     robot: RobotConfig = RobotConfig()
+    reoptimise: bool = False                # Eq. 1 again on the transferred PSAG (psag.ground) before the program
+    ground: GroundConfig = GroundConfig()   # its settings (the ground stage's, at the cell's scale)
     tools: dict[str, ToolMount] = field(default_factory=_default_tools)
     min_tags: int = 4                       # a camera seeing fewer board tags stays uncalibrated (and unused)
     # tools that hold the object (the other arm's): where the held object's CoM sits in the tool frame

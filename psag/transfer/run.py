@@ -280,14 +280,15 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
     write_json(out_dir / "scene_model.json", model_json(model))
     metrics: dict = {"scene": scene, "task": view.task, "cameras_calibrated": len(poses), "calibration_problems": problems,
                      "psag_source": cfg.psag_source, "reoptimised": False,
-                     "reoptimisation": "not run: psag.ground (Eq. 1) is not on this branch"}
+                     "reoptimisation": "off (transfer.reoptimise: false)" if not cfg.reoptimise else "not reached"}
     if evaluate and view.has_ground_truth:
         spec = load_spec(f"test/{scene}", scene)
         truth = view.ground_truth()
         metrics["calibration"] = E.calibration_errors(poses, truth)
         metrics["objects"] = E.object_errors(model, spec, cfg.seed, truth, cfg.match_m, cfg.round_tol)
     try:
-        program = _transfer(cfg, scene, view, poses, model, retriever, psag_dir, out_dir, reports_dir, metrics, facts)
+        program = _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, out_dir, reports_dir,
+                            metrics, facts)
     except TransferError as exc:
         # the scene's own failure (its object not found, a pose out of reach): recorded, the others go on
         from psag.transfer.errors import UnreachableKey
@@ -301,7 +302,7 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
     return metrics, facts
 
 
-def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, out_dir, reports_dir, metrics, facts):
+def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, out_dir, reports_dir, metrics, facts):
     """Retargeting, the transferred PSAG and the program of one scene (metrics filled in place)."""
     from psag.transfer import figures
     from psag.transfer.transferred import AnchorMap, write_transferred
@@ -319,9 +320,20 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, out_dir, repo
     _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
                                    AnchorMap(demo.anchor_frame, frame), model, cfg.match_m)
     metrics["retarget"]["transferred_psag"] = carried
+    times, force, has_force = demo.times, demo.force, demo.has_force
+    if cfg.reoptimise:           # Eq. 1 again, in the cell at the test objects' size, from the mapped trajectory
+        from psag.transfer.reoptimise import reoptimise
+        r = reoptimise(out_dir / "psag", shapes_dir, cfg.ground, scene, out_dir / "psag_grounded")
+        facts["reoptimise_s"] = r.pop("seconds")
+        metrics.update(reoptimised=True, reoptimisation=r)
+        grounded = read_demo(scene, out_dir / "psag_grounded", retriever.points)
+        used = grounded.tool == demo.tool and len(grounded.times) == len(times)
+        if used:
+            X_tool, force, has_force = grounded.tool_world, grounded.force, grounded.has_force
+        metrics["reoptimisation"]["program_from"] = "grounded trajectory" if used else "mapped trajectory (tool track differs)"
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
-    program, pf = build_program(cfg, view.task, X_tool, demo.times - demo.times[0], demo.force, demo.has_force,
+    program, pf = build_program(cfg, view.task, X_tool, times - times[0], force, has_force,
                                 demo.tool_label, held_at=frame.world_from_object[:3, 3])
     facts["program_s"] = round(time.perf_counter() - t2, 2)
     write_program(program, out_dir)
