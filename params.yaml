@@ -199,4 +199,5 @@ profiles:
     graph: {}
     shapes: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, dir: data/shapes/paper}
     ground: {res: 48, particles: 20000, mass_scale: 1.0, action_dt: 0.1, iterations: 30, shapes_dir: data/shapes/paper}
-    transfer: {shapes_dir: data/shapes/paper, cell: {width: 1280, height: 720}, robot: {ik_restarts: 24}}
+    transfer: {shapes_dir: data/shapes/paper, cell: {width: 1280, height: 720}, robot: {ik_restarts: 24},
+               ground: {shapes_dir: data/shapes/paper}}
