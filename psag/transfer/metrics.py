@@ -14,6 +14,17 @@ def _stats(v: list[float]) -> dict | None:
     return {"n": int(len(a)), "median": round(float(np.median(a)), 4), "max": round(float(a.max()), 4)}
 
 
+def _losses(r) -> dict | str | None:
+    """Eq. 1's total before and after, summed over the subtasks (or why it did not run)."""
+    if not isinstance(r, dict):
+        return r
+    if "error" in r:
+        return r["error"]
+    subs = r.get("subtasks") or []
+    return {"before": round(sum(x["before"]["total"] for x in subs), 6),
+            "after": round(sum(x["after"]["total"] for x in subs), 6), "program_from": r.get("program_from")}
+
+
 def summarize_scenes(per: dict[str, dict | None]) -> dict:
     cal_mm, cal_deg, pos, rot, size, size_mean, cat = [], [], [], [], [], [], []
     anchor_pos, anchor_rot, anchor_size = [], [], []
@@ -72,6 +83,6 @@ def summarize_scenes(per: dict[str, dict | None]) -> dict:
                     "worst_track_residual_deg": max((p["worst_track_residual_deg"] for p in ok), default=None),
                     "min_arm_clearance_m": min((p["min_arm_clearance_m"] for p in ok), default=None),
                     "within_limits": all(p["within_limits"] for p in ok) if ok else None},
-        "reoptimisation": {"run": any(m.get("reoptimised") for m in per.values() if m),
-                           "note": next((m.get("reoptimisation") for m in per.values() if m), None)},
+        "reoptimisation": {s: {"reoptimised": bool(m.get("reoptimised")), "loss": _losses(m.get("reoptimisation"))}
+                           for s, m in sorted(per.items()) if m},
     }

@@ -322,15 +322,20 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
     metrics["retarget"]["transferred_psag"] = carried
     times, force, has_force = demo.times, demo.force, demo.has_force
     if cfg.reoptimise:           # Eq. 1 again, in the cell at the test objects' size, from the mapped trajectory
+        from psag.ground.errors import GroundError
         from psag.transfer.reoptimise import reoptimise
-        r = reoptimise(out_dir / "psag", shapes_dir, cfg.ground, scene, out_dir / "psag_grounded")
-        facts["reoptimise_s"] = r.pop("seconds")
-        metrics.update(reoptimised=True, reoptimisation=r)
-        grounded = read_demo(scene, out_dir / "psag_grounded", retriever.points)
-        used = grounded.tool == demo.tool and len(grounded.times) == len(times)
-        if used:
-            X_tool, force, has_force = grounded.tool_world, grounded.force, grounded.has_force
-        metrics["reoptimisation"]["program_from"] = "grounded trajectory" if used else "mapped trajectory (tool track differs)"
+        try:
+            r = reoptimise(out_dir / "psag", shapes_dir, cfg.ground, scene, out_dir / "psag_grounded")
+        except GroundError as exc:   # nothing the twin can ground: the program follows the mapped trajectory
+            metrics.update(reoptimised=False, reoptimisation={"error": str(exc), "program_from": "mapped trajectory"})
+        else:
+            facts["reoptimise_s"] = r.pop("seconds")
+            grounded = read_demo(scene, out_dir / "psag_grounded", retriever.points)
+            used = grounded.tool == demo.tool and len(grounded.times) == len(times)
+            if used:
+                X_tool, force, has_force = grounded.tool_world, grounded.force, grounded.has_force
+            r["program_from"] = "grounded trajectory" if used else "mapped trajectory (tool track differs)"
+            metrics.update(reoptimised=True, reoptimisation=r)
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
     program, pf = build_program(cfg, view.task, X_tool, times - times[0], force, has_force,
