@@ -1,0 +1,354 @@
+"""One test scene through transfer: the cell's view, calibration, scene model, retargeting, the program.
+
+`run_scene` writes into `out_dir`: cell/ (the cell's view and, apart, its ground truth),
+scene_model.json (the fitted objects), trajectory.parquet-free program (program.parquet +
+program.json), metrics.json (against the cell's ground truth); pictures into `reports_dir`.
+Estimation never opens cell_gt.json: only psag.transfer.evaluate does, through CellView.
+"""
+from __future__ import annotations
+
+import pathlib
+import time
+
+import numpy as np
+
+from psag.config import to_plain
+from psag.contracts import write_json
+from psag.corpus.cell import CellView, render_cell, write_cell
+from psag.corpus.scene import load_spec
+from psag.geometry import pose_matrix, quat, quat_euler_deg
+from psag.transfer.calibration import calibrate
+from psag.transfer.config import SCENARIOS, TransferConfig
+from psag.transfer.errors import TransferError
+from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
+from psag.transfer.retarget import read_demo
+from psag.transfer.scene_model import SceneModel, build_scene_model
+
+CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
+
+
+def render_scene(cfg: TransferConfig, scene: str, out_dir: pathlib.Path) -> CellView:
+    """The corpus side: the test scene as the cell's cameras see it."""
+    spec = load_spec(f"test/{scene}", scene)
+    write_cell(render_cell(spec, cfg.cell, cfg.seed), out_dir / "cell")
+    return CellView(out_dir / "cell")
+
+
+def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
+    rgbs = [view.rgb(i) for i in range(view.n_cameras)]
+    depths = [view.depth(i) for i in range(view.n_cameras)]
+    poses, problems = calibrate(rgbs, view.K, view.board, view.world_from_board, cfg.min_tags)
+    model = build_scene_model(depths, rgbs, view.K, {c: p.world_from_camera for c, p in poses.items()}, retriever,
+                              cfg.segment)
+    return poses, problems, model
+
+
+def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> CanonicalFrame:
+    """The test object's canonical frame (origin at its CoM: its box centre, a deformable's centroid);
+    among the axis-sign flips about the CoM that map its fitted shape onto itself (a box's, a round
+    body's; any for a deformable's principal axes, whose signs are arbitrary), the one closest to the
+    demonstration anchor's frame (both worlds are z-up)."""
+    from scipy.spatial import cKDTree
+
+    from psag.graph.fit import SIGN_FLIPS
+
+    lo, hi = obj.box
+    c = np.zeros(3) if obj.deformable else (lo + hi) / 2
+    tree = cKDTree(obj.model)
+    best = None
+    for D in SIGN_FLIPS:
+        if not obj.deformable and not np.array_equal(D, np.eye(3)):
+            gap = float(tree.query((obj.model - c) @ D + c)[0].mean())
+            if gap > symmetric_tol * float(obj.extents.max()):
+                continue
+        M = np.eye(4)
+        M[:3, :3], M[:3, 3] = D, c
+        T = obj.T @ M
+        angle = 0.0 if demo is None else float(np.arccos(np.clip(
+            (np.trace(np.asarray(demo.world_from_object)[:3, :3].T @ T[:3, :3]) - 1) / 2, -1, 1)))
+        if best is None or angle < best[0] - 1e-9:
+            best = (angle, CanonicalFrame(T, np.zeros(3), obj.extents))
+    return best[1]
+
+
+SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of the demo anchor's may stand in for it
+
+
+def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
+    """The test object of the anchor's category (the closest in size first); failing that, of its size
+    (sorted extents all within SIZE_MATCH, the closest in log size): (object, how it matched)."""
+    want = np.log(np.sort(extents))
+    size = lambda o: float(np.abs(np.log(np.sort(o.extents)) - want).max())
+    found = sorted(model.find(label), key=size)
+    if found:
+        return found[0], "category"
+    near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if size(o) <= np.log(SIZE_MATCH))
+    if near:
+        return near[0][2], "size"
+    raise TransferError(f"no {label!r} (nor an object of its size, extents "
+                        f"{np.round(extents, 3).tolist()} m) among the fitted objects "
+                        f"({', '.join(o.id for o in model.objects) or 'none'})")
+
+
+def robot_tool(scenario, cfg: TransferConfig) -> tuple[str, str]:
+    """(arm, tool) of the scenario's arm that carries the task's PSAG tool (a tool with a mount in cfg.tools)."""
+    held = [(a.name, a.holds) for a in scenario.arms if a.holds in cfg.tools]
+    if len(held) != 1:
+        raise TransferError(f"scenario {scenario.name!r}: expected one arm holding a tool of {sorted(cfg.tools)}, got {held}")
+    return held[0]
+
+
+def _angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1)))
+
+
+def consistent_flips(X: np.ndarray, R_first: np.ndarray | None) -> np.ndarray:
+    """The tool's poses with each frame's axis signs chosen among the fit's sign-flip candidates
+    (psag.graph.fit.SIGN_FLIPS, what a box-shaped fit cannot tell apart): the first frame's nearest
+    `R_first` (the robot's start), every later one nearest the frame before, so the path turns smoothly."""
+    from psag.graph.fit import SIGN_FLIPS
+
+    out = X.copy()
+    prev = R_first
+    for k in range(len(X)):
+        if prev is not None:
+            out[k, :3, :3] = min((X[k, :3, :3] @ D for D in SIGN_FLIPS), key=lambda R: _angle(R, prev))
+        prev = out[k, :3, :3]
+    return out
+
+
+def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector a to unit vector b."""
+    from scipy.spatial.transform import Rotation
+
+    v, c = np.cross(a, b), float(np.clip(a @ b, -1, 1))
+    n = np.linalg.norm(v)
+    if n < 1e-12:
+        return np.eye(3) if c > 0 else Rotation.from_rotvec(np.pi * _any_normal(a)).as_matrix()
+    return Rotation.from_rotvec(v / n * np.arctan2(n, c)).as_matrix()
+
+
+def _any_normal(a: np.ndarray) -> np.ndarray:
+    v = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
+    return v / np.linalg.norm(v)
+
+
+def without_spin(X: np.ndarray, axis, R_first: np.ndarray | None) -> np.ndarray:
+    """The poses of a tool round about its category `axis` with the turning about that axis taken out:
+    each frame's orientation is the previous one swung (smallest rotation) onto the frame's axis
+    direction, the first the robot's start swung likewise."""
+    e = np.asarray(axis, float) / np.linalg.norm(axis)
+    out = X.copy()
+    prev = R_first if R_first is not None else X[0, :3, :3]
+    for k in range(len(X)):
+        prev = _swing(prev @ e, X[k, :3, :3] @ e) @ prev
+        out[k, :3, :3] = prev
+    return out
+
+
+def slowed(t: np.ndarray, X: np.ndarray, speed: float, rate_deg: float) -> tuple[np.ndarray, float]:
+    """Key times with every segment stretched just enough that it asks the tool for no more than
+    `speed` (m/s) and `rate_deg` (deg/s): a hand's demonstration may move faster than the arm may,
+    and one quick segment should not slow the whole program. Also the overall stretch (>= 1)."""
+    if len(t) < 2:
+        return t, 1.0
+    dt = np.diff(t)
+    dp = np.linalg.norm(np.diff(X[:, :3, 3], axis=0), axis=1)
+    da = np.degrees([_angle(X[k, :3, :3], X[k + 1, :3, :3]) for k in range(len(X) - 1)])
+    dt2 = np.maximum.reduce([dt, dp / speed, da / rate_deg])
+    t2 = t[0] + np.r_[0.0, np.cumsum(dt2)]
+    return t2, float((t2[-1] - t2[0]) / (t[-1] - t[0]))
+
+
+def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
+                  has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> tuple[Program, dict]:
+    """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
+    tool). Where the PSAG retrieved the tool as another category (its node frame then is not the
+    tool's category frame), only the path's positions are kept and the tool holds the scenario's
+    start orientation; the facts say which. The other arm holds its start configuration, or, where it
+    carries a holder (cfg.holders), holds the perceived object at `held_at` (its CoM)."""
+    from psag.robot import panda
+    from psag.robot.ik import DiffIK, PoseIK
+    from psag.robot.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIOS[task])
+    arm, tool = robot_tool(scenario, cfg)
+    m = cfg.tools[tool]
+    X_mount = pose_matrix(m.pos, quat_euler_deg(m.rpy_deg))
+    keys = np.arange(0, len(times), cfg.key_stride)
+    if keys[-1] != len(times) - 1:
+        keys = np.r_[keys, len(times) - 1]
+    start = scenario.arm(arm).start
+    R_start = pose_matrix(start.pos, start.quat)[:3, :3] if start else None
+    if tool_label == tool:
+        R_first = None if R_start is None else R_start @ X_mount[:3, :3].T
+        X_cat = consistent_flips(X_tool[keys], R_first)
+        if m.spin_axis is not None:
+            X_cat = without_spin(X_cat, m.spin_axis, R_first)
+        X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
+    else:
+        X_key = np.tile(np.eye(4), (len(keys), 1, 1))
+        X_key[:, :3, 3] = X_tool[keys, :3, 3]
+        X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
+        orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
+    t_key, stretch = slowed(times[keys], X_key, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)
+    pose_ik = PoseIK(scenario, cfg.robot)
+    diff_ik = DiffIK(scenario, arm, cfg.robot)
+    q_default = pose_ik.station.default_q()
+    q_start, held = q_default.copy(), {}
+    for a in scenario.arms:             # a holder holds the perceived object where it is
+        if a.name != arm and a.holds in cfg.holders and held_at is not None and a.start is not None:
+            X_h = pose_matrix(a.start.pos, a.start.quat)
+            X_h[:3, 3] = np.asarray(held_at, float) - X_h[:3, :3] @ np.asarray(cfg.holders[a.holds], float)
+            from psag.robot.ik import UnreachablePose
+            from pydrake.math import RigidTransform
+            try:
+                sol = pose_ik.solve(a.name, RigidTransform(X_h), q_start)
+            except UnreachablePose as exc:
+                raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
+            q_start, held[a.name] = sol.q, sol.q_arm
+    ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start)
+    ap.tool = tool
+    arms = {arm: ap}
+    for a in scenario.arms:
+        if a.name != arm:
+            X_hold = pose_ik.tool_pose(q_start, a.name).GetAsMatrix4() if a.holds else np.eye(4)
+            arms[a.name] = hold_arm(a.name, held.get(a.name, np.asarray(a.q0)), ap.t, X_hold)
+            arms[a.name].tool = a.holds
+    # arm-arm clearance over the program, with both arms where they are at each checked step
+    every = max(1, int(round(CLEARANCE_EVERY_S / cfg.robot.control_dt)))
+    clear = []
+    for s in list(range(0, len(ap.t), every)) + [len(ap.t) - 1]:
+        q = q_default.copy()
+        for a in scenario.arms:
+            pose_ik.plant.SetPositionsInArray(pose_ik.station.arms[a.name].model, arms[a.name].q[s], q)
+        clear.append(pose_ik.min_distance(q))
+    lo, hi, vel, _ = panda.joint_limits()
+    header = {"robot": "two Franka Panda arms (pybullet_data URDF), tools on the flange through a force/torque sensor",
+              "scenario": scenario.name, "task": task, "control_period_s": cfg.robot.control_dt,
+              "time_stretch": round(stretch, 4),
+              "frames": {"world": "the cell frame = the robot station's world (z up, table top at z = 0)",
+                         "tool": "each arm's tool frame as in its scenario (psag/robot/scenarios)",
+                         "quaternion": "w, x, y, z"},
+              "units": {"time": "s", "q": "rad", "qd": "rad/s", "tool_pos": "m", "force": "N"},
+              "joints": list(panda.JOINTS),
+              "arms": {a.name: {"tool": a.holds, "drives_psag_tool": a.name == arm,
+                                "base": {"pos": list(a.base.pos), "quat": list(a.base.quat)}} for a in scenario.arms},
+              "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
+    p = Program(scenario.name, cfg.robot.control_dt, arms, header)
+    limits = checks(p, lo, hi, vel)
+    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+             "ik_success_rate": 1.0,
+             "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
+             "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
+             "key_poses_on_another_branch": int(ap.branch_changes),
+             "worst_track_residual_mm": round(float(ap.track_residual_mm.max()), 4),
+             "worst_track_residual_deg": round(float(ap.track_residual_deg.max()), 4),
+             "min_arm_clearance_m": round(float(min(clear)), 4), "limits": limits,
+             "within_limits": all(v["joint_margin_rad"] >= -1e-6 and v["velocity_margin_rad_s"] >= -1e-6
+                                  for v in limits.values())}
+    return p, facts
+
+
+def model_json(model: SceneModel) -> dict:
+    return {"table_plane": model.table_plane.round(6).tolist(),
+            "objects": [{"id": o.id, "category": o.category, "deformable": o.deformable,
+                         "similarity": round(o.similarity, 4), "points": int(len(o.points)),
+                         "pos": o.T[:3, 3].round(5).tolist(), "quat": quat(o.T[:3, :3]).round(6).tolist(),
+                         "box_lo": o.box[0].round(5).tolist(), "box_hi": o.box[1].round(5).tolist(),
+                         "icp_residual_m": None if o.deformable else round(o.residual, 6)} for o in model.objects]}
+
+
+def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_dir: pathlib.Path,
+              out_dir: pathlib.Path, reports_dir: pathlib.Path, evaluate: bool = True) -> tuple[dict, dict]:
+    """(metrics, facts) of one test scene. A scene whose object is not found or whose program has a pose
+    out of reach is recorded as failed in its metrics (`error`, no program files); what breaks the
+    cell itself (no camera calibrated, no table) raises."""
+    from psag.graph.retrieval import Retriever
+    from psag.transfer import evaluate as E
+    from psag.transfer import figures
+
+    facts, t0 = {}, time.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    view = render_scene(cfg, scene, out_dir)
+    facts["render_s"] = round(time.perf_counter() - t0, 2)
+    retriever = Retriever.load(shapes_dir)
+    t1 = time.perf_counter()
+    poses, problems, model = scene_model_of(view, retriever, cfg)
+    facts["perceive_s"] = round(time.perf_counter() - t1, 2)
+    write_json(out_dir / "scene_model.json", model_json(model))
+    metrics: dict = {"scene": scene, "task": view.task, "cameras_calibrated": len(poses), "calibration_problems": problems,
+                     "psag_source": cfg.psag_source, "reoptimised": False,
+                     "reoptimisation": "off (transfer.reoptimise: false)" if not cfg.reoptimise else "not reached"}
+    if evaluate and view.has_ground_truth:
+        spec = load_spec(f"test/{scene}", scene)
+        truth = view.ground_truth()
+        metrics["calibration"] = E.calibration_errors(poses, truth)
+        metrics["objects"] = E.object_errors(model, spec, cfg.seed, truth, cfg.match_m, cfg.round_tol)
+    try:
+        program = _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, out_dir, reports_dir,
+                            metrics, facts)
+    except TransferError as exc:
+        # the scene's own failure (its object not found, a pose out of reach): recorded, the others go on
+        from psag.transfer.errors import UnreachableKey
+        metrics["error"] = f"scene {scene!r}: {exc}"
+        metrics["program"] = {"error": str(exc), "ik_success_rate":
+                              round(exc.solved / exc.total, 4) if isinstance(exc, UnreachableKey) else 0.0}
+        program = None
+    write_json(out_dir / "metrics.json", metrics)
+    if program is None:
+        figures.scene_picture(view, poses, model, None, None, reports_dir / f"{scene}_scene.png")
+    return metrics, facts
+
+
+def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, out_dir, reports_dir, metrics, facts):
+    """Retargeting, the transferred PSAG and the program of one scene (metrics filled in place)."""
+    from psag.transfer import figures
+    from psag.transfer.transferred import AnchorMap, write_transferred
+
+    video = cfg.videos.get(view.task)
+    if video is None:
+        raise TransferError(f"no demonstration video for task {view.task!r} in transfer.videos")
+    demo = read_demo(video, psag_dir, retriever.points)
+    anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
+    frame = test_frame(anchor, demo.anchor_frame)
+    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
+    metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
+                           "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
+                           "anchor_matched_by": matched, "frames": int(len(demo.times))}
+    _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
+                                   AnchorMap(demo.anchor_frame, frame), model, cfg.match_m)
+    metrics["retarget"]["transferred_psag"] = carried
+    times, force, has_force = demo.times, demo.force, demo.has_force
+    if cfg.reoptimise:           # Eq. 1 again, in the cell at the test objects' size, from the mapped trajectory
+        from psag.ground.errors import GroundError
+        from psag.transfer.reoptimise import reoptimise
+        try:
+            r = reoptimise(out_dir / "psag", shapes_dir, cfg.ground, scene, out_dir / "psag_grounded")
+        except GroundError as exc:   # nothing the twin can ground: the program follows the mapped trajectory
+            metrics.update(reoptimised=False, reoptimisation={"error": str(exc), "program_from": "mapped trajectory"})
+        else:
+            facts["reoptimise_s"] = r.pop("seconds")
+            grounded = read_demo(scene, out_dir / "psag_grounded", retriever.points)
+            used = grounded.tool == demo.tool and len(grounded.times) == len(times)
+            if used:
+                X_tool, force, has_force = grounded.tool_world, grounded.force, grounded.has_force
+            r["program_from"] = "grounded trajectory" if used else "mapped trajectory (tool track differs)"
+            metrics.update(reoptimised=True, reoptimisation=r)
+    figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
+    t2 = time.perf_counter()
+    program, pf = build_program(cfg, view.task, X_tool, times - times[0], force, has_force,
+                                demo.tool_label, held_at=frame.world_from_object[:3, 3])
+    facts["program_s"] = round(time.perf_counter() - t2, 2)
+    write_program(program, out_dir)
+    metrics["program"] = pf
+    figures.tool_path_picture(view, poses, program, X_tool, reports_dir / f"{scene}_path.png")
+    return program
+
+
+def params_of(cfg: TransferConfig, scene: str) -> dict:
+    p = to_plain(cfg)
+    p.pop("scenes")
+    p["scene"] = scene
+    return p

@@ -1,0 +1,104 @@
+"""NUNOCS carries points and poses between differently sized objects exactly."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+
+
+def _pose(rotvec, t):
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rotvec).as_matrix()
+    T[:3, 3] = t
+    return T
+
+
+def test_a_known_point_maps_between_two_boxes_of_different_size():
+    # box A: 0.3 x 0.2 x 0.02 with its frame at the top-face centre (a cutting board's frame)
+    A = CanonicalFrame.of_box(_pose([0, 0, 0.3], [0.1, -0.2, 0.02]), [-0.15, -0.1, -0.02], [0.15, 0.1, 0.0])
+    B = CanonicalFrame.of_box(_pose([0.1, -0.2, 1.2], [0.5, 0.1, 0.03]), [-0.2, -0.06, -0.015], [0.2, 0.06, 0.0])
+    # the point 5 cm above A's top face, a quarter along its length and at its far side edge
+    local_A = np.array([-0.15 + 0.25 * 0.3, 0.1, 0.05])
+    pA = local_A @ A.world_from_object[:3, :3].T + A.world_from_object[:3, 3]
+    n = A.to_nunocs(pA)
+    # expected by hand: the same fractions of B's box, and 5 cm scaled by B's thickness / A's (0.015 / 0.02)
+    local_B = np.array([-0.2 + 0.25 * 0.4, 0.06, 0.05 * 0.015 / 0.02])
+    expected = local_B @ B.world_from_object[:3, :3].T + B.world_from_object[:3, 3]
+    np.testing.assert_allclose(B.from_nunocs(n)[0], expected, atol=1e-12)
+    np.testing.assert_allclose(n[0], [0.25 - 0.5, 0.5, 0.05 / 0.02 + 0.5], atol=1e-12)
+    # the box's corners map onto the corners
+    np.testing.assert_allclose(B.from_nunocs(A.to_nunocs(A.from_nunocs(np.array([[0.5, 0.5, 0.5]])))),
+                               B.from_nunocs(np.array([[0.5, 0.5, 0.5]])), atol=1e-12)
+
+
+def test_retargeted_pose_keeps_orientation_relative_to_the_object():
+    A = CanonicalFrame.of_box(_pose([0, 0, 0.0], [0, 0, 0]), [-0.1, -0.1, -0.1], [0.1, 0.1, 0.1])
+    B = CanonicalFrame.of_box(_pose([0, 0, np.pi / 2], [1, 0, 0]), [-0.2, -0.1, -0.1], [0.2, 0.1, 0.1])
+    tool = _pose([np.pi, 0, 0], [0.1, 0.0, 0.2])      # edge down, above A's +x face
+    out = retarget_poses(tool[None], [A], B)[0]
+    np.testing.assert_allclose(out[:3, 3], [1.0, 0.2, 0.2], atol=1e-12)   # B's +x (world +y) face, 0.2 m long
+    np.testing.assert_allclose(out[:3, :3], B.world_from_object[:3, :3] @ tool[:3, :3], atol=1e-12)
+
+
+def test_bad_frames_are_refused():
+    with pytest.raises(ValueError, match="extents"):
+        CanonicalFrame(np.eye(4), np.zeros(3), np.array([0.1, 0.0, 0.1]))
+    with pytest.raises(ValueError, match="2 tool poses"):
+        retarget_poses(np.tile(np.eye(4), (2, 1, 1)), [CanonicalFrame(np.eye(4), np.zeros(3), np.ones(3))],
+                       CanonicalFrame(np.eye(4), np.zeros(3), np.ones(3)))
+
+
+def test_test_frame_picks_the_symmetric_flip_closest_to_the_demonstration():
+    from psag.transfer.run import test_frame
+    from psag.transfer.scene_model import FittedObject
+
+    rng = np.random.default_rng(1)
+    box = rng.uniform([-0.15, -0.1, -0.02], [0.15, 0.1, 0.0], (3000, 3))
+    k = rng.integers(0, 3, 3000)
+    faces = np.array([[-0.15, -0.1, -0.02], [0.15, 0.1, 0.0]])
+    side = rng.integers(0, 2, 3000)
+    box[np.arange(3000), k] = faces[side, k]                  # points on the box's faces
+    obj = FittedObject("board_1", "board", False, 1.0, box, _pose([0, 0, 0.1], [0.5, 0, 0.015]), box)
+    demo = CanonicalFrame.of_box(_pose([np.pi, 0, 0], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])  # z down
+    f = test_frame(obj, demo)
+    R = f.world_from_object[:3, :3]
+    assert R[:, 2] @ [0, 0, 1] < -0.99                         # flipped like the demonstration's
+    np.testing.assert_allclose(f.extents, [0.3, 0.2, 0.02], atol=1e-9)
+    # the flipped frame still describes the same box: its corners are the box's corners
+    corners = f.from_nunocs(np.array([[0.5, 0.5, 0.5], [-0.5, -0.5, -0.5]]))
+    local = (corners - obj.T[:3, 3]) @ obj.T[:3, :3]
+    np.testing.assert_allclose(np.sort(local, axis=0), [[-0.15, -0.1, -0.02], [0.15, 0.1, 0.0]], atol=1e-9)
+    # an L-shaped body (a quadrant of the box missing) has no flip symmetry: it keeps its fitted frame
+    wedge = box[~((box[:, 0] > 0) & (box[:, 1] > 0))]
+    obj2 = FittedObject("knife_1", "knife", False, 1.0, wedge, np.eye(4), wedge)
+    f2 = test_frame(obj2, demo)
+    np.testing.assert_allclose(f2.world_from_object[:3, :3], np.eye(3), atol=1e-12)
+
+
+def test_consistent_flips_remove_sign_jumps_along_a_path():
+    from psag.transfer.run import consistent_flips
+
+    R0 = Rotation.from_euler("z", 10, degrees=True).as_matrix()
+    turn = [Rotation.from_euler("z", 10 + 5 * k, degrees=True).as_matrix() for k in range(6)]
+    X = np.tile(np.eye(4), (6, 1, 1))
+    for k, R in enumerate(turn):
+        X[k, :3, :3] = R @ (np.diag([1.0, -1.0, -1.0]) if k in (2, 4) else np.eye(3))   # the fit flipped two frames
+        X[k, :3, 3] = [k * 0.01, 0, 0]
+    out = consistent_flips(X, R0)
+    for k, R in enumerate(turn):
+        np.testing.assert_allclose(out[k, :3, :3], R, atol=1e-12)
+        np.testing.assert_allclose(out[k, :3, 3], X[k, :3, 3])
+
+
+def test_without_spin_keeps_the_axis_and_drops_the_turning_about_it():
+    from psag.transfer.run import without_spin
+
+    # a roller along y rolls (turns about its own axis) while its axis yaws by 20 degrees
+    X = np.tile(np.eye(4), (5, 1, 1))
+    for k in range(5):
+        yaw = Rotation.from_euler("z", 5 * k, degrees=True)
+        X[k, :3, :3] = (yaw * Rotation.from_euler("y", 40 * k, degrees=True)).as_matrix()
+    out = without_spin(X, (0, 1, 0), np.eye(3))
+    for k in range(5):
+        np.testing.assert_allclose(out[k, :3, :3] @ [0, 1, 0], X[k, :3, :3] @ [0, 1, 0], atol=1e-12)
+        np.testing.assert_allclose(out[k, :3, :3], Rotation.from_euler("z", 5 * k, degrees=True).as_matrix(), atol=1e-9)
