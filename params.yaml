@@ -7,22 +7,55 @@ corpus:
   # one entry per demonstration video: a scene spec (psag/corpus/scenes/<name>.yaml or a path),
   # the clip length and the seed of its geometry, appearance and camera wobble
   videos:
-    cutting_avocado: {scene: cutting_avocado, seconds: 3.0, seed: 0}
-    cutting_vegetable: {scene: cutting_vegetable, seconds: 3.0, seed: 0}
-    pouring_liquid: {scene: pouring_liquid, seconds: 3.0, seed: 0}
-    rolling_dough: {scene: rolling_dough, seconds: 3.0, seed: 0}
-    slicing_pizza: {scene: slicing_pizza, seconds: 3.0, seed: 0}
-  render: {width: 320, height: 240, fps: 20.0, hfov_deg: 58.0, shake_m: 0.004, shake_deg: 0.6,
-           contact_sheet_frames: 4}
-  sim: {res: 40, particles: 9000, dt: 0.0005, steps_per_frame: 1, device: cpu}  # dt: upper bound (CFL may lower it)
-  gt: {contact_threshold_m: 0.004, link_cells: 1.8, piece_min_fraction: 0.04, surface_samples: 2000}
+    cutting_avocado:
+      scene: cutting_avocado
+      seconds: 3.0
+      seed: 0
+    cutting_vegetable:
+      scene: cutting_vegetable
+      seconds: 3.0
+      seed: 0
+    pouring_liquid:
+      scene: pouring_liquid
+      seconds: 3.0
+      seed: 0
+    rolling_dough:
+      scene: rolling_dough
+      seconds: 3.0
+      seed: 0
+    slicing_pizza:
+      scene: slicing_pizza
+      seconds: 3.0
+      seed: 0
+  render:
+    width: 320
+    height: 240
+    fps: 20.0
+    hfov_deg: 58.0
+    shake_m: 0.004
+    shake_deg: 0.6
+    contact_sheet_frames: 4
+  sim:
+    res: 40
+    particles: 9000
+    dt: 0.0005  # upper bound (CFL may lower it)
+    steps_per_frame: 1
+    device: cpu
+  gt:
+    contact_threshold_m: 0.004
+    link_cells: 1.8
+    piece_min_fraction: 0.04
+    surface_samples: 2000
 
 robot:
   plant_dt: 0.001          # Drake discrete step [s]
   control_dt: 0.002        # hybrid controller and Drake <-> MPM exchange period [s]
   mpm_dt_max: 0.0005       # MPM substeps per exchange = ceil(control_dt / min(this, CFL))
   k1: 1.0                  # equation 2: p_cmd = k1 p_sim + k2 (f_measured - f_sim)
-  k2: [0.0, 0.0, 0.003]    # compliance per world axis [m/N]
+  k2:  # compliance per world axis [m/N]
+  - 0.0
+  - 0.0
+  - 0.003
   force_filter_tau: 0.02   # low-pass of the measured force [s]
   max_force_offset: 0.03   # bound on k2 (f - f_sim) per axis [m]
   force_limit: 60.0        # |f| that stops the arm (backs off and holds) [N]
@@ -56,12 +89,26 @@ graph:
   retrieval_frames: 5
   key_frames: 3
 
-shapes:                      # helper stage of graph: the procedural shape library and its encoder
+shapes:  # helper stage of graph: the procedural shape library and its encoder
   dir: data/shapes/default   # the stage's output, one folder per profile (graph reads it)
-  library: {per_category: 12, seed: 7919, surface_points: 1024, min_corpus_chamfer_m: 0.001}
+  library:
+    per_category: 12
+    seed: 7919
+    surface_points: 1024
+    min_corpus_chamfer_m: 0.001
   # trained on views like perceived depth gives (noise along the viewing rays, a few flying points): 5 min here
-  encoder: {points: 128, embed_dim: 64, epochs: 50, views_per_shape: 10, batch: 64, lr: 0.002, noise_m: 0.002,
-            depth_noise_m: 0.006, outlier_fraction: 0.05, seed: 0, threads: 1}
+  encoder:
+    points: 128
+    embed_dim: 64
+    epochs: 50
+    views_per_shape: 10
+    batch: 64
+    lr: 0.002
+    noise_m: 0.002
+    depth_noise_m: 0.006
+    outlier_fraction: 0.05
+    seed: 0
+    threads: 1
 
 perceive:
   backend: synthetic         # synthetic: corpus ground truth through the error model below; models: ZoeDepth + Grounding DINO + SAM
@@ -70,17 +117,46 @@ perceive:
     seed: 0
     # per-frame depth scale drift (log std, AR(1) correlation in frames) and shift, smooth distortion, noise:
     # about what ZoeDepth shows frame to frame on real video (AbsRel ~0.1)
-    depth_error: {scale_sigma: 0.08, scale_corr_frames: 2.0, shift_sigma_m: 0.02, distortion_sigma: 0.04,
-                  distortion_cells: 5, distortion_drift: 0.1, noise_sigma: 0.01, edge_blur_px: 1.0}
-    detection_error: {boundary_jitter_px: 1.0, miss_rate: 0.08, spurious_rate: 0.15, spurious_size_px: 6.0,
-                      score_mean: 0.8, min_area_px: 4}
-  models: {weights_dir: models, device: cpu, box_threshold: 0.3, text_threshold: 0.25, max_detections: 12}
-  flow: {method: dis, preset: medium, fb_threshold_px: 1.0}
-  tracker: {min_iou: 0.3, min_score: 0.35, max_missed: 3, min_length: 3, gate_fraction: 0.15}
+    depth_error:
+      scale_sigma: 0.08
+      scale_corr_frames: 2.0
+      shift_sigma_m: 0.02
+      distortion_sigma: 0.04
+      distortion_cells: 5
+      distortion_drift: 0.1
+      noise_sigma: 0.01
+      edge_blur_px: 1.0
+    detection_error:
+      boundary_jitter_px: 1.0
+      miss_rate: 0.08
+      spurious_rate: 0.15
+      spurious_size_px: 6.0
+      score_mean: 0.8
+      min_area_px: 4
+  models:
+    weights_dir: models
+    device: cpu
+    box_threshold: 0.3
+    text_threshold: 0.25
+    max_detections: 12
+  flow:
+    method: dis
+    preset: medium
+    fb_threshold_px: 1.0
+  tracker:
+    min_iou: 0.3
+    min_score: 0.35
+    max_missed: 3
+    min_length: 3
+    gate_fraction: 0.15
   report_frames: 4
 
 depth:
-  gaps: [1, 2, 4, 8]         # frame pairs (i, i+g), i a multiple of g (Luo et al. 2020)
+  gaps:  # frame pairs (i, i+g), i a multiple of g (Luo et al. 2020)
+  - 1
+  - 2
+  - 4
+  - 8
   points_per_pair: 500       # static flow correspondences sampled per pair and iteration
   pool_per_pair: 20000       # correspondences kept per pair to sample from
   iterations: 120
@@ -92,7 +168,8 @@ depth:
   w_anchor: 10.0
   w_field: 0.01
   fb_threshold_px: 1.0
-  dynamic_labels: [hand]
+  dynamic_labels:
+  - hand
   moving_px: 0.5              # px: median flow residual of a track under the camera motion that makes it moving
   ransac_px: 1.0
   refine_poses: false        # keyframe PnP poses kept fixed, as Luo et al. keep their SfM poses (true: refined jointly)
@@ -104,7 +181,8 @@ depth:
 
 ground:
   # learning to simulate (Eq. 1): a coarse twin of each PSAG, Adam on the actuated nodes' twists per subtask
-  sources: [graph]           # PSAGs grounded (graph_gt: the upper bound of ground-truth perception, into data/ground_gt/)
+  sources:  # PSAGs grounded (graph_gt: the upper bound of ground-truth perception, into data/ground_gt/)
+  - graph
   res: 24                    # grid cells along the longest side of the material's box
   particles: 2000            # material points over all deformable nodes
   margin_m: 0.02
@@ -133,54 +211,129 @@ ground:
 
 transfer:
   # the ten novel-object test scenes (psag/corpus/scenes/test/), each paired with its task's demonstration video
-  scenes: [cutting_avocado_firm, cutting_avocado_large, cutting_vegetable_banana, cutting_vegetable_tomato,
-           pouring_liquid_tall_cup, pouring_liquid_viscous, rolling_dough_large, rolling_dough_stiff,
-           slicing_pizza_flatbread, slicing_pizza_large]
-  videos: {cutting_avocado: cutting_avocado, cutting_vegetable: cutting_vegetable, pouring_liquid: pouring_liquid,
-           rolling_dough: rolling_dough, slicing_pizza: slicing_pizza}
+  scenes:
+  - cutting_avocado_firm
+  - cutting_avocado_large
+  - cutting_vegetable_banana
+  - cutting_vegetable_tomato
+  - pouring_liquid_tall_cup
+  - pouring_liquid_viscous
+  - rolling_dough_large
+  - rolling_dough_stiff
+  - slicing_pizza_flatbread
+  - slicing_pizza_large
+  videos:
+    cutting_avocado: cutting_avocado
+    cutting_vegetable: cutting_vegetable
+    pouring_liquid: pouring_liquid
+    rolling_dough: rolling_dough
+    slicing_pizza: slicing_pizza
   psag_source: graph         # graph: data/graph (no forces) until ground's data/ground; graph_gt: upper bound
   seed: 0
   # the robot cell: eight RGB-D cameras on a ring (D435-like depth noise and holes), an AprilTag 36h11 board
-  cell: {cameras: 8, width: 640, height: 480, hfov_deg: 69.0, ring_radius_m: 0.55, ring_height_m: 0.5,
-         jitter_m: 0.02, jitter_deg: 2.0, scene_origin: [0.5, 0.0, 0.0], board_pos: [0.0, -0.25],
-         board: {cols: 5, rows: 3, tag_m: 0.05, gap_m: 0.01}}
-  segment: {voxel_m: 0.003, table_clearance_m: 0.007, cluster_eps_m: 0.012, min_object_points: 60}
+  cell:
+    cameras: 8
+    width: 640
+    height: 480
+    hfov_deg: 69.0
+    ring_radius_m: 0.55
+    ring_height_m: 0.5
+    jitter_m: 0.02
+    jitter_deg: 2.0
+    scene_origin:
+    - 0.5
+    - 0.0
+    - 0.0
+    board_pos:
+    - 0.0
+    - -0.25
+    board:
+      cols: 5
+      rows: 3
+      tag_m: 0.05
+      gap_m: 0.01
+  segment:
+    voxel_m: 0.003
+    table_clearance_m: 0.007
+    cluster_eps_m: 0.012
+    min_object_points: 60
   min_tags: 4
   key_stride: 1              # every PSAG frame is a pose-IK key pose; differential IK between at robot.control_dt
   reoptimise: false          # Eq. 1 again on the transferred PSAG (psag.ground, settings in transfer.ground)
-  robot: {control_dt: 0.002, ik_restarts: 12, ik_min_distance: 0.01}
+  robot:
+    control_dt: 0.002
+    ik_restarts: 12
+    ik_min_distance: 0.01
 
 profiles:
   ci:
-    perceive: {report_frames: 3}
-    depth: {gaps: [1, 2, 4], points_per_pair: 400, iterations: 60, report_frames: 3}
+    perceive:
+      report_frames: 3
+    depth:
+      gaps:
+      - 1
+      - 2
+      - 4
+      points_per_pair: 400
+      iterations: 60
+      report_frames: 3
     corpus:
       videos:
-        cutting_avocado: {seconds: 1.5}
-        cutting_vegetable: {seconds: 1.5}
-        pouring_liquid: {seconds: 2.0}
-        rolling_dough: {seconds: 1.5}
-        slicing_pizza: {seconds: 1.5}
-      render: {width: 96, height: 72, fps: 10.0, contact_sheet_frames: 3}
-      sim: {res: 32, particles: 2500, dt: 0.001}
-      gt: {surface_samples: 600}
+        cutting_avocado:
+          seconds: 1.5
+        cutting_vegetable:
+          seconds: 1.5
+        pouring_liquid:
+          seconds: 2.0
+        rolling_dough:
+          seconds: 1.5
+        slicing_pizza:
+          seconds: 1.5
+      render:
+        width: 96
+        height: 72
+        fps: 10.0
+        contact_sheet_frames: 3
+      sim:
+        res: 32
+        particles: 2500
+        dt: 0.001
+      gt:
+        surface_samples: 600
     graph:
       contact_threshold_m: 0.009   # ci renders 96x72: points lie ~4 mm apart
       motion_threshold_m: 0.01     # ... and the sampling jitter of still objects reaches ~6 mm
       voxel_m: 0.004
     shapes:
-      library: {per_category: 3, surface_points: 512}
-      encoder: {epochs: 6, views_per_shape: 3}
+      library:
+        per_category: 3
+        surface_points: 512
+      encoder:
+        epochs: 6
+        views_per_shape: 3
       dir: data/shapes/ci
-    ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25}
+    ground:
+      res: 16
+      particles: 600
+      iterations: 2
+      action_dt: 0.25
     transfer:
-      scenes: [slicing_pizza_flatbread, cutting_vegetable_tomato]
+      scenes:
+      - slicing_pizza_flatbread
+      - cutting_vegetable_tomato
       psag_source: graph_gt    # ci video (96x72) is too coarse for the perceived graph to find the tool
-      cell: {width: 424, height: 240}
+      cell:
+        width: 424
+        height: 240
       key_stride: 2
-      robot: {ik_restarts: 4}
+      robot:
+        ik_restarts: 4
       reoptimise: true         # Eq. 1 again in the cell (psag.ground at its ci size): ~1 min a scene here
-      ground: {res: 16, particles: 600, iterations: 2, action_dt: 0.25}
+      ground:
+        res: 16
+        particles: 600
+        iterations: 2
+        action_dt: 0.25
   default:
     perceive: {}
     depth: {}
@@ -191,9 +344,34 @@ profiles:
     transfer: {}
   paper:
     perceive: {}
-    depth: {gaps: [1, 2, 4, 8, 16, 32], points_per_pair: 4000, iterations: 1000}
+    depth:
+      gaps:
+      - 1
+      - 2
+      - 4
+      - 8
+      - 16
+      - 32
+      points_per_pair: 4000
+      iterations: 1000
     corpus: {}
     graph: {}
-    shapes: {library: {per_category: 32}, encoder: {epochs: 120, views_per_shape: 12}, dir: data/shapes/paper}
-    ground: {res: 48, particles: 20000, mass_scale: 1.0, action_dt: 0.1, iterations: 30}
-    transfer: {cell: {width: 1280, height: 720}, robot: {ik_restarts: 24}}
+    shapes:
+      library:
+        per_category: 32
+      encoder:
+        epochs: 120
+        views_per_shape: 12
+      dir: data/shapes/paper
+    ground:
+      res: 48
+      particles: 20000
+      mass_scale: 1.0
+      action_dt: 0.1
+      iterations: 30
+    transfer:
+      cell:
+        width: 1280
+        height: 720
+      robot:
+        ik_restarts: 24
