@@ -15,10 +15,10 @@ from tqdm import tqdm
 from psag.determinism import pin
 from psag.geometry import quat
 from psag.graph.config import GraphConfig
-from psag.graph.contacts import PairContact, frame_contacts
+from psag.graph.contacts import PairContact, frame_contacts, pixel_footprint
 from psag.graph.errors import GraphError
 from psag.graph.fit import fit_rigid, principal_pose, scaled_model
-from psag.graph.hierarchy import Hierarchy, build_hierarchy, is_dynamic, persistent_frames
+from psag.graph.hierarchy import Hierarchy, build_hierarchy, is_dynamic, persistent_frames, scene_jitter
 from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
 
@@ -102,15 +102,21 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     parents, splits = link_pieces(obs, cfg.voxel_m)
     contacts, contact_frames = {}, {}
     for t, clouds in enumerate(tqdm(obs.clouds, desc=f"graph {obs.video}: contacts", disable=not progress)):
-        cs = frame_contacts(clouds, cfg.contact_threshold_m, cfg.region_sigma_m, cfg.region_cutoff, cfg.voxel_m)
+        fp = None
+        if cfg.contact_threshold_px > 0:
+            centre, fx = obs.world_from_camera[t][:3, 3], obs.K[t][0, 0]
+            fp = {n: pixel_footprint(p, centre, fx) for n, p in clouds.items()}
+        cs = frame_contacts(clouds, cfg.contact_threshold_m, cfg.region_sigma_m, cfg.region_cutoff, cfg.voxel_m,
+                            footprint=fp, threshold_px=cfg.contact_threshold_px)
         contacts[t] = cs
         for c in cs:
             if c.contact:
                 contact_frames.setdefault(frozenset((c.src, c.dst)), set()).add(t)
     # dynamic objects pass interaction on: those whose points move or deform beyond their own jitter,
     # and bodies that split; only contacts lasting a few frames carry interaction
-    dynamic = {n for n in names if is_dynamic([c[n] for c in obs.clouds if n in c], cfg.motion_threshold_m,
-                                              cfg.motion_noise_factor)}
+    tracks = {n: [c[n] for c in obs.clouds if n in c] for n in names}
+    floor = scene_jitter(list(tracks.values()))
+    dynamic = {n for n in names if is_dynamic(tracks[n], cfg.motion_threshold_m, cfg.motion_noise_factor, floor)}
     if obs.anchored:    # the support the world is anchored on is still by construction: its jitter is the depth's
         dynamic -= {n for n in names if base_name(n) == cfg.support_label}
     dynamic |= set(parents) | set(parents.values())

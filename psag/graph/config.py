@@ -19,7 +19,8 @@ class GraphConfig:
     # also built, into data/graph_<source>/, to measure what perception costs ("" = nothing more)
     compare_source: Literal["", "gt", "depth"] = "gt"
     levels: int = 3               # interaction levels kept below the hand (hand -> tool -> object -> receptacle)
-    contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch
+    contact_threshold_m: float = 0.006    # min point-cloud distance under which two objects touch ...
+    contact_threshold_px: float = 0.0     # ... or under this many pixel footprints at their range (0 = off)
     motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic ...
     motion_noise_factor: float = 7.0      # ... and more than this many times its frame-to-frame jitter
     contact_min_frames: int = 3           # a contact carries interaction only if it lasts this many frames
@@ -52,6 +53,8 @@ class GraphConfig:
             raise ValueError(f"region_cutoff must lie in (0, 1), got {self.region_cutoff}")
         if self.min_points < 4 or self.min_subtask_frames < 1 or self.retrieval_frames < 1 or self.key_frames < 1:
             raise ValueError("min_points >= 4, min_subtask_frames >= 1, retrieval_frames >= 1, key_frames >= 1")
+        if not (self.contact_threshold_px >= 0 and math.isfinite(self.contact_threshold_px)):
+            raise ValueError(f"contact_threshold_px must be >= 0 and finite, got {self.contact_threshold_px}")
         if not (self.motion_noise_factor >= 0 and math.isfinite(self.motion_noise_factor)) or self.contact_min_frames < 1:
             raise ValueError(f"motion_noise_factor must be >= 0 and contact_min_frames >= 1, got "
                              f"{self.motion_noise_factor}, {self.contact_min_frames}")

@@ -72,19 +72,30 @@ def pair_contact(src_name: str, src: np.ndarray, dst_name: str, dst: np.ndarray,
     return PairContact(src_name, dst_name, dist, src[i].copy(), dst[j].copy(), region, normal, area, touching)
 
 
+def pixel_footprint(points: np.ndarray, camera_centre: np.ndarray, fx: float) -> float:
+    """The width one pixel covers at a cloud's (median) range: what a cloud's resolution is."""
+    return float(np.median(np.linalg.norm(points - camera_centre, axis=1)) / fx)
+
+
 def frame_contacts(clouds: dict[str, np.ndarray], threshold: float, sigma: float, cutoff: float,
-                   spacing: float, near: float | None = None) -> list[PairContact]:
-    """Contact records of every pair of objects of one frame closer than `near` (default 3x threshold)."""
-    near = 3 * threshold if near is None else near
+                   spacing: float, near: float | None = None, footprint: dict[str, float] | None = None,
+                   threshold_px: float = 0.0) -> list[PairContact]:
+    """Contact records of every pair of objects of one frame closer than `near` (default 3x threshold).
+
+    With `footprint` (name -> pixel footprint, m) a pair's threshold is at least `threshold_px` pixels
+    of the coarser of the two: touching objects' clouds lie a few pixels apart (mask borders and depth
+    edges are dropped), however many millimetres a pixel is."""
     names = sorted(clouds)
     boxes = {n: (clouds[n].min(0), clouds[n].max(0)) for n in names}
     out = []
     for a_i, a in enumerate(names):
         for b in names[a_i + 1:]:
+            thr = threshold if footprint is None else max(threshold, threshold_px * max(footprint[a], footprint[b]))
+            reach = 3 * thr if near is None else near
             (alo, ahi), (blo, bhi) = boxes[a], boxes[b]
-            if np.any(alo - near > bhi) or np.any(blo - near > ahi):
+            if np.any(alo - reach > bhi) or np.any(blo - reach > ahi):
                 continue
-            c = pair_contact(a, clouds[a], b, clouds[b], threshold, sigma, cutoff, spacing)
-            if c.min_distance <= near:
+            c = pair_contact(a, clouds[a], b, clouds[b], thr, sigma, cutoff, spacing)
+            if c.min_distance <= reach:
                 out.append(c)
     return out

@@ -11,7 +11,10 @@ distractors and are dropped.
 Perceived clouds jitter from frame to frame (depth noise, residual scale drift): a still object's
 points "move" by centimetres. `is_dynamic` therefore judges motion against the object's own noise
 floor (`frame_jitter`: how much its centroid jitters about a smooth track) times a factor: a jittering
-mug stays still, a knife carried across the board does not. And only contacts that persist for a
+mug stays still, a knife carried across the board does not. A tool sawing or rolling back and forth
+within a few frames per stroke jitters by its own motion, which would then hide that motion; so the
+floor is at most the video's (`scene_jitter`: the median object's, most objects standing still).
+And only contacts that persist for a
 few consecutive frames (`persistent_frames`) carry interaction: a noisy cloud brushing its
 neighbour for one frame does not pull it in.
 Roles (pieces count as their body): the tool is the level-1 object the hands touch longest; the
@@ -69,10 +72,19 @@ def frame_jitter(frames: list[np.ndarray]) -> float:
     return float(np.median(np.linalg.norm(c[2:] - 2 * c[1:-1] + c[:-2], axis=1)) / np.sqrt(6))
 
 
-def is_dynamic(frames: list[np.ndarray], threshold: float, noise_factor: float) -> bool:
-    """Moves or deforms: its motion exceeds both `threshold` and `noise_factor` times its frame jitter."""
+def scene_jitter(tracks: list[list[np.ndarray]]) -> float | None:
+    """The video's noise floor: the median frame_jitter of the objects seen in at least 3 frames (most
+    stand still, so it is the perception's jitter, not a moving tool's); None if there is none."""
+    js = [frame_jitter(f) for f in tracks if len([c for c in f if c is not None and len(c)]) >= 3]
+    return float(np.median(js)) if js else None
+
+
+def is_dynamic(frames: list[np.ndarray], threshold: float, noise_factor: float, floor: float | None = None) -> bool:
+    """Moves or deforms: its motion exceeds both `threshold` and `noise_factor` times its frame jitter,
+    the jitter taken as at most `floor` (the scene's, scene_jitter) when given."""
     m = cloud_motion(frames)
-    return m > threshold and m > noise_factor * frame_jitter(frames)
+    jitter = frame_jitter(frames) if floor is None else min(frame_jitter(frames), floor)
+    return m > threshold and m > noise_factor * jitter
 
 
 def persistent_frames(frames: set[int], min_run: int) -> set[int]:

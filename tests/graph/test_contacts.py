@@ -40,3 +40,20 @@ def test_frame_contacts_lists_only_near_pairs():
     cs = frame_contacts({"a": a, "b": b, "far": far}, threshold=0.003, sigma=0.003, cutoff=0.2, spacing=0.004)
     assert [(c.src, c.dst, c.contact) for c in cs] == [("a", "b", True)]
     assert cs[0].min_distance == pytest.approx(0.002, abs=1e-9)
+
+
+def test_the_contact_threshold_scales_with_the_pixel_footprint():
+    from psag.graph.contacts import pixel_footprint
+    camera = np.zeros(3)
+    a = box_points((-0.02, -0.01, 0.49), (0.0, 0.01, 0.51), 0.002)
+    b = box_points((0.012, -0.01, 0.49), (0.032, 0.01, 0.51), 0.002)     # 12 mm apart, half a metre away
+    # 160 px across a 58 deg field: fx = 80 / tan(29 deg) = 144 px, a pixel is 0.5 m / 144 = 3.5 mm
+    fx = 80 / np.tan(np.radians(29))
+    fp = {n: pixel_footprint(p, camera, fx) for n, p in (("a", a), ("b", b))}
+    assert fp["a"] == pytest.approx(0.5 / fx, rel=0.01)
+    kw = dict(threshold=0.006, sigma=0.003, cutoff=0.2, spacing=0.002)
+    assert not any(c.contact for c in frame_contacts({"a": a, "b": b}, **kw))
+    # 3.5 px of 3.5 mm: the clouds of a coarse image touch at 12 mm; a sharp image's pixel keeps the 6 mm
+    assert [c.contact for c in frame_contacts({"a": a, "b": b}, footprint=fp, threshold_px=3.5, **kw)] == [True]
+    sharp = {n: f / 4 for n, f in fp.items()}
+    assert not any(c.contact for c in frame_contacts({"a": a, "b": b}, footprint=sharp, threshold_px=3.5, **kw))

@@ -103,6 +103,24 @@ def test_a_jittering_still_object_is_still_and_a_carried_one_moves():
     assert frame_jitter([box + [0.004 * t, 0, 0] for t in range(10)]) < 1e-9
 
 
+def test_a_tool_sawing_a_few_frames_per_stroke_moves_against_the_scene_noise_floor():
+    from psag.graph.hierarchy import cloud_motion, frame_jitter, is_dynamic, scene_jitter
+    from tests.graph.scenes import box_points
+    rng = np.random.default_rng(1)
+    box = box_points((0, 0, 0), (0.06, 0.06, 0.09))
+    # ground-truth-like clouds: still objects jitter by ~1 mm (occlusion, sampling); a knife saws
+    # +-12 mm at 3.5 frames per stroke while going down 3 cm: its second differences are its motion
+    still = [[box + rng.normal(scale=0.001, size=3) for _ in range(15)] for _ in range(4)]
+    t = np.arange(15)
+    saw = [box + [0.012 * np.sin(2 * np.pi * k / 3.5), 0, -0.002 * k] for k in t]
+    assert cloud_motion(saw) < 7.0 * frame_jitter(saw)            # its own jitter hides the motion
+    floor = scene_jitter(still + [saw])
+    assert floor < 0.003                                          # the median object's: a still one's
+    assert is_dynamic(saw, 0.005, 7.0, floor) and not is_dynamic(saw, 0.005, 7.0)
+    assert not any(is_dynamic(s, 0.005, 7.0, floor) for s in still)
+    assert scene_jitter([still[0][:2]]) is None                   # too few frames to tell jitter
+
+
 def test_a_one_frame_brush_of_the_hand_against_a_distractor_pulls_nothing_in():
     frames = cutting_scene()
     for t, f in enumerate(frames):                      # the mug moves (is dynamic) and the hand brushes it at frame 1
