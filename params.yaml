@@ -143,12 +143,14 @@ profiles:
         pouring_liquid: {seconds: 2.0}
         rolling_dough: {seconds: 1.5}
         slicing_pizza: {seconds: 1.5}
-      render: {width: 96, height: 72, fps: 10.0, contact_sheet_frames: 3}
+      render: {width: 160, height: 120, fps: 10.0, contact_sheet_frames: 3}   # at 96x72 a knife or hand is a few dozen points
       sim: {res: 32, particles: 2500, dt: 0.001}
       gt: {surface_samples: 600}
     graph:
-      contact_threshold_m: 0.009   # ci renders 96x72: points lie ~4 mm apart
-      motion_threshold_m: 0.01     # ... and the sampling jitter of still objects reaches ~6 mm
+      contact_threshold_m: 0.006
+      contact_threshold_px: 3.5    # ci's pixels are ~3 mm at the table: touching clouds lie ~10 mm apart (6 mm = 3.5 px by default)
+      motion_threshold_m: 0.01     # the sampling jitter of still objects reaches ~6 mm
+      motion_noise_factor: 3.5     # 15 frames, not 60: a still object's max-over-frames motion stays nearer its jitter
       voxel_m: 0.004
     shapes:
       library: {per_category: 3, surface_points: 512}
