@@ -421,6 +421,7 @@ stages:
       - psag/ground/losses.py
       - psag/ground/metrics.py
       - psag/ground/optimize.py
+      - psag/ground/pipeline.py
       - psag/ground/reference.py
       - psag/ground/stage.py
       - psag/ground/tables.py
@@ -535,6 +536,7 @@ stages:
       - psag/ground/losses.py
       - psag/ground/metrics.py
       - psag/ground/optimize.py
+      - psag/ground/pipeline.py
       - psag/ground/reference.py
       - psag/ground/stage.py
       - psag/ground/tables.py

@@ -47,6 +47,8 @@ def _proc(pid: str, name: str) -> bytes:
 
 
 def _alive(pid: int) -> bool:
+    # the guard runs as a bare script (python flows/server.py ...): it imports nothing of psag, so this
+    # twin of psag.contracts.atomic._pid_alive stays here
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

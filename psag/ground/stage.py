@@ -66,24 +66,16 @@ def check(cfg: GroundConfig, ws: Workspace) -> None:
 
 def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
     from psag.ground import augment, evaluate, figures, tables
-    from psag.ground.actions import actuated_nodes, schedule
-    from psag.ground.optimize import ground
-    from psag.ground.reference import load_psag, without_flips
-    from psag.ground.twin import Library, build_twin
+    from psag.ground.pipeline import ground_psag
+    from psag.ground.reference import load_psag
+    from psag.ground.twin import Library
 
     video = item.id
     t_start = time.perf_counter()
     psag = load_psag(pathlib.Path(inputs["psag"]), video)
     lib = Library.load(pathlib.Path(inputs["shapes"]).parent)
-    for n, t in psag.tracks.items():        # rigid fits are up to their box's half turns: keep them continuous
-        if t.rigid and t.shape_index is not None:
-            psag.tracks[n] = without_flips(t, lib.box_centre(int(t.shape_index), t.scale[0]))
-    sigma = cfg.smooth_frames
-    actuated = actuated_nodes(psag, cfg.moving_m, sigma)
-    sched = schedule(psag, cfg.action_dt)
-    twin = build_twin(psag, cfg, lib, actuated, sched.t0, sigma)
-    t_twin = time.perf_counter() - t_start
-    g = ground(psag, twin, sched, cfg, sigma)
+    run = ground_psag(psag, lib, cfg)
+    twin, sched, g, t_twin = run.twin, run.schedule, run.result, run.twin_seconds
     t_ground = time.perf_counter() - t_start
     names = [c.name for c in twin.scene.colliders]
     out_dir = pathlib.Path(out_dir)

@@ -17,23 +17,15 @@ from psag.contracts import EDGES, NODES, SUBTASKS
 def reoptimise(psag_dir: pathlib.Path, shapes_dir: pathlib.Path, cfg, scene: str, out_dir: pathlib.Path) -> dict:
     """Ground the PSAG in `psag_dir` into `out_dir` (nodes, edges, subtasks); the loss before and after per subtask."""
     from psag.ground import augment
-    from psag.ground.actions import actuated_nodes, schedule
-    from psag.ground.optimize import ground
-    from psag.ground.reference import load_psag, without_flips
+    from psag.ground.pipeline import ground_psag
+    from psag.ground.reference import load_psag
     from psag.ground.stage import loss_summary
-    from psag.ground.twin import Library, build_twin
+    from psag.ground.twin import Library
 
     t0 = time.perf_counter()
     psag = load_psag(pathlib.Path(psag_dir), scene)
-    lib = Library.load(pathlib.Path(shapes_dir))
-    for n, t in psag.tracks.items():
-        if t.rigid and t.shape_index is not None:
-            psag.tracks[n] = without_flips(t, lib.box_centre(int(t.shape_index), t.scale[0]))
-    sigma = cfg.smooth_frames
-    actuated = actuated_nodes(psag, cfg.moving_m, sigma)
-    sched = schedule(psag, cfg.action_dt)
-    twin = build_twin(psag, cfg, lib, actuated, sched.t0, sigma)
-    g = ground(psag, twin, sched, cfg, sigma)
+    run = ground_psag(psag, Library.load(pathlib.Path(shapes_dir)), cfg)
+    twin, g = run.twin, run.result
     names = [c.name for c in twin.scene.colliders]
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
