@@ -599,6 +599,7 @@ stages:
     metrics:
       - reports/metrics/transfer.json:
           cache: false
+          persist: true     # a failed run must not delete the last good metrics
     plots:
       - reports/transfer:
           cache: false
