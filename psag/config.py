@@ -5,6 +5,11 @@ params.yaml holds `profile: <name>`, one section per stage (`corpus:`, `robot:`,
 over that section, then the result is checked against the stage's frozen dataclass: an unknown key,
 a missing required key or a value of the wrong type raises ConfigError naming the dotted key.
 The profile is, in order of precedence: the `profile` argument, env PSAG_PROFILE, the file's choice.
+
+The same path reads other YAML files into frozen dataclasses (`load_yaml`: scene specs, robot
+scenarios): `from_mapping` checks keys and types; a dataclass's `__post_init__` checks what spans
+fields; a field made with `keyed()` is written as a mapping from each item's name to the rest of it;
+a class with a `from_config(data, key)` classmethod reads itself (a YAML form unlike its fields).
 """
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ import os
 import pathlib
 import types
 import typing
-from typing import Any, Literal, Union
+from typing import Any, Literal, Mapping, Union
 
 import yaml
 
@@ -22,16 +27,22 @@ PROFILE_ENV = "PSAG_PROFILE"
 
 
 class ConfigError(ValueError):
-    """A params.yaml problem; the message names the file and the dotted key."""
+    """A problem in a configuration file (params.yaml, a scene spec, a robot scenario); the message
+    names the file and the dotted key."""
 
 
 def read_params(params_path: str | os.PathLike = "params.yaml") -> dict:
     """The raw mapping of params.yaml (a missing or malformed file is a ConfigError)."""
-    path = pathlib.Path(params_path)
+    return read_yaml(params_path, "parameter file")
+
+
+def read_yaml(path: str | os.PathLike, what: str = "file") -> dict:
+    """The top-level mapping of YAML file `path` (missing, malformed or not a mapping: ConfigError)."""
+    path = pathlib.Path(path)
     try:
         text = path.read_text()
     except FileNotFoundError:
-        raise ConfigError(f"{path}: parameter file not found") from None
+        raise ConfigError(f"{path}: {what} not found") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -99,27 +110,70 @@ def load_config(section: str, cls: type, params_path: str | os.PathLike = "param
         raise ConfigError(f"{params_path}{where}: {exc}") from None
 
 
-def from_mapping(cls: type, data: Any, key: str):
-    """Build dataclass `cls` from a plain mapping, checking every value; `key` is the dotted prefix."""
+def load_yaml(path: str | os.PathLike, cls: type, given: Mapping[str, Any] | None = None,
+              what: str = "file"):
+    """YAML file `path` as frozen dataclass `cls`; `given` fills fields the file does not hold
+    (its name, its digest). Every error is a ConfigError naming the file and the dotted key."""
+    data = read_yaml(path, what)
+    try:
+        return from_mapping(cls, data, "", given)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+KEYED = "psag.keyed"  # field metadata: a tuple of named items written as {name: item}
+
+
+def keyed(default: Any = dataclasses.MISSING):
+    """A `tuple[Item, ...]` field written in YAML as a mapping from each item's `name` to the rest."""
+    return dataclasses.field(default=default, metadata={KEYED: True})
+
+
+def from_mapping(cls: type, data: Any, key: str, given: Mapping[str, Any] | None = None):
+    """Build dataclass `cls` from a plain mapping, checking every value; `key` is the dotted prefix.
+    `given` holds values of fields that do not come from the mapping (a key naming one is unknown)."""
+    given = dict(given or {})
     if not isinstance(data, dict):
-        raise ConfigError(f"{key}: expected a mapping for {cls.__name__}, got {_show(data)}")
+        raise ConfigError(f"{key or 'top level'}: expected a mapping for {cls.__name__}, got {_show(data)}")
     hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in given}
     unknown = sorted(set(data) - set(fields), key=str)
     if unknown:
         allowed = ", ".join(fields)
         raise ConfigError(f"{_join(key, unknown[0])}: unknown key (allowed: {allowed})")
-    values = {}
+    values = given
     for name, field in fields.items():
         dotted = _join(key, name)
         if name in data:
-            values[name] = convert(hints[name], data[name], dotted)
+            if field.metadata.get(KEYED):
+                values[name] = _keyed_items(hints[name], data[name], dotted)
+            else:
+                values[name] = convert(hints[name], data[name], dotted)
         elif field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING:
             raise ConfigError(f"{dotted}: missing required key ({_type_name(hints[name])})")
     try:
         return cls(**values)
     except (ValueError, TypeError) as exc:  # a __post_init__ check of the dataclass itself
-        raise ConfigError(f"{key}: {exc}") from None
+        raise ConfigError(_post_init_message(cls, key, str(exc))) from None
+
+
+def _post_init_message(cls: type, key: str, msg: str) -> str:
+    """A __post_init__ message under `key`; one that starts with "<field>: " names that field's key."""
+    head = msg.split(":", 1)[0]
+    if head in {f.name for f in dataclasses.fields(cls)}:
+        return _join(key, msg)
+    return f"{key}: {msg}" if key else msg
+
+
+def _keyed_items(tp: Any, value: Any, key: str) -> tuple:
+    """{name: {...}} as a tuple of dataclass items whose `name` is the key."""
+    item = typing.get_args(tp)[0]
+    if value is None:
+        return ()
+    if not isinstance(value, dict):
+        raise ConfigError(f"{key}: expected a mapping of names to {item.__name__}, got {_show(value)}")
+    return tuple(from_mapping(item, v if v is not None else {}, _join(key, n), {"name": str(n)})
+                 for n, v in value.items())
 
 
 def convert(tp: Any, value: Any, key: str) -> Any:
@@ -128,6 +182,8 @@ def convert(tp: Any, value: Any, key: str) -> Any:
     args = typing.get_args(tp)
     if tp is Any:
         return value
+    if isinstance(tp, type) and hasattr(tp, "from_config"):  # a type with its own YAML form
+        return tp.from_config(value, key)
     if origin is Union or origin is types.UnionType:
         if value is None and type(None) in args:
             return None
@@ -150,7 +206,7 @@ def convert(tp: Any, value: Any, key: str) -> Any:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{key}: expected {_type_name(tp)} (a list), got {_show(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(convert(args[0], v, f"{key}[{i}]") for i, v in enumerate(value))
+            return tuple(convert(args[0], v, _item_key(key, i, v)) for i, v in enumerate(value))
         if args and len(value) != len(args):
             raise ConfigError(f"{key}: expected {len(args)} items ({_type_name(tp)}), got {len(value)}")
         if not args:
@@ -160,7 +216,7 @@ def convert(tp: Any, value: Any, key: str) -> Any:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{key}: expected {_type_name(tp)}, got {_show(value)}")
         item = args[0] if args else Any
-        return [convert(item, v, f"{key}[{i}]") for i, v in enumerate(value)]
+        return [convert(item, v, _item_key(key, i, v)) for i, v in enumerate(value)]
     if origin is dict:
         if not isinstance(value, dict):
             raise ConfigError(f"{key}: expected {_type_name(tp)}, got {_show(value)}")
@@ -228,6 +284,12 @@ def to_plain(obj: Any) -> Any:
     if isinstance(obj, float) and math.isinf(obj):
         return "inf" if obj > 0 else "-inf"  # JSON has no infinity
     return obj
+
+
+def _item_key(key: str, i: int, value: Any) -> str:
+    """A list item's dotted key: by its `name` where it has one (objects.dough), else by index."""
+    name = value.get("name") if isinstance(value, dict) else None
+    return _join(key, name) if isinstance(name, str) and name else f"{key}[{i}]"
 
 
 def _join(prefix: str, name: Any) -> str:

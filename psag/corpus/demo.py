@@ -70,8 +70,9 @@ def simulate_and_render(world: World, cfg: CorpusConfig, seconds: float, seed: i
     fps = cfg.render.fps
     n_frames = max(2, int(round(seconds * fps)))
     times = np.arange(n_frames) / fps
-    cams = handheld_path(spec.camera["eye"], spec.camera["target"], times, cfg.render.width, cfg.render.height,
-                         float(spec.camera.get("hfov_deg", cfg.render.hfov_deg)), cfg.render.shake_m,
+    hfov = cfg.render.hfov_deg if spec.camera.hfov_deg is None else spec.camera.hfov_deg
+    cams = handheld_path(spec.camera.eye, spec.camera.target, times, cfg.render.width, cfg.render.height,
+                         hfov, cfg.render.shake_m,
                          cfg.render.shake_deg, seed)
     rec = Recording(world, p, times, cams, threshold=cfg.gt.contact_threshold_m, fps=fps)
     s = sim.Simulator(world.sim_scene, device=cfg.sim.device)

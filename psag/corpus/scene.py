@@ -2,19 +2,21 @@
 
 A spec names the task, the camera, the simulation box, every object (kind, size, pose, appearance,
 physics, role) and the scripted demonstration with its success check. `load_spec` reads and checks
-one; `build_objects` turns its objects into seeded geometry. To add your own scene, copy a spec,
-change it, and point a `corpus.videos.<id>.scene` entry of params.yaml (or a test-scene list) at it.
+one through psag.config (an unknown key, a wrong type or a missing key names the file and the
+key); `build_objects` turns its objects into seeded geometry. To add your own scene, copy a spec, change it, and point a `corpus.videos.<id>.scene` entry of params.yaml (or a test-scene list) at it.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import pathlib
 from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
-import yaml
 
 from psag.contracts.psag_tables import ROLES
+from psag.config import ConfigError, load_yaml
 from psag.corpus.errors import CorpusError
 from psag.corpus.objects import KINDS, Geometry, build
 from psag.geometry import pose_matrix, quat_euler_deg
@@ -25,24 +27,35 @@ PHYSICS = ("none", "static", "tool", "material")
 TASKS = ("cutting_avocado", "cutting_vegetable", "pouring_liquid", "rolling_dough", "slicing_pizza")
 
 
+Vec3 = tuple[float, float, float]
+Kind = Literal[tuple(sorted(KINDS)) + ("hand",)]
+Role = Literal[ROLES]
+Physics = Literal[PHYSICS]
+Task = Literal[TASKS]
+
+
 @dataclass(frozen=True)
 class ObjectSpec:
     name: str
-    kind: str
-    role: str = "other"
-    physics: str = "none"
+    kind: Kind
+    role: Role = "other"
+    physics: Physics = "none"
     label: str = ""
-    pos: tuple = (0.0, 0.0, 0.0)
-    rpy_deg: tuple = (0.0, 0.0, 0.0)
-    size: dict = field(default_factory=dict)
-    color: tuple | None = None
-    material: dict | None = None          # {preset: name, <field>: value, ...}
-    exclude: tuple = ()                   # material bodies: objects whose solids stay empty
-    fills: str | None = None              # liquids: the container whose cavity they fill (pose = its pose)
+    pos: Vec3 = (0.0, 0.0, 0.0)
+    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
+    size: dict[str, Any] = field(default_factory=dict)   # the kind's builder checks these
+    color: Vec3 | None = None
+    material: dict[str, Any] | None = None   # {preset: name, <field>: value, ...}
+    exclude: tuple[str, ...] = ()            # material bodies: objects whose solids stay empty
+    fills: str | None = None                 # liquids: the container whose cavity they fill (pose = its pose)
     friction: float = 0.5
-    grasps: str | None = None             # hands: the object held; it moves with it
-    closure: float = 1.0                  # hands: finger closure in the final grasp
-    approach: tuple = (0.0, 0.0, 0.1)     # hands: start offset (world) before reaching the grasp
+    grasps: str | None = None                # hands: the object held; it moves with it
+    closure: float = 1.0                     # hands: finger closure in the final grasp
+    approach: Vec3 = (0.0, 0.0, 0.1)         # hands: start offset (world) before reaching the grasp
+
+    def __post_init__(self):
+        if self.physics == "material" and not (self.material and "preset" in self.material):
+            raise ValueError("material: a material body needs {preset: <name>, ...}")
 
     @property
     def quat(self) -> np.ndarray:
@@ -54,18 +67,52 @@ class ObjectSpec:
 
 
 @dataclass(frozen=True)
+class CameraSpec:
+    eye: Vec3
+    target: Vec3
+    hfov_deg: float | None = None        # None: the render config's
+    floor_z: float = -0.75               # height of the floor below the table (m)
+
+
+@dataclass(frozen=True)
+class BoxSpec:
+    """Where material may go (the engine adds its walls around it), and how the walls act."""
+    lo: Vec3
+    hi: Vec3
+    damping: float = 0.0
+    wall_friction: float = 0.5
+
+    def __post_init__(self):
+        if not all(h > l for l, h in zip(self.lo, self.hi)):
+            raise ValueError("hi: must exceed lo on every axis")
+
+
+@dataclass(frozen=True)
 class SceneSpec:
     name: str
-    task: str
+    task: Task
     objects: tuple[ObjectSpec, ...]
-    camera: dict
-    sim_box: dict
-    script: dict
-    success: dict
+    camera: CameraSpec
+    sim_box: BoxSpec
+    script: dict[str, Any]                # checked by psag.corpus.scripts.plan (its keys depend on the script)
+    success: dict[str, Any]               # checked by psag.corpus.success.evaluate (keys depend on the check)
     prompt: str = ""
-    light: tuple = (-0.35, 0.45, -1.0)
+    light: Vec3 = (-0.35, 0.45, -1.0)
     source: str = ""
     digest: str = ""                      # content hash of the spec file (part of the cache key)
+
+    def __post_init__(self):
+        names = [o.name for o in self.objects]
+        if len(set(names)) != len(names):
+            raise ValueError(f"object names repeat: {sorted(n for n in set(names) if names.count(n) > 1)}")
+        for o in self.objects:
+            for ref in (o.grasps, o.fills, *o.exclude):
+                if ref is not None and ref not in names:
+                    raise ValueError(f"objects.{o.name}: refers to unknown object {ref!r}")
+        # a liquid takes the pose of the container it fills
+        filled = tuple(dataclasses.replace(o, pos=self.object(o.fills).pos, rpy_deg=self.object(o.fills).rpy_deg)
+                       if o.fills is not None else o for o in self.objects)
+        object.__setattr__(self, "objects", filled)
 
     def object(self, name: str) -> ObjectSpec:
         for o in self.objects:
@@ -117,86 +164,13 @@ def spec_path(scene: str) -> pathlib.Path:
 
 
 def load_spec(scene: str, video: str = "") -> SceneSpec:
-    """Read and check the spec `scene`; errors name the video and what is wrong."""
-    who = f"video {video!r}: " if video else ""
+    """Read and check the spec `scene`; errors name the video, the file and the dotted key."""
     path = resolve_spec_path(scene)
-    raw_text = path.read_bytes()
+    given = dict(name=path.stem, source=str(path), digest=hashlib.sha256(path.read_bytes()).hexdigest())
     try:
-        raw = yaml.safe_load(raw_text)
-    except yaml.YAMLError as exc:
-        raise CorpusError(f"{who}scene spec {path}: not valid YAML ({exc})") from None
-    if not isinstance(raw, dict):
-        raise CorpusError(f"{who}scene spec {path}: top level must be a mapping")
-    try:
-        return _parse(raw, path, hashlib.sha256(raw_text).hexdigest())
-    except (KeyError, TypeError, ValueError) as exc:
-        raise CorpusError(f"{who}scene spec {path}: {exc}") from None
-
-
-def _vec(v, n: int, key: str) -> tuple:
-    if not (isinstance(v, (list, tuple)) and len(v) == n and all(isinstance(x, (int, float)) for x in v)):
-        raise ValueError(f"{key} must be a list of {n} numbers, got {v!r}")
-    return tuple(float(x) for x in v)
-
-
-_OBJECT_KEYS = {f for f in ObjectSpec.__dataclass_fields__}
-_SCENE_KEYS = {"task", "objects", "camera", "sim_box", "script", "success", "prompt", "light"}
-
-
-def _parse(raw: dict, path: pathlib.Path, digest: str) -> SceneSpec:
-    unknown = set(raw) - _SCENE_KEYS
-    if unknown:
-        raise ValueError(f"unknown key {sorted(unknown)[0]!r} (allowed: {sorted(_SCENE_KEYS)})")
-    for key in ("task", "objects", "camera", "sim_box", "script", "success"):
-        if key not in raw:
-            raise ValueError(f"missing key {key!r}")
-    objects = []
-    for i, o in enumerate(raw["objects"]):
-        where = f"objects[{i}]"
-        if not isinstance(o, dict) or "name" not in o or "kind" not in o:
-            raise ValueError(f"{where}: needs at least 'name' and 'kind'")
-        where = f"objects.{o['name']}"
-        bad = set(o) - _OBJECT_KEYS
-        if bad:
-            raise ValueError(f"{where}: unknown key {sorted(bad)[0]!r} (allowed: {sorted(_OBJECT_KEYS)})")
-        if o["kind"] != "hand" and o["kind"] not in KINDS:
-            raise ValueError(f"{where}: unknown kind {o['kind']!r} (kinds: {sorted(KINDS)}, hand)")
-        kw = dict(o)
-        for key, n in (("pos", 3), ("rpy_deg", 3), ("color", 3), ("approach", 3)):
-            if key in kw and kw[key] is not None:
-                kw[key] = _vec(kw[key], n, f"{where}.{key}")
-        kw["exclude"] = tuple(kw.get("exclude", ()))
-        spec = ObjectSpec(**kw)
-        if spec.role not in ROLES:
-            raise ValueError(f"{where}.role: {spec.role!r} is not one of {ROLES}")
-        if spec.physics not in PHYSICS:
-            raise ValueError(f"{where}.physics: {spec.physics!r} is not one of {PHYSICS}")
-        if spec.fills is not None:
-            holder = next((x for x in raw["objects"] if x.get("name") == spec.fills), {})
-            spec = ObjectSpec(**{**kw, "pos": _vec(holder.get("pos", (0, 0, 0)), 3, f"{where}.pos"),
-                                 "rpy_deg": _vec(holder.get("rpy_deg", (0, 0, 0)), 3, f"{where}.rpy_deg")})
-        if spec.physics == "material" and not (spec.material and "preset" in spec.material):
-            raise ValueError(f"{where}.material: a material body needs {{preset: <name>, ...}}")
-        objects.append(spec)
-    names = [o.name for o in objects]
-    if len(set(names)) != len(names):
-        raise ValueError(f"object names repeat: {sorted(n for n in set(names) if names.count(n) > 1)}")
-    for o in objects:
-        for ref in (o.grasps, o.fills, *o.exclude):
-            if ref is not None and ref not in names:
-                raise ValueError(f"objects.{o.name}: refers to unknown object {ref!r}")
-    box = raw["sim_box"]
-    _vec(box.get("lo"), 3, "sim_box.lo"), _vec(box.get("hi"), 3, "sim_box.hi")
-    if not all(h > l for l, h in zip(box["lo"], box["hi"])):
-        raise ValueError("sim_box: hi must exceed lo on every axis")
-    cam = raw["camera"]
-    _vec(cam.get("eye"), 3, "camera.eye"), _vec(cam.get("target"), 3, "camera.target")
-    if raw["task"] not in TASKS:
-        raise ValueError(f"task {raw['task']!r} is not one of {TASKS}")
-    return SceneSpec(name=path.stem, task=raw["task"], objects=tuple(objects), camera=dict(cam),
-                     sim_box=dict(box), script=dict(raw["script"]), success=dict(raw["success"]),
-                     prompt=raw.get("prompt", ""), light=_vec(raw.get("light", (-0.35, 0.45, -1.0)), 3, "light"),
-                     source=str(path), digest=digest)
+        return load_yaml(path, SceneSpec, given, what="scene spec")
+    except ConfigError as exc:
+        raise CorpusError(f"{f'video {video!r}: ' if video else ''}scene spec {exc}") from None
 
 
 def build_objects(spec: SceneSpec, seed: int) -> dict[str, Geometry]:

@@ -70,7 +70,7 @@ def build_world(spec: SceneSpec, cfg: CorpusConfig, seed: int, video: str) -> Wo
     # the spec's box is where material may go; the engine's grid adds its wall layer around it
     if cfg.sim.res <= 2 * WALL_CELLS + 4:
         raise CorpusError(f"video {video!r}: sim.res {cfg.sim.res} leaves no room inside the {WALL_CELLS}-cell walls")
-    lo, hi, dx = sim.padded_box(box["lo"], box["hi"], cfg.sim.res)
+    lo, hi, dx = sim.padded_box(box.lo, box.hi, cfg.sim.res)
     geometry = build_objects(spec, seed)
     for i, o in enumerate(spec.objects):   # thicken blades and walls to what the grid resolves
         thin = THIN_PARTS.get(o.kind)
@@ -115,8 +115,8 @@ def build_world(spec: SceneSpec, cfg: CorpusConfig, seed: int, video: str) -> Wo
     # the profile's dt is an upper bound: stiffer materials on finer grids step shorter
     dt = min(cfg.sim.dt, sim.stable_dt(dx, [b.material for b in sim_bodies]))
     config = sim.SimConfig(box_lo=tuple(lo), box_hi=tuple(hi), res=cfg.sim.res, dt=dt, bound=WALL_CELLS,
-                           substeps=_substeps(cfg, dt), damping=float(box.get("damping", 0.0)),
-                           wall_friction=float(box.get("wall_friction", 0.5)))
+                           substeps=_substeps(cfg, dt), damping=box.damping,
+                           wall_friction=box.wall_friction)
     try:
         scene = sim.Scene(config, sim_bodies, colliders)
     except ValueError as exc:
@@ -188,7 +188,7 @@ def hand_mesh(closure: float, grasp_radius: float) -> o3d.geometry.TriangleMesh:
 
 def room_meshes(spec: SceneSpec) -> list[tuple[o3d.geometry.TriangleMesh, tuple, str]]:
     """Floor and two walls around the scene, so every camera ray ends on something."""
-    floor_z = float(spec.camera.get("floor_z", -0.75))
+    floor_z = spec.camera.floor_z
     return [(M.box((3, 3, 0.01), (0, 0, floor_z - 0.01)), (0.55, 0.55, 0.58), "tiles"),
             (M.box((3, 0.01, 2), (0, 1.2, floor_z + 2)), (0.86, 0.84, 0.78), "wall"),
             (M.box((0.01, 3, 2), (-1.2, 0, floor_z + 2)), (0.8, 0.83, 0.86), "wall")]

@@ -6,11 +6,12 @@ description drives both the rigid bodies in Drake and the colliders in the MPM e
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Mapping
+from dataclasses import dataclass, make_dataclass
+from typing import Any
 
 import numpy as np
 
+from psag.config import ConfigError, from_mapping
 from psag.geometry import quat_wxyz_from_rpy_deg, rotation_from_wxyz, wxyz_from_rotation  # noqa: F401  (one SE(3) module)
 
 SHAPE_KEYS = {
@@ -23,34 +24,58 @@ SHAPE_KEYS = {
 }
 
 
+Vec3 = tuple[float, float, float]
+
+
 @dataclass(frozen=True)
 class Pose:
-    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pos: Vec3 = (0.0, 0.0, 0.0)
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)  # w, x, y, z
 
-    @staticmethod
-    def parse(d: Mapping[str, Any] | None, where: str) -> "Pose":
-        d = dict(d or {})
-        unknown = set(d) - {"pos", "quat", "rpy_deg"}
-        if unknown:
-            raise ValueError(f"{where}: unknown pose key(s) {sorted(unknown)} (pos, quat or rpy_deg)")
-        if "quat" in d and "rpy_deg" in d:
-            raise ValueError(f"{where}: give either quat (w, x, y, z) or rpy_deg, not both")
-        pos = _vec(d.get("pos", (0, 0, 0)), 3, f"{where}.pos")
-        if "rpy_deg" in d:
-            q = quat_wxyz_from_rpy_deg(_vec(d["rpy_deg"], 3, f"{where}.rpy_deg"))
-        else:
-            q = np.array(_vec(d.get("quat", (1, 0, 0, 0)), 4, f"{where}.quat"))
-            n = np.linalg.norm(q)
-            if abs(n - 1.0) > 1e-3:
-                raise ValueError(f"{where}.quat must be a unit quaternion (w, x, y, z), norm is {n:.4f}")
-            q = q / n
-        return Pose(tuple(pos), tuple(float(v) for v in q))
+    @classmethod
+    def from_config(cls, data: Any, key: str) -> "Pose":
+        """A pose as YAML writes it: {pos, quat (w, x, y, z) or rpy_deg}; null is the identity."""
+        return from_mapping(PoseYaml, {} if data is None else data, key).pose()
 
     def rigid_transform(self):
         from pydrake.math import RigidTransform
         from pydrake.common.eigen_geometry import Quaternion
         return RigidTransform(Quaternion(np.asarray(self.quat)), np.asarray(self.pos))
+
+
+@dataclass(frozen=True)
+class PoseYaml:
+    """The YAML form of a Pose (and of a shape's placement in its owner's frame)."""
+    pos: Vec3 = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] | None = None
+    rpy_deg: Vec3 | None = None
+
+    def __post_init__(self):
+        if self.quat is not None and self.rpy_deg is not None:
+            raise ValueError("quat: give either quat (w, x, y, z) or rpy_deg, not both")
+        if self.quat is not None and abs(np.linalg.norm(self.quat) - 1.0) > 1e-3:
+            raise ValueError(f"quat: must be a unit quaternion (w, x, y, z), norm is {np.linalg.norm(self.quat):.4f}")
+
+    def pose(self) -> Pose:
+        if self.rpy_deg is not None:
+            q = quat_wxyz_from_rpy_deg(self.rpy_deg)
+        else:
+            q = np.array(self.quat if self.quat is not None else (1.0, 0.0, 0.0, 0.0))
+            q = q / np.linalg.norm(q)
+        return Pose(self.pos, tuple(float(v) for v in q))
+
+
+def _positive_dims(self):
+    for k in SHAPE_KEYS[self.type]:
+        if k != "half_extents" and not getattr(self, k) > 0:
+            raise ValueError(f"{k}: must be a positive number, got {getattr(self, k)!r}")
+    PoseYaml.__post_init__(self)
+
+
+# The YAML form of each shape type: `type`, its sizes (SHAPE_KEYS) and its placement.
+SHAPE_YAML = {kind: make_dataclass(f"{kind.capitalize()}Yaml", [("type", str)] + [
+    (k, Vec3 if k == "half_extents" else float) for k in keys], bases=(PoseYaml,), frozen=True,
+    kw_only=True, namespace={"__post_init__": _positive_dims}) for kind, keys in SHAPE_KEYS.items()}
 
 
 @dataclass(frozen=True)
@@ -60,23 +85,14 @@ class ShapeSpec:
     dims: tuple[tuple[str, Any], ...]
     pose: Pose = Pose()
 
-    @staticmethod
-    def parse(d: Mapping[str, Any], where: str) -> "ShapeSpec":
-        d = dict(d)
-        kind = d.pop("type", None)
-        if kind not in SHAPE_KEYS:
-            raise ValueError(f"{where}: shape type must be one of {sorted(SHAPE_KEYS)}, got {kind!r}")
-        dims = []
-        for k in SHAPE_KEYS[kind]:
-            if k not in d:
-                raise ValueError(f"{where}: {kind} needs {k!r}")
-            v = d.pop(k)
-            v = tuple(_vec(v, 3, f"{where}.{k}")) if k == "half_extents" else _pos(v, f"{where}.{k}")
-            dims.append((k, v))
-        pose = Pose.parse({k: d.pop(k) for k in ("pos", "quat", "rpy_deg") if k in d}, where)
-        if d:
-            raise ValueError(f"{where}: unknown shape key(s) {sorted(d)}")
-        return ShapeSpec(kind, tuple(dims), pose)
+    @classmethod
+    def from_config(cls, data: Any, key: str) -> "ShapeSpec":
+        """A shape as YAML writes it: {type: <kind>, <its sizes>, pos, quat or rpy_deg}."""
+        kind = data.get("type") if isinstance(data, dict) else None
+        if kind not in SHAPE_YAML:
+            raise ConfigError(f"{key}: shape type must be one of {sorted(SHAPE_KEYS)}, got {kind!r}")
+        y = from_mapping(SHAPE_YAML[kind], data, key)
+        return ShapeSpec(kind, tuple((k, getattr(y, k)) for k in SHAPE_KEYS[kind]), y.pose())
 
     def dim(self, key: str):
         return dict(self.dims)[key]
@@ -110,16 +126,3 @@ class ShapeSpec:
         if self.kind == "cup":
             return sim.Shape.cup(d["radius"], d["half_height"], d["wall"], **kw)
         return sim.Shape.tray(d["half_extents"], d["wall"], **kw)
-
-
-def _vec(v, n: int, where: str) -> list[float]:
-    if not isinstance(v, (list, tuple)) or len(v) != n or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise ValueError(f"{where} must be a list of {n} numbers, got {v!r}")
-    return [float(x) for x in v]
-
-
-def _pos(v, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-        raise ValueError(f"{where} must be a positive number, got {v!r}")
-    return float(v)

@@ -59,8 +59,10 @@ objects:
 
 @pytest.mark.parametrize("extra, words", [
     ("  - {name: dough, kind: dough, role: object, physics: material}\n", ["objects.dough.material", "preset"]),
-    ("  - {name: dough, kind: pastry, role: object}\n", ["objects.dough", "unknown kind 'pastry'"]),
-    ("  - {name: dough, kind: dough, colour: [1, 0, 0]}\n", ["objects.dough", "unknown key 'colour'"]),
+    ("  - {name: dough, kind: pastry, role: object}\n", ["objects.dough.kind", "'pastry'"]),
+    ("  - {name: dough, kind: dough, colour: [1, 0, 0]}\n", ["objects.dough.colour", "unknown key"]),
+    ("  - {name: dough, kind: dough, pos: [0, 0]}\n", ["objects.dough.pos", "expected 3 items"]),
+    ("  - {name: dough, kind: dough, friction: high}\n", ["objects.dough.friction", "expected float"]),
     ("  - {name: dough, kind: dough, role: chef}\n", ["objects.dough.role", "'chef'"]),
     ("  - {name: hand, kind: hand, grasps: spoon}\n", ["objects.hand", "unknown object 'spoon'"]),
 ])
@@ -73,6 +75,13 @@ def test_bad_specs_fail_with_the_video_and_the_key(tmp_path, extra, words):
         assert w in msg
 
 
+def test_a_spec_without_a_required_key_names_the_file_and_the_key(tmp_path):
+    path = _write(tmp_path, BASE.replace("success: {check: flatten, body: dough}\n", ""))
+    with pytest.raises(CorpusError) as err:
+        load_spec(path, video="v")
+    assert path in str(err.value) and "success: missing required key" in str(err.value)
+
+
 def test_a_missing_spec_and_a_bad_size_parameter_are_named(tmp_path):
     with pytest.raises(CorpusError, match="no_such_scene"):
         load_spec("no_such_scene", video="v")
@@ -80,3 +89,40 @@ def test_a_missing_spec_and_a_bad_size_parameter_are_named(tmp_path):
                                               " size: {radius: 0.04, heigth: 0.03}, material: {preset: dough}}\n"))
     with pytest.raises(CorpusError, match="objects.dough.size.*heigth"):
         build_world(spec, CorpusConfig(sim=SimulationConfig(res=24, particles=500)), 0, "v")
+
+
+def _same(value, raw) -> bool:
+    """`value` (a parsed field) equals `raw` (the YAML's), tuples and lists alike, ints as floats."""
+    if isinstance(raw, (list, tuple)):
+        return isinstance(value, (list, tuple)) and len(value) == len(raw) and all(map(_same, value, raw))
+    if isinstance(raw, dict):
+        return isinstance(value, dict) and value.keys() == raw.keys() and all(_same(value[k], raw[k]) for k in raw)
+    return value == raw and type(value) in (type(raw), float)
+
+
+@pytest.mark.parametrize("name", SPECS)
+def test_every_spec_field_holds_the_yaml_value_or_the_default(name):
+    import dataclasses
+
+    import yaml
+
+    from psag.corpus.scene import BoxSpec, CameraSpec, ObjectSpec
+
+    path = SCENES_DIR / f"{name}.yaml"
+    raw = yaml.safe_load(path.read_text())
+    spec = load_spec(name)
+    assert spec.name == path.stem and spec.source == str(path) and spec.task == raw["task"]
+    assert spec.script == raw["script"] and spec.success == raw["success"]
+    assert spec.prompt == raw.get("prompt", "") and _same(spec.light, raw.get("light", [-0.35, 0.45, -1.0]))
+    for part, cls in ((spec.camera, CameraSpec), (spec.sim_box, BoxSpec)):
+        given = raw["camera" if cls is CameraSpec else "sim_box"]
+        for f in dataclasses.fields(cls):
+            assert _same(getattr(part, f.name), given.get(f.name, f.default)), (f.name, given)
+    assert [o.name for o in spec.objects] == [o["name"] for o in raw["objects"]]
+    by_name = {o["name"]: o for o in raw["objects"]}
+    for o, given in zip(spec.objects, raw["objects"]):
+        for f in dataclasses.fields(ObjectSpec):
+            default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+            source = by_name[given["fills"]] if f.name in ("pos", "rpy_deg") and "fills" in given else given
+            expected = source.get(f.name, default if source is given else [0, 0, 0])
+            assert _same(getattr(o, f.name), expected), (o.name, f.name, getattr(o, f.name), expected)
