@@ -66,6 +66,9 @@ stages:
     outs:
       - data/corpus:
           persist: true
+      - reports/bench/timings/corpus.json:   # each item's seconds, out of the metrics
+          cache: false
+          persist: true
     metrics:
       - reports/metrics/corpus.json:
           cache: false
@@ -122,6 +125,9 @@ stages:
       - profiles.paper.shapes
     outs:
       - data/shapes:
+          persist: true
+      - reports/bench/timings/shapes.json:   # each item's seconds, out of the metrics
+          cache: false
           persist: true
     metrics:
       - reports/metrics/shapes.json:
@@ -205,6 +211,9 @@ stages:
           persist: true
       - data/graph_gt:       # graph.compare_source (gt): the same from ground-truth perception
           persist: true
+      - reports/bench/timings/graph.json:   # each item's seconds, out of the metrics
+          cache: false
+          persist: true
     metrics:
       - reports/metrics/graph.json:
           cache: false
@@ -271,6 +280,9 @@ stages:
       - profiles.paper.perceive
     outs:
       - data/perceive:
+          persist: true
+      - reports/bench/timings/perceive.json:   # each item's seconds, out of the metrics
+          cache: false
           persist: true
     metrics:
       - reports/metrics/perceive.json:
@@ -350,6 +362,9 @@ stages:
       - profiles.paper.depth
     outs:
       - data/depth:
+          persist: true
+      - reports/bench/timings/depth.json:   # each item's seconds, out of the metrics
+          cache: false
           persist: true
     metrics:
       - reports/metrics/depth.json:
@@ -457,6 +472,9 @@ stages:
       - data/ground:         # the grounded PSAG of data/graph
           persist: true
       - data/ground_gt:      # of data/graph_gt (ground.sources)
+          persist: true
+      - reports/bench/timings/ground.json:   # each item's seconds, out of the metrics
+          cache: false
           persist: true
     metrics:
       - reports/metrics/ground.json:
@@ -595,6 +613,9 @@ stages:
       - profiles.paper.transfer
     outs:
       - data/transfer:
+          persist: true
+      - reports/bench/timings/transfer.json:   # each item's seconds, out of the metrics
+          cache: false
           persist: true
     metrics:
       - reports/metrics/transfer.json:

@@ -17,6 +17,7 @@ Run as a script, this file is the guard: `python flows/server.py <parent pid> -m
 """
 from __future__ import annotations
 
+import logging
 import os
 import pathlib
 import signal
@@ -117,6 +118,16 @@ def install(server_module: types.ModuleType) -> None:
             return real.Popen(command, *rest, **kwargs)
 
     server_module.subprocess = GuardedSubprocess("subprocess")
+    server_module.subprocess_server_logger.addFilter(_say_what_to_do)
+
+
+def _say_what_to_do(record: logging.LogRecord) -> bool:
+    """Prefect's start-up banner points at its docs; say instead what a user of this checkout can do."""
+    text = record.getMessage()
+    if text.startswith("Starting temporary server on "):
+        record.msg, record.args = (text.splitlines()[0] + " for this run (`psag dashboard` keeps one running "
+                                   "for every run of this checkout and shows them)"), ()
+    return True
 
 
 def _watch(parent: int) -> None:

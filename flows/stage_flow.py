@@ -4,7 +4,10 @@
                              the stage's own input check (e.g. graph: the shape library exists)
     stage_flow(stage)(...)   the Prefect flow: the cached task per item (flows/cached.py), then
                              reports/metrics/<stage>.json from the stage's summary once every item
-                             of the stage was selected (a subset run leaves the metrics alone)
+                             of the stage was selected (a subset run leaves the metrics alone), and
+                             reports/bench/timings/<stage>.json: every item's run facts (seconds)
+                             from its cached record, so DVC's metrics hold results only and
+                             `dvc metrics diff` shows what changed, not how long it took
 
 The code key of an item is the content of the stage's import closure (psag/closure.py) and of this
 module's: the same files dvc.yaml lists as the stage's code deps (scripts/dvc_deps.py). This module
@@ -70,6 +73,7 @@ def stage_flow(stage: Stage):
                             code, root=ws.root)
         if stage.summarize is not None and len(chosen) == len(every) and outcome.results:
             write_json(ws.metrics(stage.name), stage.summarize(cfg, ws, outcome.results))
+            write_json(ws.timings(stage.name), {n: dict(r.facts) for n, r in sorted(outcome.results.items())})
             logger.info(f"wrote {ws.metrics(stage.name)} over {len(outcome.results)} items")
         elif len(chosen) != len(every):
             logger.info("a subset of the items ran: the stage's metrics are left as they were")

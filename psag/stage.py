@@ -65,6 +65,10 @@ class Workspace:
     def metrics(self, stage: str) -> pathlib.Path:
         return self.root / "reports" / "metrics" / f"{stage}.json"
 
+    def timings(self, stage: str) -> pathlib.Path:
+        """Each item's run facts (seconds, ...): beside the benchmarks, out of DVC's metrics."""
+        return self.root / "reports" / "bench" / "timings" / f"{stage}.json"
+
     def config(self, section: str, cls):
         return load_config(section, cls, self.params_path, self.profile)
 

@@ -126,13 +126,10 @@ def run_item(cfg: CorpusConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
 
 
 def summary(cfg: CorpusConfig, ws: Workspace, results) -> dict:
-    """corpus.json (with each render's seconds, from the cached records) and the manifest."""
+    """corpus.json (each video's success check; render seconds go to the flow's timings) and the manifest."""
     paths = {v: {k: str(p) for k, p in r.artifacts.items()} for v, r in results.items()}
-    out = summarize(cfg, paths)
-    for video, r in results.items():
-        out[video]["render_seconds"] = r.facts.get("seconds")
     write_manifest(paths, ws.data("corpus") / "manifest.parquet")
-    return out
+    return summarize(cfg, paths)
 
 
 STAGE = Stage(name="corpus", config=CorpusConfig, entry=__name__, items=items, run_item=run_item, summarize=summary)

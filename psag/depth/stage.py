@@ -6,7 +6,7 @@ world_from_camera (frame, row, col) float32, estimated from the video (world = c
 points (frame, y, x, xyz) float32 m, the semantic point cloud in that world (labels: percept
 `instance`); dynamic (frame, y, x) bool, the pixels of tracks found moving (kept out of the losses).
 STAGE: the items are the corpus's videos; reports/metrics/depth.json holds each video's before/after
-metrics (and the seconds of its run, from the cached record) and their means.
+metrics and their means (the seconds of its run: reports/bench/timings/depth.json).
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from psag.stage import Item, ItemResult, Stage, Workspace
 
 SUMMARY_KEYS = tuple(f"{w}.{k}" for w in ("before", "after")
                      for k in ("abs_rel", "delta1", "abs_rel_scale_aligned", "temporal_consistency")) + \
-    ("improvement.abs_rel", "improvement.temporal_consistency", "poses.translation_m", "poses.rotation_deg", "seconds")
+    ("improvement.abs_rel", "improvement.temporal_consistency", "poses.translation_m", "poses.rotation_deg")
 
 
 def _dynamic_masks(instance: np.ndarray, moving: list[list[int]]) -> np.ndarray:

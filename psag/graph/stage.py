@@ -106,14 +106,13 @@ def run_video(cfg: GraphConfig, video_id: str, inputs, out_dir: pathlib.Path, re
 
 
 def summary(cfg: GraphConfig, ws: Workspace, results) -> dict:
-    """graph.json: per perception source, per video, its metrics and build seconds (the entries of
-    sources not built now are kept)."""
+    """graph.json: per perception source, per video, its metrics (the entries of sources not built
+    now are kept; build seconds are the flow's timings)."""
     path = ws.metrics("graph")
     out = json.loads(path.read_text()) if path.exists() else {}
     built: dict[str, dict] = {}
     for r in results.values():
         m = json.loads(pathlib.Path(r.artifacts["metrics"]).read_text())
-        m["build_seconds"] = r.facts.get("build_seconds")
         built.setdefault(m["source"], {})[pathlib.Path(r.artifacts["metrics"]).parent.name] = m
     out.update({source: dict(sorted(videos.items())) for source, videos in built.items()})
     return out

@@ -32,13 +32,12 @@ def corpus_inputs(corpus_dir: pathlib.Path, video_id: str, ground_truth: bool = 
     return {n.split(".")[0]: d / n for n in names if n in CORPUS_FILES or (d / n).exists()}
 
 
-def summarize(results, keys, facts=("seconds",)) -> dict:
-    """Per video its metrics.json with the run facts named (from the cached record: seconds), and
-    the mean of each numeric key over the videos. `results`: video -> psag.stage.ItemResult."""
+def summarize(results, keys) -> dict:
+    """Per video its metrics.json, and the mean of each numeric key over the videos (the run's
+    seconds are the flow's timings). `results`: video -> psag.stage.ItemResult."""
     out = {}
     for video, r in sorted(results.items()):
         out[video] = _scalars(json.loads(pathlib.Path(r.artifacts["metrics"]).read_text()))
-        out[video].update({k: r.facts[k] for k in facts if k in r.facts})
     mean = {}
     for key in keys:
         vals = [_get(m, key) for m in out.values()]

@@ -3,7 +3,7 @@
 run(cfg, video) is pure (arrays in, arrays out); run_video reads the corpus folder, writes
 data/perceive/<video>/ (percept.zarr, tracks.parquet, detections.parquet, metrics.json) and the
 report picture. STAGE: the items are the corpus's videos; reports/metrics/perceive.json holds each
-video's metrics (and the seconds of its run, from the cached record) and their means.
+video's metrics and their means (the seconds of its run: reports/bench/timings/perceive.json).
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from psag.perception.geometry import backproject
 from psag.perception.tracker import TrackResult, track
 from psag.stage import Item, ItemResult, Stage, Workspace
 
-SUMMARY_KEYS = ("depth_abs_rel", "depth_delta1", "temporal_consistency", "flow_epe_px", "mask_iou", "seconds")
+SUMMARY_KEYS = ("depth_abs_rel", "depth_delta1", "temporal_consistency", "flow_epe_px", "mask_iou")
 
 
 @dataclass

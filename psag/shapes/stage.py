@@ -34,8 +34,7 @@ def run_item(cfg: ShapesConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
 
 def summary(cfg: ShapesConfig, ws: Workspace, results) -> dict:
     r = results["library"]
-    return {**json.loads(pathlib.Path(r.artifacts["summary"]).read_text()),
-            **{k: r.facts[k] for k in ("library_seconds", "train_seconds") if k in r.facts}}
+    return json.loads(pathlib.Path(r.artifacts["summary"]).read_text())
 
 
 STAGE = Stage(name="shapes", config=ShapesConfig, entry=__name__, items=items, run_item=run_item, summarize=summary)

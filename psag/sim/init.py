@@ -1,7 +1,15 @@
-"""Warp start-up: the kernel cache lives inside the checkout, so a fresh clone compiles once."""
+"""Warp start-up: the kernel cache lives inside the checkout, so a fresh clone compiles once.
+
+On a machine without an NVIDIA driver, warp's native library prints "Warp CUDA warning: Could not
+find or load the NVIDIA CUDA driver" on every start although CPU runs are what is meant; that one
+line is dropped (fd 2 is read around wp.init, the rest of it is passed on). Warp has no setting for it.
+"""
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+import tempfile
 from pathlib import Path
 
 _ready = False
@@ -26,5 +34,28 @@ def ensure_warp() -> None:
     wp.config.quiet = True  # warp 1.0.x
     if hasattr(wp.config, "log_level"):
         wp.config.log_level = 30  # warp 1.1x: warnings only
-    wp.init()
+    with _native_stderr_without(NO_DRIVER):
+        wp.init()
     _ready = True
+
+
+NO_DRIVER = "Could not find or load the NVIDIA CUDA driver"
+
+
+@contextlib.contextmanager
+def _native_stderr_without(text: str):
+    """Lines written to fd 2 inside the block (native code included), passed on but those containing `text`."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            kept = [line for line in tmp.read().decode(errors="replace").splitlines(keepends=True) if text not in line]
+            sys.stderr.write("".join(kept))
+            sys.stderr.flush()

@@ -57,8 +57,7 @@ def run_item(cfg, item, inputs, out_dir: pathlib.Path):
 
 def summarize(cfg, ws, results):
     pq.write_table(pa.table({"video": sorted(results)}), ws.data("corpus") / "manifest.parquet")
-    return {v: {"bytes": pathlib.Path(r.artifacts["video"]).stat().st_size, "render_seconds": r.facts["seconds"]}
-            for v, r in results.items()}
+    return {v: {"bytes": pathlib.Path(r.artifacts["video"]).stat().st_size} for v, r in results.items()}
 
 
 STAGE = Stage(name="corpus", config=FakeCorpusConfig, entry=__name__, items=items, run_item=run_item,

@@ -93,17 +93,21 @@ def test_profile_change_recomputes_the_videos_whose_slice_changed(fake):
     assert calls == [] and sorted(outcome.cached) == ["cut", "pour", "roll"]
 
 
-def test_render_seconds_live_in_the_cached_record_not_in_the_data(fake):
+def test_render_seconds_live_in_the_cached_record_and_the_timings_not_in_data_or_metrics(fake):
     calls, root, params = fake
     run(params_path=params())
-    first = json.loads((root / "reports/metrics/corpus.json").read_text())
+    timings = json.loads((root / "reports/bench/timings/corpus.json").read_text())
     meta = (root / "data/corpus/roll/meta.json").read_bytes()
-    assert all(first[v]["render_seconds"] >= fake_corpus.RENDER_SECONDS for v in ("cut", "pour", "roll"))
+    assert sorted(timings) == ["cut", "pour", "roll"]
+    assert all(timings[v]["seconds"] >= fake_corpus.RENDER_SECONDS for v in timings)
+    metrics = (root / "reports/metrics/corpus.json").read_text()
+    assert "seconds" not in metrics  # `dvc metrics diff` compares results, not how long they took
     calls.clear()
     run(params_path=params())
     assert calls == []
     # a cached video reports the seconds of its render, not of the cache lookup
-    assert json.loads((root / "reports/metrics/corpus.json").read_text()) == first
+    assert json.loads((root / "reports/bench/timings/corpus.json").read_text()) == timings
+    assert (root / "reports/metrics/corpus.json").read_text() == metrics
     assert (root / "data/corpus/roll/meta.json").read_bytes() == meta
 
 

@@ -105,3 +105,19 @@ def test_unanswering_api_is_one_line_and_exit_2(kind, request):
     assert len(lines) == 1 and url in lines[0], out.stderr
     assert ("no answer within 2 s" if kind == "silent" else "refused") in lines[0]
     assert time.monotonic() - t0 < 30
+
+
+def test_the_temporary_server_banner_says_what_to_do_here():
+    import logging
+
+    from flows import server
+    msg = ("Starting temporary server on http://127.0.0.1:8587\nSee "
+           "https://www.prefect.io/docs/v3/concepts/server#how-to-guides for more information on running a "
+           "dedicated Prefect server.")
+    record = logging.LogRecord("prefect", logging.INFO, __file__, 1, msg, (), None)
+    assert server._say_what_to_do(record) is True
+    text = record.getMessage()
+    assert text.startswith("Starting temporary server on http://127.0.0.1:8587 for this run")
+    assert "psag dashboard" in text and "prefect.io" not in text and "\n" not in text
+    other = logging.LogRecord("prefect", logging.INFO, __file__, 1, "Stopping temporary server", (), None)
+    assert server._say_what_to_do(other) and other.getMessage() == "Stopping temporary server"
