@@ -166,3 +166,85 @@ def test_repository_params_file_has_the_three_profiles():
     params = yaml.safe_load((root / "params.yaml").read_text())
     assert params["profile"] in params["profiles"]
     assert {"ci", "default", "paper"} <= set(params["profiles"])
+
+
+# other YAML files through the same path (scene specs, robot scenarios): psag.config.load_yaml
+
+@dataclasses.dataclass(frozen=True)
+class Turn:
+    """A YAML form unlike the fields: `deg` in the file, radians in the object."""
+    rad: float
+
+    @classmethod
+    def from_config(cls, data, key):
+        from psag.config import from_mapping
+        return cls(math.radians(from_mapping(_Deg, data, key).deg))
+
+
+@dataclasses.dataclass(frozen=True)
+class _Deg:
+    deg: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Joint:
+    name: str
+    limit: float
+    turn: Turn = Turn(0.0)
+
+    def __post_init__(self):
+        if not self.limit > 0:
+            raise ValueError(f"limit: must be positive, got {self.limit}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Part:
+    name: str
+    mass: float = 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Robot:
+    name: str
+    joints: tuple[Joint, ...] = dataclasses.field(default=(), metadata={"psag.keyed": True})
+    parts: tuple[Part, ...] = ()
+    source: str = ""
+
+
+def _load(tmp_path, text):
+    from psag.config import load_yaml
+    path = tmp_path / "robot.yaml"
+    path.write_text(textwrap.dedent(text))
+    return load_yaml(path, Robot, {"source": "given"}), path
+
+
+def test_a_yaml_file_reads_into_dataclasses_with_keyed_items_own_forms_and_given_fields(tmp_path):
+    from psag.config import keyed
+    assert dataclasses.fields(Robot)[1].metadata == keyed(()).metadata
+    robot, _ = _load(tmp_path, """
+        name: arm
+        joints:
+          shoulder: {limit: 2, turn: {deg: 90}}
+          elbow: {limit: 1.5}
+        parts: [{name: link, mass: 2}]
+    """)
+    assert robot == Robot("arm", (Joint("shoulder", 2.0, Turn(math.pi / 2)), Joint("elbow", 1.5)),
+                          (Part("link", 2.0),), "given")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("name: arm\njoints: {elbow: {limit: 1, limt: 2}}\n", "joints.elbow.limt: unknown key"),
+    ("name: arm\njoints: {elbow: {name: x, limit: 1}}\n", "joints.elbow.name: unknown key"),
+    ("name: arm\njoints: {elbow: {}}\n", "joints.elbow.limit: missing required key"),
+    ("name: arm\njoints: {elbow: {limit: -1}}\n", "joints.elbow.limit: must be positive, got -1.0"),
+    ("name: arm\njoints: {elbow: {limit: 1, turn: {deg: right}}}\n", "joints.elbow.turn.deg: expected float"),
+    ("name: arm\nparts: [{name: link, mass: heavy}]\n", "parts.link.mass: expected float"),
+    ("name: arm\nparts: [{mass: 1}]\n", "parts[0].name: missing required key"),
+    ("name: arm\nsource: mine\n", "source: unknown key"),
+    ("joints: {}\n", "name: missing required key"),
+    ("- a list\n", "top level must be a mapping"),
+])
+def test_a_bad_yaml_file_names_the_file_and_the_dotted_key(tmp_path, text, message):
+    with pytest.raises(ConfigError) as err:
+        _load(tmp_path, text)
+    assert str(err.value).startswith(str(tmp_path / "robot.yaml")) and message in str(err.value), str(err.value)
