@@ -1,11 +1,11 @@
 """The README's "Compare parameter versions" workflow, end to end with the real dvc and psag.
 
-In a temporary clone of this working tree on the ci profile, for the corpus stage (two of its
-videos, shortened, so that it runs in minutes; dvc commands name the stage, the only one run here): a baseline `dvc repro` is committed; `dvc exp run -S`
+In a temporary clone of this working tree on the ci profile, for the corpus stage (the clone's
+pipeline is that stage alone, with two of its videos, shortened, so that it runs in minutes): a baseline `dvc repro` is committed; `dvc exp run -S`
 changes one video's seed and only that video is rendered again; `dvc metrics diff` names only that
 video; going back (`git checkout` of the versioned files, `dvc checkout`) restores the earlier
-video from DVC's cache, after which neither `dvc repro` nor `psag run` recomputes anything; and
-`dvc status` is clean after every step.
+video from DVC's cache, after which neither `dvc repro` nor `psag run` recomputes anything;
+`dvc exp apply` brings the experiment's outputs back; and `dvc status` is clean after every step.
 """
 from __future__ import annotations
 
@@ -56,6 +56,9 @@ def _clone(dest: pathlib.Path) -> None:
             shutil.copy2(src, dest / rel)
     (dest / ".venv").symlink_to((ROOT / ".venv").resolve())
     (dest / "dvc.lock").unlink(missing_ok=True)   # a fresh project: no stage has run here yet
+    pipeline = yaml.safe_load((dest / "dvc.yaml").read_text())
+    pipeline["stages"] = {"corpus": pipeline["stages"]["corpus"]}   # the one stage run here
+    (dest / "dvc.yaml").write_text(yaml.safe_dump(pipeline, sort_keys=False))
 
 
 def _small_ci_corpus(params_path: pathlib.Path) -> None:
@@ -80,7 +83,7 @@ def _digest(folder: pathlib.Path) -> str:
 
 
 def _clean(repo: pathlib.Path, env: dict) -> None:
-    assert _json(repo, env, str(DVC), "status", "corpus", "--json") == {}
+    assert _json(repo, env, str(DVC), "status", "--json") == {}
 
 
 def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
@@ -116,7 +119,8 @@ def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
         assert f"corpus:{CHANGED}: computed" in out and f"corpus:{KEPT}: cached" in out, out[-3000:]
         _clean(repo, env)
         assert _digest(repo / "data/corpus" / KEPT) == before[KEPT]
-        assert _digest(repo / "data/corpus" / CHANGED) != before[CHANGED]
+        tried = _digest(repo / "data/corpus" / CHANGED)
+        assert tried != before[CHANGED]
         after = json.loads((repo / "reports/bench/timings/corpus.json").read_text())
         assert after[KEPT] == timings[KEPT]   # the kept video's record, not a new run
 
@@ -130,7 +134,7 @@ def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
 
         # going back: the versioned files from git, the outputs from DVC's cache, nothing recomputed
         git("checkout", "HEAD", "--", "params.yaml", "dvc.lock", "reports")
-        dvc("checkout", "corpus")
+        dvc("checkout")
         _clean(repo, env)
         assert {v: _digest(repo / "data/corpus" / v) for v in VIDEOS} == before
         assert "didn't change" in dvc("repro", "corpus")
@@ -138,3 +142,10 @@ def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
         assert "(2 cached, 0 computed)" in rerun, rerun[-3000:]
         _clean(repo, env)
         assert git("status", "--porcelain").strip() == ""
+
+        # and forth again: `dvc exp apply` brings the experiment's outputs back from the cache
+        name, = dvc("exp", "list", "--name-only").split()
+        dvc("exp", "apply", name)
+        _clean(repo, env)
+        assert _digest(repo / "data/corpus" / CHANGED) == tried
+        assert _digest(repo / "data/corpus" / KEPT) == before[KEPT]
