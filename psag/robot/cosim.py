@@ -32,6 +32,12 @@ class MpmCoupling:
     wall_friction: float = 0.5
     substeps: int | None = None
     dt: float | None = None
+    # static psag.sim.Collider obstacles placed as they are (a test scene's board, cup, pit), beside
+    # the scenario's fixtures
+    static_colliders: list = field(default_factory=list)
+    # called after every exchange step as observer(time, simulator, step_result): what the world
+    # records of itself (contact, distances, forces on the fixtures) without a Drake output port
+    observer: object = None
 
     def time_step(self, cfg: RobotConfig) -> tuple[int, float]:
         """(MPM substeps per exchange, MPM dt): robot.mpm_dt_max and the materials' stable step."""
@@ -69,7 +75,7 @@ class MpmCoupling:
             out.append(sim.Collider(name, tuple(s.to_sim(w) for s in f.shapes), f.pose.pos, f.pose.quat,
                                     friction=f.friction, kinematic=False,
                                     cavity=f.cavity.to_sim() if f.cavity else None))
-        return out
+        return out + list(self.static_colliders)
 
     def make_simulator(self, scenario, cfg: RobotConfig, tool_poses: dict):
         import psag.sim as sim
@@ -95,7 +101,7 @@ class MpmCoupling:
     def add_to(self, builder, station):
         """Add the MPM world system to the diagram and wire it to the plant; returns the system."""
         simulator = self.make_simulator(station.scenario, station.cfg, self.station_tool_poses(station, self.tools))
-        world = builder.AddSystem(make_mpm_world(station, simulator, self.tools, station.cfg.control_dt))
+        world = builder.AddSystem(make_mpm_world(station, simulator, self.tools, station.cfg.control_dt, self.observer))
         world.set_name("mpm_world")
         plant = station.plant
         builder.Connect(plant.get_body_poses_output_port(), world.GetInputPort("body_poses"))
@@ -104,7 +110,7 @@ class MpmCoupling:
         return world
 
 
-def make_mpm_world(station, simulator, tools: list[str], period: float):
+def make_mpm_world(station, simulator, tools: list[str], period: float, observer=None):
     from pydrake.common.value import AbstractValue
     from pydrake.math import RigidTransform
     from pydrake.multibody.math import SpatialForce, SpatialVelocity
@@ -153,6 +159,8 @@ def make_mpm_world(station, simulator, tools: list[str], period: float):
                 V = vels[body_index[k]]
                 twists[order[k]] = np.concatenate([V.translational(), V.rotational()])
             r = self.sim.step(twists)
+            if observer is not None:
+                observer(context.get_time() + period, self.sim, r)
             x = np.zeros(7 * n)
             for k in range(n):
                 x[6 * k:6 * k + 6] = r.wrench[col[k]]

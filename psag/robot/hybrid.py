@@ -1,6 +1,10 @@
 """The hybrid motion-force controller of equation 2 (PSAG-to-Real Transfer):
 
-    p_cmd = k1 * p_sim + k2 * (f_measured - f_sim)
+    p_cmd = k1 * p_sim + k2 * n n^T (f_measured - f_sim)
+
+with n the current contact's normal (the plan's per-sample `normal`, from the PSAG): the position
+yields only along the contact's force direction. A plan without normals keeps the per-world-axis
+form p_cmd = k1 * p_sim + k2 * (f_measured - f_sim), k2 one gain per axis.
 
 tracked through differential IK and the arm's joint-space PD (inverse-dynamics) controller.
 Forces are those exerted by the material on the tool (world frame), so with k2 > 0 the tool
@@ -18,10 +22,20 @@ from psag.robot.config import RobotConfig
 from psag.robot.plan import ToolPlan
 
 
-def commanded_position(p_sim, f_measured, f_sim, k1: float, k2, max_offset: float = np.inf) -> np.ndarray:
-    """Equation 2, with the force correction clipped to +-max_offset per axis."""
-    offset = np.asarray(k2, float) * (np.asarray(f_measured, float) - np.asarray(f_sim, float))
-    return k1 * np.asarray(p_sim, float) + np.clip(offset, -max_offset, max_offset)
+def commanded_position(p_sim, f_measured, f_sim, k1: float, k2, max_offset: float = np.inf,
+                       normal=None) -> np.ndarray:
+    """Equation 2. With `normal` (unit, or zero where no contact is planned) the correction is
+    n n^T (k2 * (f_measured - f_sim)), along n, its length clipped to max_offset (a length keeps
+    its direction); without it the correction is per axis, each clipped to +-max_offset."""
+    excess = np.asarray(k2, float) * (np.asarray(f_measured, float) - np.asarray(f_sim, float))
+    if normal is None:
+        return k1 * np.asarray(p_sim, float) + np.clip(excess, -max_offset, max_offset)
+    n = np.asarray(normal, float)
+    offset = n * float(n @ excess)
+    length = float(np.linalg.norm(offset))
+    if length > max_offset:
+        offset *= max_offset / length
+    return k1 * np.asarray(p_sim, float) + offset
 
 
 def low_pass(previous, measured, dt: float, tau: float) -> np.ndarray:
@@ -88,6 +102,7 @@ def make_hybrid_controller(scenario, arm: str, plan: ToolPlan, cfg: RobotConfig,
             q_d = x[0:7]
             x[14:17] = low_pass(x[14:17], f_meas, self.cfg.control_dt, self.cfg.force_filter_tau)
             p_s, quat_s, f_s = self.plan.at(t)
+            n_s = self.plan.normal_at(t)
             if x[20] < 0.5 and np.linalg.norm(f_meas) > self.cfg.force_limit:
                 # Stop: back off along the force the material exerts, from where the tool is.
                 x[20], x[21], x[22:25] = 1.0, t, f_meas
@@ -98,7 +113,7 @@ def make_hybrid_controller(scenario, arm: str, plan: ToolPlan, cfg: RobotConfig,
             if x[20] > 0.5:
                 p_cmd, quat = x[25:28], x[28:32]
             else:
-                p_cmd = commanded_position(p_s, x[14:17], f_s, self.cfg.k1, self.cfg.k2, self.cfg.max_force_offset)
+                p_cmd = commanded_position(p_s, x[14:17], f_s, self.cfg.k1, self.cfg.k2, self.cfg.max_force_offset, n_s)
                 quat = quat_s
             q_next, v, _ = self.diffik.step(q_d, (p_cmd, quat))
             x[0:7], x[7:14], x[17:20] = q_next, v, p_cmd

@@ -16,6 +16,9 @@ class ToolPlan:
     pos: np.ndarray      # (T, 3) world position of the tool frame [m]
     quat: np.ndarray     # (T, 4) world orientation (w, x, y, z)
     force: np.ndarray    # (T, 3) force exerted by the material on the tool, world [N]
+    # (T, 3) the contact normal of equation 2's correction (unit; zero rows: no correction there);
+    # None: the correction acts per world axis
+    normal: np.ndarray | None = None
 
     def __post_init__(self):
         T = len(self.t)
@@ -26,6 +29,15 @@ class ToolPlan:
             raise ValueError(f"plan of {self.tool}: times must be increasing, got {T} samples")
         if not np.all(np.isfinite(self.pos)) or not np.all(np.isfinite(self.force)):
             raise ValueError(f"plan of {self.tool}: non-finite position or force")
+        if self.normal is not None:
+            n = np.asarray(self.normal, float)
+            if n.shape != (T, 3) or not np.all(np.isfinite(n)):
+                raise ValueError(f"plan of {self.tool}: normal has shape {n.shape} (expected {(T, 3)}) or non-finite rows")
+            norms = np.linalg.norm(n, axis=1)
+            bad = np.where((norms > 1e-9) & (np.abs(norms - 1.0) > 1e-3))[0]
+            if len(bad):
+                raise ValueError(f"plan of {self.tool}: normal at sample {bad[0]} is neither unit nor zero")
+            object.__setattr__(self, "normal", n)
         bad = np.where(np.abs(np.linalg.norm(self.quat, axis=1) - 1.0) > 1e-3)[0]
         if len(bad):
             raise ValueError(f"plan of {self.tool}: quaternion at sample {bad[0]} is not unit norm (w, x, y, z)")
@@ -52,3 +64,11 @@ class ToolPlan:
         f = np.array([np.interp(tc, self.t, self.force[:, i]) for i in range(3)])
         q = wxyz_from_rotation(self._slerp([tc])[0])
         return pos, q, f
+
+    def normal_at(self, t: float) -> np.ndarray | None:
+        """The contact normal in force at time t: the last sample's at or before t (a normal is a
+        contact's, not something to blend between contacts); None for a plan without normals."""
+        if self.normal is None:
+            return None
+        k = int(np.searchsorted(self.t, float(t), side="right")) - 1
+        return self.normal[min(max(k, 0), len(self.t) - 1)].copy()

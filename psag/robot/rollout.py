@@ -122,8 +122,11 @@ def _hold_plan(st, arm, scenario) -> ToolPlan:
 
 
 def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=None, mpm=None,
-                meshcat_html: str | None = None, progress: bool = True) -> RolloutResult:
-    """Simulate `duration` seconds; with `meshcat_html` a recording is written there (atomically)."""
+                meshcat_html: str | None = None, progress: bool = True, keep_failure: bool = False) -> RolloutResult:
+    """Simulate `duration` seconds; with `meshcat_html` a recording is written there (atomically).
+    With `keep_failure` a failure while advancing (psag.sim.SimulationDiverged in the MPM world)
+    ends the rollout where it happened instead of raising: the result holds the logs up to then,
+    `extra["failure"]` the exception and `extra["failure_time"]` the time."""
     import time
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
@@ -141,13 +144,17 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
     t0 = time.perf_counter()
     n_chunks = max(1, int(round(duration / 0.05)))
     snapshots = []  # MPM particles at chunk ends, for the Meshcat recording
+    failure = None
     for k in tqdm(range(1, n_chunks + 1), desc=f"rollout {scenario.name}", unit="chunk", disable=not progress,
                   leave=False):
         try:
             simulator.AdvanceTo(duration * k / n_chunks)
         except Exception as e:  # e.g. psag.sim.SimulationDiverged from the MPM world
-            raise RuntimeError(f"rollout of {scenario.name} failed at t = {context.get_time():.3f} s: "
-                               f"{type(e).__name__}: {e}") from e
+            if not keep_failure:
+                raise RuntimeError(f"rollout of {scenario.name} failed at t = {context.get_time():.3f} s: "
+                                   f"{type(e).__name__}: {e}") from e
+            failure = (e, float(context.get_time()))
+            break
         if meshcat is not None and "mpm" in h:
             snapshots.append((context.get_time(), h["mpm"].sim.state().x.copy()))
     wall = time.perf_counter() - t0
@@ -166,6 +173,9 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
             logging.getLogger(__name__).warning("%s: %s", scenario.name, rep.message())
     if mpm is not None:
         result.mpm_substeps = mpm.substeps
+        result.extra["mpm_state"] = h["mpm"].sim.state()
+    if failure is not None:
+        result.extra["failure"], result.extra["failure_time"] = failure
     return result
 
 
