@@ -604,3 +604,159 @@ stages:
       - reports/transfer:
           cache: false
           persist: true
+  execute:
+    # every method's program on the trials of the test scenes (data/execute/<trial>/<method>): the Drake
+    # dual-arm station co-simulated with the scene's own MPM world; the trial's perception once per trial
+    cmd: .venv/bin/psag run execute --profile ${profile}
+    deps:
+      - data/ground      # execute.psag_source: the demonstration's grounded PSAG
+      - data/graph       # the ungrounded PSAG of the same video (the baselines)
+      - data/shapes
+      - psag/corpus/scenes/test
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/cell.py
+      - psag/corpus/config.py
+      - psag/corpus/demo.py
+      - psag/corpus/errors.py
+      - psag/corpus/groundtruth.py
+      - psag/corpus/hand.py
+      - psag/corpus/io.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/reader.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/scripts.py
+      - psag/corpus/success.py
+      - psag/corpus/world.py
+      - psag/depth/__init__.py
+      - psag/depth/reader.py
+      - psag/determinism.py
+      - psag/execute/__init__.py
+      - psag/execute/config.py
+      - psag/execute/figures.py
+      - psag/execute/metrics.py
+      - psag/execute/observe.py
+      - psag/execute/perceive.py
+      - psag/execute/runner.py
+      - psag/execute/stage.py
+      - psag/execute/tables.py
+      - psag/execute/trials.py
+      - psag/execute/world.py
+      - psag/geometry.py
+      - psag/graph/__init__.py
+      - psag/graph/anchor.py
+      - psag/graph/build.py
+      - psag/graph/clean.py
+      - psag/graph/config.py
+      - psag/graph/contacts.py
+      - psag/graph/errors.py
+      - psag/graph/fit.py
+      - psag/graph/hierarchy.py
+      - psag/graph/points.py
+      - psag/graph/reader.py
+      - psag/graph/retrieval.py
+      - psag/graph/subtasks.py
+      - psag/ground/__init__.py
+      - psag/ground/actions.py
+      - psag/ground/augment.py
+      - psag/ground/config.py
+      - psag/ground/errors.py
+      - psag/ground/evaluate.py
+      - psag/ground/figures.py
+      - psag/ground/losses.py
+      - psag/ground/metrics.py
+      - psag/ground/optimize.py
+      - psag/ground/pipeline.py
+      - psag/ground/reference.py
+      - psag/ground/stage.py
+      - psag/ground/tables.py
+      - psag/ground/twin.py
+      - psag/perception/__init__.py
+      - psag/perception/contracts.py
+      - psag/perception/errors.py
+      - psag/perception/reader.py
+      - psag/robot/__init__.py
+      - psag/robot/config.py
+      - psag/robot/cosim.py
+      - psag/robot/geometry.py
+      - psag/robot/hybrid.py
+      - psag/robot/ik.py
+      - psag/robot/panda.py
+      - psag/robot/plan.py
+      - psag/robot/rollout.py
+      - psag/robot/scenario.py
+      - psag/robot/sensor.py
+      - psag/robot/station.py
+      - psag/shapes/__init__.py
+      - psag/shapes/config.py
+      - psag/shapes/encoder.py
+      - psag/shapes/library.py
+      - psag/shapes/train.py
+      - psag/shapes/views.py
+      - psag/sim/__init__.py
+      - psag/sim/adjoints.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/sizing.py
+      - psag/sim/state.py
+      - psag/stage.py
+      - psag/transfer/__init__.py
+      - psag/transfer/calibration.py
+      - psag/transfer/config.py
+      - psag/transfer/errors.py
+      - psag/transfer/evaluate.py
+      - psag/transfer/figures.py
+      - psag/transfer/nunocs.py
+      - psag/transfer/program.py
+      - psag/transfer/reoptimise.py
+      - psag/transfer/retarget.py
+      - psag/transfer/run.py
+      - psag/transfer/scene_model.py
+      - psag/transfer/transferred.py
+    params:
+      - profile
+      - execute
+      - transfer
+      - profiles.ci.execute
+      - profiles.default.execute
+      - profiles.paper.execute
+      - profiles.ci.transfer
+      - profiles.default.transfer
+      - profiles.paper.transfer
+    outs:
+      - data/execute:
+          persist: true
+    metrics:
+      - reports/metrics/execute.json:
+          cache: false
+          persist: true     # a failed run must not delete the last good metrics
+    plots:
+      - reports/execute:
+          cache: false
+          persist: true

@@ -265,6 +265,53 @@ transfer:
     ik_restarts: 12
     ik_min_distance: 0.01
 
+execute:
+  # every method's program on trials of the test scenes: Drake dual-arm station + the scene's own MPM world
+  scenes:
+  - cutting_avocado_firm
+  - cutting_avocado_large
+  - cutting_vegetable_banana
+  - cutting_vegetable_tomato
+  - pouring_liquid_tall_cup
+  - pouring_liquid_viscous
+  - rolling_dough_large
+  - rolling_dough_stiff
+  - slicing_pizza_flatbread
+  - slicing_pizza_large
+  trials_per_scene: 2        # seeds per scene (2 scenes a task: 4 trials per task and method)
+  seed: 0
+  variation:                 # what a real cell varies between trials, drawn per trial seed
+    shift_m: 0.02            # |dx|, |dy| of the objects on the table
+    yaw_deg: 20.0            # about the object's vertical axis
+    E:                       # factor on Young's modulus (a fluid: its viscosity)
+    - 0.7
+    - 1.4
+    yield_stress:            # factor on the yield stress
+    - 0.7
+    - 1.4
+  methods:
+  - psag
+  - psag_no_contact
+  - psag_no_ref
+  - psag_no_force
+  - yodo
+  - tf
+  - irl
+  - iw
+  methods_params: {}         # method -> its own parameters (MethodContext.params), psag.execute.methods
+  psag_source: ground        # the demonstration's grounded PSAG: data/ground/<video>
+  k2: 0.003                  # Eq. 2 gain along the contact normal [m/N] where a method names none
+  force_limit: 60.0          # |f| on the tool that stops the arm [N]
+  settle_s: 0.3              # the rollout runs on this long after the program
+  contact_distance_m: 0.004  # observables: tool within this of the material = in contact
+  sim:
+    res: 32                  # MPM grid cells along the trial world's longest side
+    particles: 6000
+    dt: 0.0005
+    margin_m: 0.03
+    device: cpu
+  meshcat: true              # meshcat.html per trial and method (DVC-tracked, never git)
+
 profiles:
   ci:
     perceive:
@@ -336,6 +383,21 @@ profiles:
         particles: 600
         iterations: 2
         action_dt: 0.25
+    execute:
+      scenes:                # the first test scene of each task, one trial each
+      - cutting_avocado_firm
+      - cutting_vegetable_banana
+      - pouring_liquid_tall_cup
+      - rolling_dough_large
+      - slicing_pizza_flatbread
+      trials_per_scene: 1
+      methods:
+      - psag
+      - yodo
+      sim:
+        res: 16
+        particles: 1500
+      meshcat: false
   default:
     perceive: {}
     depth: {}
@@ -344,6 +406,7 @@ profiles:
     shapes: {}
     ground: {}
     transfer: {}
+    execute: {}
   paper:
     perceive: {}
     depth:
@@ -377,3 +440,8 @@ profiles:
         height: 720
       robot:
         ik_restarts: 24
+    execute:
+      trials_per_scene: 10   # 20 trials per task and method
+      sim:
+        res: 48
+        particles: 20000

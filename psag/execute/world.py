@@ -51,6 +51,31 @@ def held_fillings(spec: SceneSpec) -> list[str]:
     return [o.name for o in spec.objects if o.physics == "material" and o.fills in tools]
 
 
+def free_fillings(spec: SceneSpec, seed: int) -> SceneSpec:
+    """The spec with each held filling as a free box of liquid where it stood (the lower `level` of its
+    container's cavity, as the corpus fills it, but without the grid's thickening of the container's
+    walls) and the held containers taken out: the robot's container takes the liquid."""
+    from psag.corpus.scene import build_objects
+
+    fill = set(held_fillings(spec))
+    geometry = build_objects(spec, seed)
+    out, held = [], set()
+    for o in spec.objects:
+        if o.name in fill:
+            kind, kw = geometry[o.fills].cavity
+            if kind != "box":
+                raise ValueError(f"scene {spec.name!r}: {o.name} fills a {kind} cavity; a box is needed")
+            h, c = np.asarray(kw["half_extents"], float), np.asarray(kw.get("pos", (0, 0, 0)), float)
+            hz = h[2] * float(o.size.get("level", 0.5))
+            holder = spec.object(o.fills)
+            pos = apply(holder.pose, (c + [0.0, 0.0, -h[2] + hz])[None])[0]
+            o = dataclasses.replace(o, fills=None, pos=tuple(float(v) for v in pos), rpy_deg=holder.rpy_deg,
+                                    size={"half": (float(h[0]), float(h[1]), float(hz))})
+            held.add(holder.name)
+        out.append(o)
+    return dataclasses.replace(spec, objects=tuple(o for o in out if o.name not in held))
+
+
 @dataclass
 class TestWorld:
     spec: SceneSpec                        # varied, in the cell frame
@@ -88,34 +113,37 @@ def _tool_bounds(scenario, tool: str, X: np.ndarray) -> tuple[np.ndarray, np.nda
 def build_test_world(spec: SceneSpec, cfg: ExecuteConfig, origin, seed: int, scenario=None,
                      tool_start: dict | None = None) -> TestWorld:
     """The trial's MPM world. `tool_start` (tool -> 4x4 cell pose at the program's start) places a held
-    filling in the robot's tool of `scenario` and widens the box to hold it there."""
+    filling in the robot's tool of `scenario`; the grid then grows, at the scene's cell size, to hold it."""
     cell = in_cell(spec, origin, cfg.sim.margin_m)
     fillings = held_fillings(cell)
     if fillings and (scenario is None or not tool_start):
         raise ValueError(f"scene {spec.name!r}: {fillings} fill a held container; give the robot tool's start pose")
-    if fillings:
-        lo, hi = np.asarray(cell.sim_box["lo"], float), np.asarray(cell.sim_box["hi"], float)
-        for tool, X in tool_start.items():
-            a, b = _tool_bounds(scenario, tool, X)
-            lo, hi = np.minimum(lo, a - cfg.sim.margin_m), np.maximum(hi, b + cfg.sim.margin_m)
-        lo[2] = max(lo[2], float(cell.sim_box["lo"][2]))   # the floor stays the scene's
-        cell = dataclasses.replace(cell, sim_box={**cell.sim_box, "lo": lo.tolist(), "hi": hi.tolist()})
     ccfg = CorpusConfig(sim=SimulationConfig(res=cfg.sim.res, particles=cfg.sim.particles, dt=cfg.sim.dt,
                                              device=cfg.sim.device))
-    w = build_world(cell, ccfg, seed, spec.name)
+    w = build_world(free_fillings(cell, seed) if fillings else cell, ccfg, seed, spec.name)
     sc = w.sim_scene
+    lo, hi, res = np.asarray(sc.config.box_lo, float), np.asarray(sc.config.box_hi, float), sc.config.res
     bodies, moved = [], {}
     for b in sc.bodies:
         if b.name in fillings:
             b, moved[b.name] = _into_tool(b, cell, scenario, tool_start, w.spacing)
         bodies.append(b)
+    if fillings:      # the grid grows (same cell size) to hold the robot's container where it starts
+        dx = sc.config.dx
+        for tool, X in tool_start.items():
+            a, b = _tool_bounds(scenario, tool, X)
+            lo = np.minimum(lo, np.r_[a[:2] - cfg.sim.margin_m, lo[2]])
+            hi = np.maximum(hi, b + cfg.sim.margin_m)
+        res = int(np.ceil(float(np.max(hi - lo)) / dx - 1e-9))
+        k = int(np.argmax(hi - lo))
+        hi[k] = lo[k] + res * dx
     static = [c for c in sc.colliders if not c.kinematic]
     avoid = (spec.success or {}).get("avoid") or {}
     obstacle = avoid.get("obstacle") if avoid.get("obstacle") in {c.name for c in static} else None
     z0 = float(np.asarray(origin, float)[2])
     supports = {o.name: float(o.pos[2]) for o in cell.objects if o.kind in SUPPORT_KINDS and o.physics == "static"}
     supports.update({k: float(v) + z0 for k, v in ((spec.success or {}).get("supports") or {}).items()})
-    return TestWorld(cell, w, bodies, static, tuple(sc.config.box_lo), tuple(sc.config.box_hi), sc.config.res,
+    return TestWorld(cell, w, bodies, static, tuple(float(v) for v in lo), tuple(float(v) for v in hi), int(res),
                      cell_from_table(origin), obstacle, supports, moved)
 
 
@@ -123,7 +151,7 @@ def _into_tool(body, spec: SceneSpec, scenario, tool_start: dict, spacing: float
     """The filling's particles carried from its container (scene) into the robot's tool at its start
     pose: centred on the tool's axis, resting half a lattice step above the robot container's floor;
     particles outside its inner wall are dropped (the two containers differ)."""
-    container = spec.object(spec.object(body.name).fills)
+    container = spec.object(spec.object(body.name).fills)   # the liquid's box was built in its frame
     tool = next(iter(tool_start))
     shapes = scenario.tool(tool).shapes
     cup = next((s for s in shapes if s.kind == "cup"), None)
