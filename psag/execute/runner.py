@@ -126,7 +126,6 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     from psag.robot.ik import DiffIK
     from psag.robot.rollout import run_rollout
     from psag.robot.scenario import load_scenario
-    from psag.sim import SimulationDiverged
     from psag.transfer.program import write_program
 
     program = mp.program
@@ -154,15 +153,7 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
                       progress=False, keep_failure=True)
     facts = {"rollout_s": round(time.perf_counter() - t1, 2), "particles": int(sum(len(b.points) for b in coupling.carved_bodies)),
              "mpm_substeps": int(coupling.substeps), "grid_res": int(tw.res), "moved_filling": tw.moved_filling}
-    failure = res.extra.get("failure")
-    stops = [r for r in res.stops.values() if r.stopped]
-    if failure is not None:
-        kind = "diverged" if isinstance(failure, SimulationDiverged) else "error"
-        status, cause = kind, f"{kind}: at t = {res.extra['failure_time']:.3f} s: {type(failure).__name__}: {failure}"
-    elif stops:
-        status, cause = "force_limit", "force_limit: " + "; ".join(r.message() for r in stops)
-    else:
-        status, cause = "completed", ""
+    status, cause = outcome(res)
     ROLLOUT.write(rollout_rows(res), out_dir / "rollout.parquet")
     obs = observables(observer.rows, res.arms[arm], mp.contact_expected, robot.control_dt)
     OBSERVABLES.write(obs, out_dir / "observables.parquet")
@@ -174,6 +165,21 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     if reports is not None:
         figures.trial_picture(res, arm, obs, st, pathlib.Path(reports) / f"{trial.id}_{name}.png")
     return st, facts
+
+
+def outcome(res) -> tuple[str, str]:
+    """(status, cause) of a rollout: diverged (the MPM world blew up) or another failure while
+    advancing, else a force-limit stop, else completed."""
+    from psag.sim import SimulationDiverged
+
+    failure = res.extra.get("failure")
+    if failure is not None:
+        kind = "diverged" if isinstance(failure, SimulationDiverged) else "error"
+        return kind, f"{kind}: at t = {res.extra['failure_time']:.3f} s: {type(failure).__name__}: {failure}"
+    stops = [r for r in res.stops.values() if r.stopped]
+    if stops:
+        return "force_limit", "force_limit: " + "; ".join(r.message() for r in stops)
+    return "completed", ""
 
 
 def observables(rows: list[dict], arm_log, contact_expected, dt: float) -> dict[str, list]:

@@ -173,7 +173,9 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
             logging.getLogger(__name__).warning("%s: %s", scenario.name, rep.message())
     if mpm is not None:
         result.mpm_substeps = mpm.substeps
-        result.extra["mpm_state"] = h["mpm"].sim.state()
+        engine = getattr(h["mpm"], "sim", None)     # the MPM world's simulator (a stand-in world may have none)
+        if engine is not None:
+            result.extra["mpm_state"] = engine.state()
     if failure is not None:
         result.extra["failure"], result.extra["failure_time"] = failure
     return result

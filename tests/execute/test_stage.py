@@ -1,0 +1,50 @@
+"""The execute stage is registered, lists one item per trial with its inputs, and summarises statuses."""
+import json
+import pathlib
+
+from psag import stages
+from psag.execute.metrics import summarize_trials
+from psag.stage import Workspace
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def test_registered_and_items_are_the_ci_trials(tmp_path):
+    st = stages.get("execute")
+    assert "execute" not in stages.PLANNED
+    ws = Workspace(tmp_path, ROOT / "params.yaml", "ci")
+    cfg = ws.config("execute", st.config)
+    items = st.items(cfg, ws)
+    assert [i.id for i in items] == ["cutting_avocado_firm-s0", "cutting_vegetable_banana-s200",
+                                     "pouring_liquid_tall_cup-s400", "rolling_dough_large-s600",
+                                     "slicing_pizza_flatbread-s800"]
+    it = items[1]
+    assert it.out_dir == tmp_path / "data" / "execute" / it.id and it.reports == tmp_path / "reports" / "execute"
+    assert it.inputs["demo_psag"] == tmp_path / "data" / "ground" / "cutting_vegetable"
+    assert it.inputs["demo_graph"] == tmp_path / "data" / "graph" / "cutting_vegetable"
+    assert it.inputs["scene"].name == "cutting_vegetable_banana.yaml"
+    assert it.params["execute"]["methods"] == ["psag", "yodo"] and it.params["trial"]["seed"] == 200
+    json.dumps(it.params)                                     # the cache key's slice is JSON
+
+
+def test_trial_params_round_trip():
+    from psag.execute.config import ExecuteConfig
+    from psag.execute.stage import trial_of
+    from psag.execute.trials import trials_of
+    import dataclasses
+
+    t = trials_of(ExecuteConfig(scenes=("rolling_dough_stiff",)))[1]
+    assert trial_of(json.loads(json.dumps(dataclasses.asdict(t)))) == t
+
+
+def test_summary_counts_statuses_per_method_and_task():
+    s = lambda m, t, st, c="": {"method": m, "trial": t, "status": st, "cause": c}
+    per = {"a-s0": {"psag": s("psag", "a-s0", "completed"), "yodo": s("yodo", "a-s0", "force_limit", "force_limit: x")},
+           "b-s0": {"psag": s("psag", "b-s0", "diverged", "diverged: y"), "yodo": s("yodo", "b-s0", "completed")}}
+    out = summarize_trials(per, {"a-s0": "cutting_avocado", "b-s0": "rolling_dough"},
+                           {"a-s0": {"psag": {"seconds": 10.0}, "yodo": {"seconds": 20.0}}})
+    assert out["trials"] == 2
+    assert out["methods"]["psag"]["statuses"] == {"completed": 1, "diverged": 1}
+    assert out["methods"]["psag"]["per_task"]["rolling_dough"] == {"trials": 1, "completed": 0, "statuses": {"diverged": 1}}
+    assert out["methods"]["yodo"]["failures"] == {"a-s0": "force_limit: x"}
+    assert out["methods"]["psag"]["seconds_per_trial_mean"] == 10.0
