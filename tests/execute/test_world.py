@@ -70,3 +70,26 @@ def test_drake_scenario_takes_the_scenes_board_and_the_programs_start():
     thick = thickened_tools(sc, ["knife"], dx=0.007)
     assert min(thick.tool("knife").shapes[0].dim("half_extents")) == pytest.approx(0.007)   # 2 cells thick
     assert thick.tool("knife").shapes[1].dim("half_extents") == base.tool("knife").shapes[1].dim("half_extents")
+
+
+def test_avocado_world_keeps_pit_and_holder_static_and_names_the_obstacle():
+    spec = varied_spec(load_spec("test/cutting_avocado_firm"), draw_variation(CFG, 0))
+    w = build_test_world(spec, dataclasses.replace(CFG, sim=WorldSim(res=16, particles=800)), (0.5, 0.0, 0.0), seed=0)
+    assert w.obstacle == "pit" and {c.name for c in w.static} == {"pit", "left_hand"}
+    pit = next(c for c in w.static if c.name == "pit")
+    np.testing.assert_allclose(pit.pos, np.add(spec.object("pit").pos, (0.5, 0.0, 0.0)), atol=1e-12)
+    # no flesh inside the pit
+    r = np.linalg.norm(w.bodies[0].points - np.asarray(pit.pos), axis=1)
+    assert r.min() >= 0.015 - 1e-6
+
+
+def test_tool_to_obstacle_distance_matches_the_analytic_gap():
+    import psag.sim as sim
+    from psag.execute.observe import inside_points, min_sdf
+
+    blade = (sim.Shape.box((0.07, 0.001, 0.03)),)
+    pts = inside_points(blade, 0.002)
+    pit = (sim.Shape.sphere(0.02),)
+    for z in (0.1, 0.06, 0.045):        # above the pit (gap 5 cm, 1 cm) and cutting into it (-0.5 cm)
+        d = min_sdf(pit, (0.3, 0.0, 0.1), (1, 0, 0, 0), pts + [0.3, 0.0, 0.1 + z]).min()
+        assert d == pytest.approx(z - 0.03 - 0.02, abs=0.0021)
