@@ -24,7 +24,7 @@ def test_stages_lists_the_pipeline_in_order(capsys):
 def test_usage_errors_exit_2(capsys, monkeypatch):
     from psag import stages
     monkeypatch.setattr(stages, "PIPELINE", {"corpus": "psag.corpus.stage"})
-    assert cli.main(["run", "execute"]) == 2
-    assert "stage 'execute' does not exist yet (existing: corpus)" in capsys.readouterr().err
+    assert cli.main(["run", "report"]) == 2
+    assert "stage 'report' does not exist yet (existing: corpus)" in capsys.readouterr().err
     assert cli.main(["run", "cook"]) == 2
     assert "unknown stage 'cook'" in capsys.readouterr().err
