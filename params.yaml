@@ -309,6 +309,7 @@ execute:
     particles: 6000
     dt: 0.0005
     margin_m: 0.03
+    res_by_task: {}          # task -> its own grid (a finer one for thin walls)
     device: cpu
   meshcat: true              # meshcat.html per trial and method (DVC-tracked, never git)
 
@@ -396,6 +397,8 @@ profiles:
       - yodo
       sim:
         res: 16
+        res_by_task:         # the cup's walls (1.6 cells) close at 16 cells: pouring runs at the corpus's ci grid
+          pouring_liquid: 32
         particles: 1500
       meshcat: false
   default:

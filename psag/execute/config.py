@@ -34,6 +34,9 @@ class VariationRanges:
 @dataclass(frozen=True)
 class WorldSim:
     res: int = 32                  # MPM grid cells along the world box's longest side
+    # a task whose thin walls need a finer grid (the cup a liquid pours into: the corpus's builder
+    # thickens walls to 1.6 cells, which at a coarse grid close the cup)
+    res_by_task: dict[str, int] = field(default_factory=dict)
     particles: int = 6000          # particle budget of the trial's material bodies
     dt: float = 5e-4               # corpus builder's bound (the co-simulation's step follows robot.mpm_dt_max / CFL)
     margin_m: float = 0.03         # room added round the scene's box for the varied placement

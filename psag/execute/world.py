@@ -118,7 +118,8 @@ def build_test_world(spec: SceneSpec, cfg: ExecuteConfig, origin, seed: int, sce
     fillings = held_fillings(cell)
     if fillings and (scenario is None or not tool_start):
         raise ValueError(f"scene {spec.name!r}: {fillings} fill a held container; give the robot tool's start pose")
-    ccfg = CorpusConfig(sim=SimulationConfig(res=cfg.sim.res, particles=cfg.sim.particles, dt=cfg.sim.dt,
+    res = cfg.sim.res_by_task.get(spec.task, cfg.sim.res)
+    ccfg = CorpusConfig(sim=SimulationConfig(res=res, particles=cfg.sim.particles, dt=cfg.sim.dt,
                                              device=cfg.sim.device))
     w = build_world(free_fillings(cell, seed) if fillings else cell, ccfg, seed, spec.name)
     sc = w.sim_scene
