@@ -12,7 +12,6 @@ reports/execute/<trial>_<method>.png. A method that fails on a trial is recorded
 from __future__ import annotations
 
 import dataclasses
-import json
 import logging
 import pathlib
 import time

@@ -173,7 +173,7 @@ def _into_tool(body, spec: SceneSpec, scenario, tool_start: dict, spacing: float
 def drake_scenario(scenario, spec_cell: SceneSpec, q0: dict[str, np.ndarray]):
     """The station's scenario for this trial: each arm starting at q0[arm], and the scene's static
     board and cup (at their varied poses) in place of the scenario's."""
-    from psag.robot.geometry import Pose, ShapeSpec
+    from psag.robot.geometry import Pose
     from psag.robot.scenario import FixtureSpec
 
     scene_fx = []

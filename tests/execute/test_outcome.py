@@ -1,5 +1,4 @@
 """A diverging MPM world ends the rollout where it happened (logs kept) and is recorded as diverged."""
-import numpy as np
 import pytest
 
 pytest.importorskip("pydrake")

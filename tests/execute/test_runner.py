@@ -1,6 +1,5 @@
 """The runner on a tiny scene: every contract file is written, a force-limit stop and a method that
 makes no program are recorded failures with their causes, never raised."""
-import dataclasses
 import json
 import pathlib
 import sys
