@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import pathlib
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from psag.transfer.config import SCENARIOS, TransferConfig
 from psag.transfer.errors import TransferError
 from psag.transfer.nunocs import CanonicalFrame, retarget_poses
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
-from psag.transfer.retarget import read_demo
+from psag.transfer.retarget import DemoTrajectory, read_demo
 from psag.transfer.scene_model import SceneModel, build_scene_model
 
 CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
@@ -161,8 +162,24 @@ def slowed(t: np.ndarray, X: np.ndarray, speed: float, rate_deg: float) -> tuple
     return t2, float((t2[-1] - t2[0]) / (t[-1] - t[0]))
 
 
+@dataclass
+class PlannedProgram:
+    program: Program
+    facts: dict
+    key_frames: np.ndarray        # (K,) indices into the trajectory given: the key poses
+    key_times: np.ndarray         # (K,) s, their times in the program (after slowing)
+    arm: str                      # the arm that drives the task's tool
+
+
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
                   has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> tuple[Program, dict]:
+    """(program, facts) of plan_program."""
+    pp = plan_program(cfg, task, X_tool, times, force, has_force, tool_label, held_at)
+    return pp.program, pp.facts
+
+
+def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
+                 has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> PlannedProgram:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
     tool). Where the PSAG retrieved the tool as another category (its node frame then is not the
     tool's category frame), only the path's positions are kept and the tool holds the scenario's
@@ -248,7 +265,7 @@ def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.
              "min_arm_clearance_m": round(float(min(clear)), 4), "limits": limits,
              "within_limits": all(v["joint_margin_rad"] >= -1e-6 and v["velocity_margin_rad_s"] >= -1e-6
                                   for v in limits.values())}
-    return p, facts
+    return PlannedProgram(p, facts, keys, t_key, arm)
 
 
 def model_json(model: SceneModel) -> dict:
@@ -302,40 +319,87 @@ def run_scene(cfg: TransferConfig, scene: str, psag_dir: pathlib.Path, shapes_di
     return metrics, facts
 
 
+@dataclass
+class Retargeted:
+    """The demonstration's tool trajectory carried onto the test scene's anchor object."""
+    demo: DemoTrajectory
+    anchor: object                # psag.transfer.scene_model.FittedObject: the test object it anchors on
+    matched: str                  # how the anchor matched ("category" | "size")
+    frame: CanonicalFrame         # the test anchor's canonical frame
+    X_tool: np.ndarray            # (T,4,4) the tool's category-frame poses, cell frame
+
+
+def demo_video(cfg: TransferConfig, task: str) -> str:
+    video = cfg.videos.get(task)
+    if video is None:
+        raise TransferError(f"no demonstration video for task {task!r} in transfer.videos")
+    return video
+
+
+def retarget_demo(video: str, psag_dir: pathlib.Path, model: SceneModel, library_points, scene: str) -> Retargeted:
+    """Read the demonstration's PSAG, pick the test anchor, NUNOCS-retarget the tool's poses onto it."""
+    demo = read_demo(video, psag_dir, library_points)
+    anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
+    frame = test_frame(anchor, demo.anchor_frame)
+    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
+    return Retargeted(demo, anchor, matched, frame, X_tool)
+
+
+@dataclass
+class Reoptimised:
+    """Eq. 1 again in the cell: what it gave (`info`, as the metrics record it) and, when it ran and its
+    tool track fits the demonstration's, the grounded tool poses and forces."""
+    ran: bool
+    info: dict
+    seconds: float | None = None
+    X_tool: np.ndarray | None = None
+    force: np.ndarray | None = None
+    has_force: bool = False
+
+
+def reoptimise_in_cell(ground_cfg, transferred: pathlib.Path, shapes_dir: pathlib.Path, scene: str,
+                       out_dir: pathlib.Path, library_points, demo: DemoTrajectory) -> Reoptimised:
+    """psag.ground's Eq. 1 on the transferred PSAG (folder `transferred`), grounded into `out_dir`."""
+    from psag.ground.errors import GroundError
+    from psag.transfer.reoptimise import reoptimise
+    try:
+        r = reoptimise(transferred, shapes_dir, ground_cfg, scene, out_dir)
+    except GroundError as exc:   # nothing the twin can ground: the program follows the mapped trajectory
+        return Reoptimised(False, {"error": str(exc), "program_from": "mapped trajectory"})
+    seconds = r.pop("seconds")
+    grounded = read_demo(scene, out_dir, library_points)
+    used = grounded.tool == demo.tool and len(grounded.times) == len(demo.times)
+    r["program_from"] = "grounded trajectory" if used else "mapped trajectory (tool track differs)"
+    if not used:
+        return Reoptimised(True, r, seconds)
+    return Reoptimised(True, r, seconds, grounded.tool_world, grounded.force, grounded.has_force)
+
+
 def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, out_dir, reports_dir, metrics, facts):
     """Retargeting, the transferred PSAG and the program of one scene (metrics filled in place)."""
     from psag.transfer import figures
     from psag.transfer.transferred import AnchorMap, write_transferred
 
-    video = cfg.videos.get(view.task)
-    if video is None:
-        raise TransferError(f"no demonstration video for task {view.task!r} in transfer.videos")
-    demo = read_demo(video, psag_dir, retriever.points)
-    anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
-    frame = test_frame(anchor, demo.anchor_frame)
-    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
+    video = demo_video(cfg, view.task)
+    rt = retarget_demo(video, psag_dir, model, retriever.points, scene)
+    demo, anchor, frame, X_tool = rt.demo, rt.anchor, rt.frame, rt.X_tool
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
-                           "anchor_matched_by": matched, "frames": int(len(demo.times))}
+                           "anchor_matched_by": rt.matched, "frames": int(len(demo.times))}
     _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
                                    AnchorMap(demo.anchor_frame, frame), model, cfg.match_m)
     metrics["retarget"]["transferred_psag"] = carried
     times, force, has_force = demo.times, demo.force, demo.has_force
     if cfg.reoptimise:           # Eq. 1 again, in the cell at the test objects' size, from the mapped trajectory
-        from psag.ground.errors import GroundError
-        from psag.transfer.reoptimise import reoptimise
-        try:
-            r = reoptimise(out_dir / "psag", shapes_dir, cfg.ground, scene, out_dir / "psag_grounded")
-        except GroundError as exc:   # nothing the twin can ground: the program follows the mapped trajectory
-            metrics.update(reoptimised=False, reoptimisation={"error": str(exc), "program_from": "mapped trajectory"})
+        r = reoptimise_in_cell(cfg.ground, out_dir / "psag", shapes_dir, scene, out_dir / "psag_grounded",
+                               retriever.points, demo)
+        if not r.ran:
+            metrics.update(reoptimised=False, reoptimisation=r.info)
         else:
-            facts["reoptimise_s"] = r.pop("seconds")
-            grounded = read_demo(scene, out_dir / "psag_grounded", retriever.points)
-            used = grounded.tool == demo.tool and len(grounded.times) == len(times)
-            if used:
-                X_tool, force, has_force = grounded.tool_world, grounded.force, grounded.has_force
-            r["program_from"] = "grounded trajectory" if used else "mapped trajectory (tool track differs)"
-            metrics.update(reoptimised=True, reoptimisation=r)
+            facts["reoptimise_s"] = r.seconds
+            if r.X_tool is not None:
+                X_tool, force, has_force = r.X_tool, r.force, r.has_force
+            metrics.update(reoptimised=True, reoptimisation=r.info)
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
     program, pf = build_program(cfg, view.task, X_tool, times - times[0], force, has_force,
