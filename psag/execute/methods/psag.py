@@ -6,7 +6,8 @@ tool's poses NUNOCS-retargeted onto it and the PSAG carried into the cell; where
 params say so (`reoptimise`, default the transfer's), Eq. 1 is optimised again in the cell at the
 test objects' size (psag.transfer.reoptimise, the method's lambda1..3 over transfer.ground's) from
 the mapped trajectory, and the program follows the grounded tool poses with the twin's forces as
-force targets. Control is hybrid (Eq. 2): per step of the tool arm, the contact normal of the
+force targets (where Eq. 1 cannot run, PSAG follows the mapped trajectory, as the transfer does; an
+ablation of Eq. 1 then has no program). Control is hybrid (Eq. 2): per step of the tool arm, the contact normal of the
 transferred PSAG's contact edges between the tool and the material (pointing from the material to
 the tool); a contact frame whose edges carry no normal takes the tool's direction of motion into the
 object; a frame out of contact the nearest contact frame's normal (notes say how many of each).
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 import pathlib
 
-from psag.execute.methods import MethodContext, MethodProgram
+from psag.execute.methods import MethodContext, MethodError, MethodProgram
 from psag.execute.methods.common import (as_method_error, contact_phase, ground_config, library_points, method_program,
                                          planned, retargeted, transferred_psag)
 
@@ -46,6 +47,8 @@ def _psag(ctx: MethodContext, name: str, reoptimise: bool, fixed: dict, from_dem
             r = reoptimise_in_cell(ground_config(ctx, **fixed), folder, ctx.shapes, ctx.scene,
                                    pathlib.Path(ctx.work_dir) / "psag_grounded", library_points(ctx), rt.demo)
             notes.update(reoptimisation=r.info, reoptimise_s=r.seconds)
+            if fixed and not r.ran:      # an ablation of Eq. 1 that did not run would be PSAG itself
+                raise MethodError(f"{name}: Eq. 1 did not run on the test scene: {r.info['error']}")
         if reoptimise:
             notes["reoptimised"] = r.ran
             notes["lambdas"] = {k: getattr(ground_config(ctx, **fixed), k) for k in ("lambda1", "lambda2", "lambda3")}

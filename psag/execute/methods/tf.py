@@ -4,7 +4,9 @@ The tool's poses of the ungrounded PSAG, in the demonstration's table frame (z u
 z = 0), are placed in the cell with that frame at the cell's scene origin (transfer.cell.scene_origin,
 where the cell's scenes are laid out) and replayed as they are: the test objects' poses are not used
 (the other arm of the avocado task holds its start configuration), no force targets, position control.
-It succeeds only where the test objects lie where the demonstration's did.
+It succeeds only where the test objects lie where the demonstration's did. The perceived PSAG's table
+frame has its origin under the demonstration camera's centre and x along that camera's x axis
+(psag.graph.anchor), so the replay sits where the video's camera happened to look from.
 """
 from __future__ import annotations
 

@@ -65,8 +65,11 @@ def _edge(frame, src, dst, points, normal, force=None):
             "force": None if force is None else list(map(float, force)), "torque": None if force is None else [0.0] * 3}
 
 
-def write_psag(folder: pathlib.Path, X_knife: np.ndarray, force: bool = False) -> pathlib.Path:
-    """The demonstration PSAG: the board (receptacle), the cucumber on it (object), the knife (tool) along X_knife."""
+def write_psag(folder: pathlib.Path, X_knife: np.ndarray, force: bool = False,
+               X_contact: np.ndarray | None = None) -> pathlib.Path:
+    """The demonstration PSAG: the board (receptacle), the cucumber on it (object), the knife (tool) along
+    X_knife; the contact regions on the cucumber under X_contact (default: the knife's own path)."""
+    X_contact = X_knife if X_contact is None else X_contact
     nodes, edges = [], []
     I = np.eye(3)
     for f in range(FRAMES):
@@ -77,7 +80,7 @@ def write_psag(folder: pathlib.Path, X_knife: np.ndarray, force: bool = False) -
         edges.append(_edge(f, "board", "cucumber", [CUCUMBER_POS - [0, 0, 0.02], CUCUMBER_POS - [0.05, 0, 0.02],
                                                     CUCUMBER_POS + [0.05, 0, -0.02]], [0, 0, -1]))
     for f in CONTACT:        # the contact region on the cucumber: a short line under the knife's origin, across it
-        p = X_knife[f, :3, 3]
+        p = X_contact[f, :3, 3]
         region = [p + [dx, dy, 0.0] for dx in (-0.01, 0.0, 0.01) for dy in (-0.01, 0.01)]
         edges.append(_edge(f, "knife", "cucumber", region, [0, 0, 1], [1.0, 0.0, -4.0] if force else None))
     subtasks = [{"subtask": 0, "start_frame": 0, "end_frame": CONTACT[0], "t_start": 0.0, "t_end": CONTACT[0] * DT,
@@ -131,12 +134,14 @@ def scene_model(lib_points, M_board: np.ndarray, scale=(1.0, 1.0, 1.0), board: b
 
 
 def transfer_config() -> TransferConfig:
-    """The default transfer settings, small: few IK restarts, a tiny twin for Eq. 1."""
+    """The default transfer settings, small: few IK restarts, a tiny twin for Eq. 1 (its references
+    unsmoothed, so a path's first pose is the twin's start)."""
     from psag.ground.config import GroundConfig
     from psag.robot.config import RobotConfig
     cfg = TransferConfig()
     return dataclasses.replace(cfg, robot=dataclasses.replace(RobotConfig(), ik_restarts=3),
-                               ground=GroundConfig(res=12, particles=150, iterations=1, action_dt=0.4, segment=16))
+                               ground=GroundConfig(res=12, particles=150, iterations=1, action_dt=0.4, segment=16,
+                                                  smooth_frames=0.0))
 
 
 def context(tmp: pathlib.Path, name: str, model: SceneModel, demo: pathlib.Path, lib_points, shapes: pathlib.Path,
