@@ -113,8 +113,8 @@ def contact_phase(psag_dir: pathlib.Path, tool: str, X_tool: np.ndarray) -> Cont
         return r.get("shape_category") or r["label"]
 
     material = {n for n in first if category(n) in DEFORMABLE}
-    touching = [e for e in edges_t.to_pylist() if e["relation"] == "contact" and e["contact"] and tool in (e["src"], e["dst"])
-                and not is_hand(e["dst"] if e["src"] == tool else e["src"])]
+    touching = [e for e in edges_t.to_pylist() if e["relation"] == "contact" and e["contact"]
+                and tool in (e["src"], e["dst"]) and not is_hand(e["dst"] if e["src"] == tool else e["src"])]
     on_material = [e for e in touching if (e["dst"] if e["src"] == tool else e["src"]) in material]
     edges = on_material or touching
     at = {int(f): k for k, f in enumerate(frames)}

@@ -161,13 +161,13 @@ def warped_tool_path(ctx: MethodContext, rt) -> tuple[np.ndarray, Warp, dict]:
     """(T,4,4) the tool's poses carried through the warp of the demo anchor onto the test anchor (cell)."""
     from psag.graph.reader import read_psag
 
-    rows = sorted((r for r in read_psag(ctx.demo_graph)[0].to_pylist() if r["node"] == rt.demo.anchor),
-                  key=lambda r: r["frame"])
+    nodes = read_psag(ctx.demo_graph)[0].to_pylist()
+    rows = sorted((r for r in nodes if r["node"] == rt.demo.anchor), key=lambda r: r["frame"])
     source = object_points(rows[0], library_points(ctx))
     D, E = com_frame(rt.demo.anchor_frame), com_frame(rt.frame)
     target = (np.asarray(rt.anchor.points, float) - E[:3, 3]) @ E[:3, :3]
     warp = Warp(source, target, float(np.max(rt.demo.anchor_frame.extents)))
-    tool_frames = np.array(sorted(r["frame"] for r in read_psag(ctx.demo_graph)[0].to_pylist() if r["node"] == rt.demo.tool))
+    tool_frames = np.array(sorted(r["frame"] for r in nodes if r["node"] == rt.demo.tool))
     contacts = contact_points(ctx.demo_graph, rt.demo.tool, tool_frames)
     if not contacts:
         raise MethodError(f"iw: the PSAG has no contact points of its tool {rt.demo.tool!r} to carry through the warp")

@@ -88,7 +88,8 @@ def write_psag(folder: pathlib.Path, X_knife: np.ndarray, force: bool = False,
                  "goal_contacts": [["board", "cucumber"], ["cucumber", "knife"]]},
                 {"subtask": 1, "start_frame": CONTACT[0], "end_frame": FRAMES, "t_start": CONTACT[0] * DT,
                  "t_end": FRAMES * DT, "label": "knife touches cucumber", "trigger": "contact_made", "src": "cucumber",
-                 "dst": "knife", "goal_frame": FRAMES - 1, "goal_contacts": [["board", "cucumber"], ["cucumber", "knife"]]}]
+                 "dst": "knife", "goal_frame": FRAMES - 1,
+                 "goal_contacts": [["board", "cucumber"], ["cucumber", "knife"]]}]
     folder.mkdir(parents=True, exist_ok=True)
     NODES.write(nodes, folder / "nodes.parquet")
     EDGES.write(edges, folder / "edges.parquet")
@@ -149,8 +150,8 @@ def context(tmp: pathlib.Path, name: str, model: SceneModel, demo: pathlib.Path,
     from psag.execute.methods import MethodContext
     work = tmp / name
     work.mkdir(parents=True, exist_ok=True)
-    return MethodContext("cutting_vegetable", "cutting_vegetable_tomato", "cutting_vegetable_tomato-s0", None, {}, model,
-                         SimpleNamespace(points=lib_points), demo, demo, shapes, cfg, params or {}, work)
+    return MethodContext("cutting_vegetable", "cutting_vegetable_tomato", "cutting_vegetable_tomato-s0", None, {},
+                         model, SimpleNamespace(points=lib_points), demo, demo, shapes, cfg, params or {}, work)
 
 
 def tool_arm(mp):
