@@ -604,3 +604,79 @@ stages:
       - reports/transfer:
           cache: false
           persist: true
+  evaluate:
+    # the paper's success checks on every execute trial (data/evaluate/<trial>/verdicts.json) and Table I:
+    # success per task x method with 95 % Wilson intervals, the ablations, failures by cause, the paper's table beside
+    cmd: .venv/bin/psag run evaluate --profile ${profile}
+    deps:
+      - data/execute
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/evaluate/__init__.py
+      - psag/evaluate/checks.py
+      - psag/evaluate/config.py
+      - psag/evaluate/figures.py
+      - psag/evaluate/metrics.py
+      - psag/evaluate/outcome.py
+      - psag/evaluate/stage.py
+      - psag/evaluate/table.py
+      - psag/geometry.py
+      - psag/sim/__init__.py
+      - psag/sim/adjoints.py
+      - psag/sim/diagnostics.py
+      - psag/sim/init.py
+      - psag/sim/kernels.py
+      - psag/sim/materials.py
+      - psag/sim/observables.py
+      - psag/sim/p2g.py
+      - psag/sim/scene.py
+      - psag/sim/shapes.py
+      - psag/sim/simulator.py
+      - psag/sim/sizing.py
+      - psag/sim/state.py
+      - psag/stage.py
+    params:
+      - profile
+      - evaluate
+      - profiles.ci.evaluate
+      - profiles.default.evaluate
+      - profiles.paper.evaluate
+    outs:
+      - data/evaluate:
+          persist: true
+      - reports/evaluate/table1.md:
+          cache: false
+          persist: true
+    metrics:
+      - reports/metrics/evaluate.json:
+          cache: false
+          persist: true     # a failed run must not delete the last good metrics
+    plots:
+      - reports/evaluate/success.csv:   # `dvc plots show/diff`: one bar per task / method
+          cache: false
+          persist: true
+          template: bar_horizontal
+          x: success_pct
+          y: bar
+          title: Table I success (%)
+      - reports/evaluate/success.png:
+          cache: false
+          persist: true
+      - reports/evaluate/failures.png:
+          cache: false
+          persist: true

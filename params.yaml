@@ -265,6 +265,32 @@ transfer:
     ik_restarts: 12
     ik_min_distance: 0.01
 
+evaluate:
+  # the paper's success criteria (Sec. IV-A) as bounds, judged on each trial's final state and observables
+  bounds:
+    link_factor: 1.8         # particles closer than this many lattice spacings belong to one piece (corpus.gt.link_cells)
+    crumb_fraction: 0.04     # a part with less of the body's particles is a crumb (corpus.gt.piece_min_fraction)
+    cavity_margin: 0.5       # lattice spacings outside a cavity's surface that still count as inside it
+    cutting_avocado:
+      pieces: 2
+      min_obstacle_distance_m: 0.0   # the knife never enters the pit
+    cutting_vegetable:
+      pieces: 2
+      max_cut_rms_spacings: 1.0      # cut surface's RMS off its best-fit plane (the lattice alone: ~0.3)
+      max_board_force_N: 20.0        # peak tool-board force (the demonstrations peak at ~3 N)
+    pouring_liquid:
+      min_in: 0.95
+      max_outside: 0.05
+    rolling_dough:
+      min_contact: 0.9               # share of the plan's contact steps with the tool on the dough
+      min_reduction: 0.3
+      pieces: 1
+    slicing_pizza:
+      pieces: 2
+      max_crumbs: 0.04
+      max_tool_force_N: 20.0         # peak force on the slicer (the demonstration peaks at ~1 N)
+  z: 1.959964                # normal quantile of the 95 % Wilson intervals
+
 profiles:
   ci:
     perceive:
@@ -336,6 +362,7 @@ profiles:
         particles: 600
         iterations: 2
         action_dt: 0.25
+    evaluate: {}
   default:
     perceive: {}
     depth: {}
@@ -344,6 +371,7 @@ profiles:
     shapes: {}
     ground: {}
     transfer: {}
+    evaluate: {}
   paper:
     perceive: {}
     depth:
@@ -377,3 +405,4 @@ profiles:
         height: 720
       robot:
         ik_restarts: 24
+    evaluate: {}

@@ -17,9 +17,10 @@ PIPELINE: dict[str, str] = {
     "graph": "psag.graph.stage",
     "ground": "psag.ground.stage",       # learning to simulate: the grounded PSAG
     "transfer": "psag.transfer.stage",   # PSAG-to-real transfer on the test scenes: the robot program
+    "evaluate": "psag.evaluate.stage",   # the success checks on the robot trials: Table I
 }
 # stages of the design still to be built (`psag stages` lists them as such)
-PLANNED = ("execute", "evaluate", "report")
+PLANNED = ("execute", "report")
 
 
 def available() -> list[str]:

@@ -18,11 +18,6 @@ from psag.corpus.errors import CorpusError
 CHECKS = ("pieces", "pour", "flatten")
 
 
-def _height(z: np.ndarray) -> float:
-    lo, hi = np.percentile(z, [5, 95])
-    return float(hi - lo)
-
-
 def evaluate(spec, s: sim.Simulator, first: sim.ParticleState, pieces_final: dict[str, int],
              avoid_min_distance: float | None, video: str) -> dict:
     c = dict(spec.success)
@@ -61,7 +56,7 @@ def evaluate(spec, s: sim.Simulator, first: sim.ParticleState, pieces_final: dic
         out["success"] = bool(frac_in >= out["min_in"] and on_table <= out["max_on_table"])
     else:
         z0, z1 = first.x[first.of(body), 2], last.x[last.of(body), 2]
-        h0, h1 = _height(z0), _height(z1)
+        h0, h1 = sim.observables.height_extent(z0), sim.observables.height_extent(z1)
         out.update(height_start_m=h0, height_end_m=h1, reduction=1 - h1 / h0, pieces=pieces_final[body],
                    min_reduction=float(c.get("min_reduction", 0.3)))
         out["success"] = bool(out["reduction"] >= out["min_reduction"] and out["pieces"] == 1)
@@ -69,11 +64,9 @@ def evaluate(spec, s: sim.Simulator, first: sim.ParticleState, pieces_final: dic
 
 
 def _inside_cavity(s: sim.Simulator, container: str, points: np.ndarray) -> np.ndarray:
-    from psag.sim.kernels import eval_shape_sdf
-
     i = s.collider_names.index(container)
     col = s.colliders[i]
     pos, quat = s.tool_pose(container) if col.kinematic else (col.pos, col.quat)
     # the same quarter-cell margin as psag.sim.observables.fraction_inside: contact holds material
     # at the cavity's surface, not strictly inside it
-    return eval_shape_sdf(col.cavity, np.asarray(points, np.float32), pos, quat) < 0.25 * s.dx
+    return sim.observables.inside_cavity(col.cavity, pos, quat, points, 0.25 * s.dx)

@@ -13,11 +13,17 @@ def components(state: ParticleState, body: str, radius: float, min_fraction: flo
     Returns (labels per particle of the body, -1 for crumbs below ``min_fraction`` of the body,
     number of pieces).
     """
+    return point_components(state.x[state.of(body)], radius, min_fraction)
+
+
+def point_components(pts: np.ndarray, radius: float, min_fraction: float = 0.02):
+    """`components` of a bare point set (a body's particles read back from a file): pieces in order
+    of decreasing size, labels -1 for crumbs with fewer than ``min_fraction`` of the points."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    pts = state.x[state.of(body)]
+    pts = np.asarray(pts)
     if len(pts) == 0:
         return np.zeros(0, int), 0
     pairs = cKDTree(pts).query_pairs(radius, output_type="ndarray")
@@ -53,10 +59,21 @@ def fraction_inside(sim, collider: str, body: str, state: ParticleState | None =
     state = state or sim.state()
     sel = state.of(body)
     pos, quat = sim.tool_pose(collider) if c.kinematic else (c.pos, c.quat)
-    d = eval_shape_sdf(c.cavity, state.x[sel], pos, quat)
+    inside = inside_cavity(c.cavity, pos, quat, state.x[sel], 0.25 * sim.dx if margin is None else margin)
     m = sim.particle_mass[sel]
-    margin = 0.25 * sim.dx if margin is None else margin
-    return float(m[d < margin].sum() / m.sum())
+    return float(m[inside].sum() / m.sum())
+
+
+def inside_cavity(cavity, pos, quat, points, margin: float) -> np.ndarray:
+    """Which world points lie in a container's cavity (a psag.sim Shape in the container's frame at
+    pos, quat), counting those less than ``margin`` outside its surface."""
+    return eval_shape_sdf(cavity, np.asarray(points, np.float32).reshape(-1, 3), pos, quat) < margin
+
+
+def height_extent(z: np.ndarray) -> float:
+    """A body's height robust to stray particles: 5th to 95th percentile of its z."""
+    lo, hi = np.percentile(z, [5, 95])
+    return float(hi - lo)
 
 
 def height_map(state: ParticleState, body: str, lo, hi, cell: float) -> np.ndarray:

@@ -1,0 +1,130 @@
+"""Stage `evaluate`: the success checks on every execute trial, and Table I.
+
+Items are the trials in data/execute/ (one folder each, with trial.json); an item judges every
+method folder of its trial (psag.evaluate.checks.judge on the outcome files of the execute contract,
+/work/coord/EXECUTE.md) into data/evaluate/<trial>/verdicts.json. An outcome file that is missing or
+malformed makes that method's verdict a failure with cause `invalid_outcome` and the reader's message,
+so one bad method neither stops its trial nor the batch. The summary is Table I over all trials:
+reports/metrics/evaluate.json, reports/evaluate/table1.md (with the paper's Table I beside it),
+reports/evaluate/success.csv (the bars of `dvc plots`), success.png and failures.png.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import pathlib
+
+from psag.contracts import read_json, write_json, write_text
+from psag.evaluate.config import TASKS, EvaluateConfig
+from psag.stage import Item, ItemResult, Stage, StageError, Workspace, check_id
+
+OUTCOME_FILES = ("status.json", "observables.parquet", "final_state.npz", "world.json")
+
+
+def _trial_dirs(ws: Workspace) -> list[pathlib.Path]:
+    root = ws.data("execute")
+    return sorted(p.parent for p in root.glob("*/trial.json")) if root.is_dir() else []
+
+
+def _task(trial_json: pathlib.Path) -> str | None:
+    """The trial's task (trial.json: {"trial": {id, scene, task, seed, ...}, ...}); None if unreadable."""
+    try:
+        d = json.loads(trial_json.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    t = d.get("trial", d) if isinstance(d, dict) else {}
+    return t.get("task") if isinstance(t, dict) else None
+
+
+def _methods(trial_dir: pathlib.Path) -> list[str]:
+    return sorted(p.parent.name for p in trial_dir.glob("*/status.json"))
+
+
+def items(cfg: EvaluateConfig, ws: Workspace) -> list[Item]:
+    out = []
+    for d in _trial_dirs(ws):
+        task = _task(d / "trial.json")
+        inputs = {"trial": d / "trial.json"}
+        for m in _methods(d):
+            inputs.update({f"{m}/{f}": d / m / f for f in OUTCOME_FILES if (d / m / f).exists()})
+        bounds = dataclasses.asdict(cfg.bounds)
+        params = {"task": task, "bounds": {k: v for k, v in bounds.items() if k not in TASKS or k == task}}
+        out.append(Item(id=check_id(d.name, "trial id"), params=params, inputs=inputs,
+                        out_dir=ws.data("evaluate") / d.name, reports=ws.reports("evaluate")))
+    return out
+
+
+def check(cfg: EvaluateConfig, ws: Workspace) -> None:
+    if not _trial_dirs(ws):
+        raise StageError(f"evaluate: no trials in {ws.data('execute')} (no */trial.json); run the execute stage")
+
+
+def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
+    """Every method's verdict on one trial folder of the execute stage."""
+    from psag.evaluate.checks import judge
+    from psag.evaluate.outcome import OutcomeError
+
+    trial_dir = pathlib.Path(trial_dir)
+    info = read_json(trial_dir / "trial.json")
+    task = _task(trial_dir / "trial.json")
+    if task not in TASKS:
+        raise StageError(f"{trial_dir / 'trial.json'}: task {task!r} is not one of {list(TASKS)}")
+    methods = _methods(trial_dir)
+    if not methods:
+        raise StageError(f"{trial_dir}: no method folder with a status.json")
+    verdicts = {}
+    for m in methods:
+        try:
+            v = judge(task, trial_dir / m, cfg.bounds).to_json()
+        except OutcomeError as exc:
+            v = {"success": False, "cause": "invalid_outcome", "numbers": {}, "detail": str(exc)}
+        verdicts[m] = v
+    t = info.get("trial", info)
+    return {"trial": trial_dir.name, "task": task, "scene": t.get("scene"), "seed": t.get("seed"),
+            "methods": verdicts}
+
+
+def run_item(cfg: EvaluateConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    trial_dir = pathlib.Path(inputs["trial"]).parent
+    result = judge_trial(cfg, trial_dir)
+    path = write_json(pathlib.Path(out_dir) / "verdicts.json", result)
+    ok = sum(v["success"] for v in result["methods"].values())
+    return ItemResult({"verdicts": path}, {"methods": len(result["methods"]), "successes": ok})
+
+
+def records_of(verdicts: list[dict]) -> list[dict]:
+    return [{"trial": v["trial"], "task": v["task"], "method": m, "success": bool(x["success"]), "cause": x["cause"]}
+            for v in verdicts for m, x in sorted(v["methods"].items())]
+
+
+def write_tables(cfg: EvaluateConfig, verdicts: list[dict], reports: pathlib.Path) -> dict:
+    """Table I over the verdicts into `reports` (table1.md, success.csv, the pictures); the metrics."""
+    from psag.evaluate import figures, metrics, table
+
+    t = table.build(records_of(verdicts), cfg.z)
+    g = metrics.goals(t)
+    write_text(reports / "table1.md", table.markdown(t, metrics.bounds_lines(cfg), metrics.comparison_lines(g)))
+    rows = table.csv_rows(t)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["bar"], lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    write_text(reports / "success.csv", buf.getvalue())
+    figures.success_bars(t, reports / "success.png")
+    figures.failure_bars(t, reports / "failures.png")
+    trials = {v["trial"]: {"task": v["task"], "scene": v["scene"], "seed": v["seed"],
+                           "methods": v["methods"]} for v in verdicts}
+    return metrics.summary(cfg, t, trials)
+
+
+def summarize(cfg: EvaluateConfig, ws: Workspace, results) -> dict:
+    verdicts = [read_json(r.artifacts["verdicts"]) for _, r in sorted(results.items())]
+    out = write_tables(cfg, verdicts, ws.reports("evaluate"))
+    out["seconds"] = {name: r.facts.get("seconds") for name, r in sorted(results.items())}
+    return out
+
+
+STAGE = Stage(name="evaluate", config=EvaluateConfig, entry="psag.evaluate.stage", items=items, run_item=run_item,
+              summarize=summarize, check=check)

@@ -1,0 +1,90 @@
+"""The evaluate stage on a tmp workspace holding two hand-built execute trials: verdicts per trial,
+Table I in the metrics and the reports, a bad outcome recorded as such without stopping the trial."""
+import json
+import pathlib
+import shutil
+
+import numpy as np
+import pytest
+
+from psag.evaluate.config import EvaluateConfig
+from psag.evaluate.stage import judge_trial, write_tables
+from tests.evaluate.outcomes import H, lattice, observables, split, write
+from tests.evaluate.test_checks import CARTON, CUP
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def _trial(root: pathlib.Path, scene: str, task: str, seed: int) -> pathlib.Path:
+    d = root / "data" / "execute" / f"{scene}-s{seed}"
+    (d / "perception").mkdir(parents=True)               # the trial's perception: not a method
+    (d / "trial.json").write_text(json.dumps(
+        {"trial": {"id": d.name, "scene": scene, "task": task, "seed": seed,
+                   "variation": {"shift_m": [0.01, 0.0], "yaw_deg": 5.0, "material": {"E": 1.1, "yield_stress": 0.9},
+                                 "camera_seed": 3}}, "spec_digest": "0" * 16}))
+    return d
+
+
+def _workspace(root: pathlib.Path) -> None:
+    dough = _trial(root, "rolling_dough_large", "rolling_dough", 0)
+    x0 = lattice(12, 12, 6)
+    c = x0.mean(0)
+    flat = x0.copy()
+    flat[:, :2] = c[:2] + (x0[:, :2] - c[:2]) * np.sqrt(2)
+    flat[:, 2] = x0[:, 2].min() + (x0[:, 2] - x0[:, 2].min()) / 2
+    write(dough / "psag", "rolling_dough", x0, flat)                                         # success
+    write(dough / "yodo", "rolling_dough", x0, split(flat, flat[:, 0] < c[0], 6 * H), method="yodo")  # separated
+    pour = _trial(root, "pouring_liquid_viscous", "pouring_liquid", 0)
+    x = lattice(10, 10, 10, lo=(-0.025, -0.025, 0.006))
+    write(pour / "psag", "pouring_liquid", x + [0.2, 0, 0.15], x, observables(), [CUP, CARTON])   # success
+    write(pour / "yodo", "pouring_liquid", None, None, status="force_limit", method="yodo")
+
+
+@pytest.mark.usefixtures("prefect_server")
+def test_the_stage_judges_every_trial_and_writes_table_one(tmp_path):
+    from flows.stage_flow import stage_flow
+    from psag import stages
+
+    root = tmp_path / "work"
+    _workspace(root)
+    params = tmp_path / "params.yaml"
+    shutil.copy(ROOT / "params.yaml", params)
+    stage_flow(stages.get("evaluate"))(profile="ci", params_path=str(params), root=str(root))
+
+    v = json.loads((root / "data/evaluate/rolling_dough_large-s0/verdicts.json").read_text())
+    assert set(v["methods"]) == {"psag", "yodo"} and v["task"] == "rolling_dough"
+    assert v["methods"]["psag"]["success"] and v["methods"]["yodo"]["cause"] == "pieces"
+    m = json.loads((root / "reports/metrics/evaluate.json").read_text())
+    rates = m["table"]["rates"]
+    assert (rates["psag"]["all"]["k"], rates["psag"]["all"]["n"]) == (2, 2)
+    assert (rates["yodo"]["all"]["k"], rates["yodo"]["all"]["n"]) == (0, 2)
+    assert m["failures"]["yodo"]["all"] == {"force_limit": 1, "pieces": 1}
+    assert m["goals"]["pouring_liquid"]["psag_above_every_baseline"] is True
+    assert m["bounds"]["rolling_dough"]["min_reduction"] == 0.3
+    md = (root / "reports/evaluate/table1.md").read_text()
+    assert "| YODO | 0 % [0, 79] (0/1) | 0 % [0, 79] (0/1) | 0 % [0, 66] (0/2) |" in md
+    assert "The paper's Table I" in md
+    csv = (root / "reports/evaluate/success.csv").read_text().splitlines()
+    assert csv[0] == "bar,task,method,success_pct,lo_pct,hi_pct,n,paper_pct" and len(csv) == 5
+    for png in ("success.png", "failures.png"):
+        assert (root / "reports/evaluate" / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_malformed_outcome_fails_that_method_only(tmp_path):
+    _workspace(tmp_path)
+    trial = tmp_path / "data/execute/rolling_dough_large-s0"
+    (trial / "yodo" / "final_state.npz").write_bytes(b"not an npz")
+    v = judge_trial(EvaluateConfig(), trial)
+    assert v["methods"]["psag"]["success"]
+    bad = v["methods"]["yodo"]
+    assert bad["cause"] == "invalid_outcome" and "final_state.npz: not a readable npz file" in bad["detail"]
+
+
+def test_the_tables_are_byte_identical_for_the_same_verdicts(tmp_path):
+    _workspace(tmp_path)
+    cfg = EvaluateConfig()
+    verdicts = [judge_trial(cfg, d) for d in sorted((tmp_path / "data/execute").iterdir())]
+    a, b = write_tables(cfg, verdicts, tmp_path / "a"), write_tables(cfg, verdicts, tmp_path / "b")
+    assert a == b
+    for f in ("table1.md", "success.csv", "success.png", "failures.png"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
