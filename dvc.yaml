@@ -662,21 +662,24 @@ stages:
       - reports/evaluate/table1.md:
           cache: false
           persist: true
+      - reports/evaluate/success.csv:   # the bars' data (dvc.yaml's top-level plot below)
+          cache: false
+          persist: true
     metrics:
       - reports/metrics/evaluate.json:
           cache: false
           persist: true     # a failed run must not delete the last good metrics
     plots:
-      - reports/evaluate/success.csv:   # `dvc plots show/diff`: one bar per task / method
-          cache: false
-          persist: true
-          template: bar_horizontal
-          x: success_pct
-          y: bar
-          title: Table I success (%)
       - reports/evaluate/success.png:
           cache: false
           persist: true
       - reports/evaluate/failures.png:
           cache: false
           persist: true
+plots:
+  - success per task and method (evaluate):
+      template: bar_horizontal
+      x: success_rate
+      y:
+        reports/evaluate/success.csv: label   # label = "<task> / <method>" (the evaluate stage writes it)
+      title: success rate per task and method (Table I)

@@ -115,13 +115,15 @@ def _avocado(t: _Trial, b) -> tuple[list, dict]:
                              "the avocado task needs the knife's distance to the pit")
     col = O.collider(t.world, name, where)
     pos, quat = O.pose(col, str(where))
-    pts = t.final.x[t.sel]
-    sdf = np.min([eval_shape_sdf(O.shape(s, f"{where}: {name}"), pts, pos, quat)
-                  for s in col.get("shapes") or []] or [np.full(len(pts), np.inf)], axis=0)
+    shapes = col.get("shapes") or []
+    inside = None            # material pushed into the pit: measurable where its shapes are primitives
+    if shapes and all(s.get("type") != "mesh" for s in shapes):
+        pts = t.final.x[t.sel]
+        sdf = np.min([eval_shape_sdf(O.shape(s, f"{where}: {name}"), pts, pos, quat) for s in shapes], axis=0)
+        inside = int((sdf < 0).sum())
     _, n, crumbs = t.pieces()
     knife = float(np.nanmin(d))
-    inside = int((sdf < 0).sum())
-    return ([("entered_pit", knife >= b.min_obstacle_distance_m and inside == 0), ("pieces", n == b.pieces)],
+    return ([("entered_pit", knife >= b.min_obstacle_distance_m and not inside), ("pieces", n == b.pieces)],
             {"knife_obstacle_min_m": knife, "particles_inside_obstacle": inside, "pieces": n, "crumbs": crumbs,
              "min_obstacle_distance_m": b.min_obstacle_distance_m, "pieces_expected": b.pieces})
 
@@ -167,15 +169,23 @@ def _pour(t: _Trial, b) -> tuple[list, dict]:
             pos, quat = O.pose(c, str(where))
             cav = O.shape(c["cavity"], f"{where}: {c.get('name')} cavity")
             inside[c["name"]] = sim.observables.inside_cavity(cav, pos, quat, pts, margin)
-    cups = [c["name"] for c in t.world["colliders"] if c.get("role") == "receptacle" and c["name"] in inside]
+    cups = _receptacles(t.world, inside)
     if len(cups) != 1:
-        raise O.OutcomeError(f"{where}: the pouring task needs one receptacle with a cavity, found {cups}")
+        raise O.OutcomeError(f"{where}: the pouring task needs one receptacle with a cavity (role 'receptacle', "
+                             f"else the one container that is not a tool), found {cups}")
     held = np.any(list(inside.values()), axis=0)
     frac_in = float(m[inside[cups[0]]].sum() / m.sum())
     outside = float(m[~held].sum() / m.sum())
     return ([("spill", outside <= b.max_outside), ("not_poured", frac_in >= b.min_in)],
             {"in_receptacle": frac_in, "outside": outside, "receptacle": cups[0], "min_in": b.min_in,
              "max_outside": b.max_outside})
+
+
+def _receptacles(world: dict, containers) -> list[str]:
+    """The cup: the container of role `receptacle`, else the containers that are not the robot's tool."""
+    cols = [c for c in world["colliders"] if c.get("name") in containers]
+    named = [c["name"] for c in cols if c.get("role") == "receptacle"]
+    return named or [c["name"] for c in cols if c.get("role") != "tool"]
 
 
 def _dough(t: _Trial, b) -> tuple[list, dict]:

@@ -28,14 +28,19 @@ def _trial_dirs(ws: Workspace) -> list[pathlib.Path]:
     return sorted(p.parent for p in root.glob("*/trial.json")) if root.is_dir() else []
 
 
-def _task(trial_json: pathlib.Path) -> str | None:
-    """The trial's task (trial.json: {"trial": {id, scene, task, seed, ...}, ...}); None if unreadable."""
+def _trial_info(trial_json: pathlib.Path) -> dict:
+    """trial.json's {trial, scene, task, seed, ...} (psag.execute.trials.trial_json); {} if unreadable."""
     try:
         d = json.loads(trial_json.read_text())
     except (OSError, json.JSONDecodeError):
-        return None
-    t = d.get("trial", d) if isinstance(d, dict) else {}
-    return t.get("task") if isinstance(t, dict) else None
+        return {}
+    if not isinstance(d, dict):
+        return {}
+    return {**d["trial"], **{k: v for k, v in d.items() if k != "trial"}} if isinstance(d.get("trial"), dict) else d
+
+
+def _task(trial_json: pathlib.Path) -> str | None:
+    return _trial_info(trial_json).get("task")
 
 
 def _methods(trial_dir: pathlib.Path) -> list[str]:
@@ -67,8 +72,9 @@ def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
     from psag.evaluate.outcome import OutcomeError
 
     trial_dir = pathlib.Path(trial_dir)
-    info = read_json(trial_dir / "trial.json")
-    task = _task(trial_dir / "trial.json")
+    read_json(trial_dir / "trial.json")                # a missing or malformed file is named here
+    info = _trial_info(trial_dir / "trial.json")
+    task = info.get("task")
     if task not in TASKS:
         raise StageError(f"{trial_dir / 'trial.json'}: task {task!r} is not one of {list(TASKS)}")
     methods = _methods(trial_dir)
@@ -81,8 +87,7 @@ def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
         except OutcomeError as exc:
             v = {"success": False, "cause": "invalid_outcome", "numbers": {}, "detail": str(exc)}
         verdicts[m] = v
-    t = info.get("trial", info)
-    return {"trial": trial_dir.name, "task": task, "scene": t.get("scene"), "seed": t.get("seed"),
+    return {"trial": trial_dir.name, "task": task, "scene": info.get("scene"), "seed": info.get("seed"),
             "methods": verdicts}
 
 
@@ -108,7 +113,7 @@ def write_tables(cfg: EvaluateConfig, verdicts: list[dict], reports: pathlib.Pat
     write_text(reports / "table1.md", table.markdown(t, metrics.bounds_lines(cfg), metrics.comparison_lines(g)))
     rows = table.csv_rows(t)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["bar"], lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["label", "success_rate"], lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
     write_text(reports / "success.csv", buf.getvalue())

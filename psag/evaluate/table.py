@@ -100,15 +100,15 @@ def markdown(table: dict, bounds_lines: list[str], comparison_lines: list[str]) 
 
 
 def csv_rows(table: dict) -> list[dict]:
-    """The dvc plots data: one bar per task x method (percent), with its interval and the paper's value."""
+    """The dvc plots data: one bar per task x method (label "<task> / <method>", rates 0..1), its
+    interval and n, and the paper's rate where the paper has one."""
     rows = []
     for m in table["methods"]:
         for t in table["tasks"]:
             r = table["rates"][m][t]
             if not r["n"]:
                 continue
-            paper = PAPER[m][TASKS.index(t)] if m in PAPER else ""
-            rows.append({"bar": f"{t} / {m}", "task": t, "method": m, "success_pct": round(100 * r["rate"], 2),
-                         "lo_pct": round(100 * r["lo"], 2), "hi_pct": round(100 * r["hi"], 2), "n": r["n"],
-                         "paper_pct": paper})
+            paper = PAPER[m][TASKS.index(t)] / 100 if m in PAPER else ""
+            rows.append({"label": f"{t} / {m}", "task": t, "method": m, "success_rate": r["rate"],
+                         "ci_low": r["lo"], "ci_high": r["hi"], "successes": r["k"], "n": r["n"], "paper_rate": paper})
     return rows

@@ -56,6 +56,15 @@ def test_an_avocado_torn_into_many_pieces_fails(tmp_path):
     assert v.cause == "pieces" and v.numbers["pieces"] == 4
 
 
+def test_a_mesh_pit_is_judged_by_the_knife_distance_alone(tmp_path):
+    folder = _avocado(tmp_path, knife_min=-0.001)
+    w = json.loads((folder / "world.json").read_text())
+    w["colliders"][0]["shapes"] = [shape("mesh", [0, 0, 0, 0])]      # an egg-shaped pit: not rebuildable
+    (folder / "world.json").write_text(json.dumps(w))
+    v = judge("cutting_avocado", folder, B)
+    assert v.cause == "entered_pit" and v.numbers["particles_inside_obstacle"] is None
+
+
 def test_the_avocado_check_needs_the_knife_distance(tmp_path):
     folder = _avocado(tmp_path)
     import pyarrow.parquet as pq
@@ -109,7 +118,8 @@ def test_cut_surface_of_an_axis_plane_is_exactly_flat():
 
 # --- pouring liquid: >= 95 % in the cup, <= 5 % outside every container ---------------------------
 
-CUP = collider("cup", "receptacle", [shape("cup", [0.04, 0.05, 0.004])],
+CUP = collider("cup", "static",          # the roles world.json gives (psag.execute.world)
+               [shape("cup", [0.04, 0.05, 0.004])],
                cavity=shape("cylinder", [0.036, 0.048], pos=(0, 0, 0.002)), pos=(0, 0, 0.05))
 CARTON = collider("carton", "tool", [shape("tray", [0.03, 0.03, 0.05, 0.003])],
                   cavity=shape("box", [0.027, 0.027, 0.047], pos=(0, 0, 0.003)), pos=(0.2, 0, 0.2))

@@ -18,10 +18,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 def _trial(root: pathlib.Path, scene: str, task: str, seed: int) -> pathlib.Path:
     d = root / "data" / "execute" / f"{scene}-s{seed}"
     (d / "perception").mkdir(parents=True)               # the trial's perception: not a method
-    (d / "trial.json").write_text(json.dumps(
-        {"trial": {"id": d.name, "scene": scene, "task": task, "seed": seed,
-                   "variation": {"shift_m": [0.01, 0.0], "yaw_deg": 5.0, "material": {"E": 1.1, "yield_stress": 0.9},
-                                 "camera_seed": 3}}, "spec_digest": "0" * 16}))
+    (d / "trial.json").write_text(json.dumps(             # as psag.execute.trials.trial_json writes it
+        {"trial": d.name, "scene": scene, "task": task, "seed": seed,
+         "variation": {"shift_m": [0.01, 0.0], "yaw_deg": 5.0, "material": {"E": 1.1, "yield_stress": 0.9},
+                       "camera_seed": 3}, "spec_digest": "0" * 16, "moved": ["dough"]}))
     return d
 
 
@@ -65,7 +65,8 @@ def test_the_stage_judges_every_trial_and_writes_table_one(tmp_path):
     assert "| YODO | 0 % [0, 79] (0/1) | 0 % [0, 79] (0/1) | 0 % [0, 66] (0/2) |" in md
     assert "The paper's Table I" in md
     csv = (root / "reports/evaluate/success.csv").read_text().splitlines()
-    assert csv[0] == "bar,task,method,success_pct,lo_pct,hi_pct,n,paper_pct" and len(csv) == 5
+    assert csv[0] == "label,task,method,success_rate,ci_low,ci_high,successes,n,paper_rate" and len(csv) == 5
+    assert "pouring_liquid / psag,pouring_liquid,psag,1.0,0.2065,1.0,1,1,0.8" in csv
     for png in ("success.png", "failures.png"):
         assert (root / "reports/evaluate" / png).read_bytes()[:4] == b"\x89PNG"
 

@@ -81,8 +81,9 @@ def test_the_markdown_has_the_run_the_ablations_and_the_papers_table():
 def test_the_plot_rows_are_one_bar_per_task_and_method():
     rows = table.csv_rows(table.build(_records()))
     assert len(rows) == 5                  # psag and yodo on both tasks, the ablation on the dough only
-    r = next(r for r in rows if r["bar"] == "pouring_liquid / yodo")
-    assert r["success_pct"] == 50.0 and r["n"] == 2 and r["paper_pct"] == 15
+    r = next(r for r in rows if r["label"] == "pouring_liquid / yodo")
+    assert (r["success_rate"], r["successes"], r["n"], r["paper_rate"]) == (0.5, 1, 2, 0.15)
+    assert (r["ci_low"], r["ci_high"]) == tuple(round(v, 4) for v in table.wilson(1, 2))
 
 
 PAPER_TEX = pathlib.Path("/work/shared/paper/psag-paper.tex")
