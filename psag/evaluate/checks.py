@@ -28,11 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import psag.sim as sim
-from psag.sim.kernels import eval_shape_sdf
 from psag.evaluate import outcome as O
 from psag.evaluate.config import TASKS, SuccessBounds
-
-RUN_FAILURES = tuple(s for s in O.STATUSES if s != "completed")
+from psag.sim.kernels import eval_shape_sdf
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,8 @@ def _methods(trial_dir: pathlib.Path) -> list[str]:
 
 
 def items(cfg: EvaluateConfig, ws: Workspace) -> list[Item]:
+    if not _trial_dirs(ws):   # here, not in `check`: the flow refuses an empty item list before the check runs
+        raise StageError(f"evaluate: no trials in {ws.data('execute')} (no */trial.json); run the execute stage")
     out = []
     for d in _trial_dirs(ws):
         task = _task(d / "trial.json")
@@ -59,11 +61,6 @@ def items(cfg: EvaluateConfig, ws: Workspace) -> list[Item]:
         out.append(Item(id=check_id(d.name, "trial id"), params=params, inputs=inputs,
                         out_dir=ws.data("evaluate") / d.name, reports=ws.reports("evaluate")))
     return out
-
-
-def check(cfg: EvaluateConfig, ws: Workspace) -> None:
-    if not _trial_dirs(ws):
-        raise StageError(f"evaluate: no trials in {ws.data('execute')} (no */trial.json); run the execute stage")
 
 
 def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
@@ -132,4 +129,4 @@ def summarize(cfg: EvaluateConfig, ws: Workspace, results) -> dict:
 
 
 STAGE = Stage(name="evaluate", config=EvaluateConfig, entry="psag.evaluate.stage", items=items, run_item=run_item,
-              summarize=summarize, check=check)
+              summarize=summarize)

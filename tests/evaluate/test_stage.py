@@ -89,3 +89,11 @@ def test_the_tables_are_byte_identical_for_the_same_verdicts(tmp_path):
     assert a == b
     for f in ("table1.md", "success.csv", "success.png", "failures.png"):
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
+
+
+def test_without_execute_trials_the_stage_says_what_to_run(tmp_path):
+    from psag.evaluate.stage import items
+    from psag.stage import StageError, Workspace
+
+    with pytest.raises(StageError, match=r"no trials in .*data/execute .*run the execute stage"):
+        items(EvaluateConfig(), Workspace(tmp_path, ROOT / "params.yaml", "ci"))
