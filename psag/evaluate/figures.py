@@ -5,6 +5,7 @@ from __future__ import annotations
 import pathlib
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -60,6 +61,7 @@ def failure_bars(table: dict, path: pathlib.Path) -> pathlib.Path:
         bottom += v
     ax.set_xticks(np.arange(len(methods)), [LABELS.get(m, m) for m in methods], rotation=20, ha="right", fontsize=8)
     ax.set_ylabel("failed trials (all tasks)")
+    ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.set_title("Failures by cause")
     if causes:
         ax.legend(fontsize=7)
