@@ -312,6 +312,31 @@ execute:
     res_by_task: {}          # task -> its own grid (a finer one for thin walls)
     device: cpu
   meshcat: true              # meshcat.html per trial and method (DVC-tracked, never git)
+evaluate:
+  # the paper's success criteria (Sec. IV-A) as bounds, judged on each trial's final state and observables
+  bounds:
+    link_factor: 1.8         # particles closer than this many lattice spacings belong to one piece (corpus.gt.link_cells)
+    crumb_fraction: 0.04     # a part with less of the body's particles is a crumb (corpus.gt.piece_min_fraction)
+    cavity_margin: 0.5       # lattice spacings outside a cavity's surface that still count as inside it
+    cutting_avocado:
+      pieces: 2
+      min_obstacle_distance_m: 0.0   # the knife never enters the pit
+    cutting_vegetable:
+      pieces: 2
+      max_cut_rms_spacings: 1.0      # cut surface's RMS off its best-fit plane (the lattice alone: ~0.3)
+      max_board_force_N: 20.0        # peak tool-board force (the demonstrations peak at ~3 N)
+    pouring_liquid:
+      min_in: 0.95
+      max_outside: 0.05
+    rolling_dough:
+      min_contact: 0.9               # share of the plan's contact steps with the tool on the dough
+      min_reduction: 0.3
+      pieces: 1
+    slicing_pizza:
+      pieces: 2
+      max_crumbs: 0.04
+      max_tool_force_N: 20.0         # peak force on the slicer (the demonstration peaks at ~1 N)
+  z: 1.959964                # normal quantile of the 95 % Wilson intervals
 
 profiles:
   ci:
@@ -401,6 +426,7 @@ profiles:
           pouring_liquid: 32
         particles: 1500
       meshcat: false
+    evaluate: {}
   default:
     perceive: {}
     depth: {}
@@ -410,6 +436,7 @@ profiles:
     ground: {}
     transfer: {}
     execute: {}
+    evaluate: {}
   paper:
     perceive: {}
     depth:
@@ -448,3 +475,4 @@ profiles:
       sim:
         res: 48
         particles: 20000
+    evaluate: {}

@@ -18,9 +18,10 @@ PIPELINE: dict[str, str] = {
     "ground": "psag.ground.stage",       # learning to simulate: the grounded PSAG
     "transfer": "psag.transfer.stage",   # PSAG-to-real transfer on the test scenes: the robot program
     "execute": "psag.execute.stage",     # every method's program on the robot (Drake + MPM), per trial
+    "evaluate": "psag.evaluate.stage",   # the success checks on the robot trials: Table I
 }
 # stages of the design still to be built (`psag stages` lists them as such)
-PLANNED = ("evaluate", "report")
+PLANNED = ("report",)
 
 
 def available() -> list[str]:
