@@ -39,9 +39,9 @@ def in_cell(spec: SceneSpec, origin, margin: float) -> SceneSpec:
     the box grown by `margin` sideways and upwards for the varied placement."""
     o = np.asarray(origin, float)
     objects = tuple(dataclasses.replace(ob, pos=tuple(float(x) for x in np.asarray(ob.pos) + o)) for ob in spec.objects)
-    lo = np.asarray(spec.sim_box["lo"], float) + o - [margin, margin, 0.0]
-    hi = np.asarray(spec.sim_box["hi"], float) + o + [margin, margin, margin]
-    box = {**spec.sim_box, "lo": lo.tolist(), "hi": hi.tolist()}
+    lo = np.asarray(spec.sim_box.lo, float) + o - [margin, margin, 0.0]
+    hi = np.asarray(spec.sim_box.hi, float) + o + [margin, margin, margin]
+    box = dataclasses.replace(spec.sim_box, lo=tuple(lo.tolist()), hi=tuple(hi.tolist()))
     return dataclasses.replace(spec, objects=objects, sim_box=box)
 
 
@@ -73,7 +73,8 @@ def free_fillings(spec: SceneSpec, seed: int) -> SceneSpec:
                                     size={"half": (float(h[0]), float(h[1]), float(hz))})
             held.add(holder.name)
         out.append(o)
-    return dataclasses.replace(spec, objects=tuple(o for o in out if o.name not in held))
+    # the hand that held a container goes with it (the robot holds the container now)
+    return dataclasses.replace(spec, objects=tuple(o for o in out if o.name not in held and o.grasps not in held))
 
 
 @dataclass
@@ -97,7 +98,7 @@ class TestWorld:
     def coupling(self, tools: list[str], observer=None, device: str = "cpu") -> MpmCoupling:
         box = self.spec.sim_box
         return MpmCoupling(list(self.bodies), self.box_lo, self.box_hi, self.res, tools=list(tools),
-                           damping=float(box.get("damping", 0.0)), wall_friction=float(box.get("wall_friction", 0.5)),
+                           damping=float(box.damping), wall_friction=float(box.wall_friction),
                            device=device, static_colliders=list(self.static), observer=observer)
 
 
@@ -200,7 +201,7 @@ def _robot_shape(s):
     kw = {k: (list(v) if isinstance(v, (tuple, np.ndarray)) else v) for k, v in kw.items()}
     if "quat" in kw:
         kw["quat"] = [float(x) for x in kw["quat"]]
-    return ShapeSpec.parse({"type": kind, **kw}, f"scene shape {kind}")
+    return ShapeSpec.from_config({"type": kind, **kw}, f"scene shape {kind}")
 
 
 def shape_json(s: sim.Shape) -> dict:

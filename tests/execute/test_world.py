@@ -61,7 +61,7 @@ def test_drake_scenario_takes_the_scenes_board_and_the_programs_start():
     spec = varied_spec(load_spec("test/cutting_vegetable_banana"), draw_variation(CFG, 4))
     cell = in_cell(spec, (0.5, 0.0, 0.0), 0.0)
     base = load_scenario("cut_vegetable")
-    q = {"right": np.linspace(0.1, 0.7, 7)}
+    q = {"right": np.asarray(base.arm("right").q0) + np.linspace(0.01, 0.07, 7)}   # within the limits
     sc = drake_scenario(base, cell, q)
     boards = [f for f in sc.fixtures if f.name == "board"]
     assert len(boards) == 1 and np.allclose(boards[0].pose.pos, cell.object("board").pos)
