@@ -8,6 +8,7 @@ stages:
     cmd: .venv/bin/psag run corpus --profile ${profile}
     deps:
       - psag/corpus/scenes   # the scene specs (data: each video's spec is among its cache inputs)
+      - videos               # the users' videos (psag ingest): each one's files are its cache inputs
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
@@ -26,6 +27,7 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/camera.py
       - psag/corpus/config.py
       - psag/corpus/contact_sheet.py
@@ -36,11 +38,15 @@ stages:
       - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
+      - psag/corpus/prompt.py
+      - psag/corpus/reader.py
       - psag/corpus/render.py
       - psag/corpus/scene.py
       - psag/corpus/scripts.py
       - psag/corpus/stage.py
       - psag/corpus/success.py
+      - psag/corpus/user.py
+      - psag/corpus/videofile.py
       - psag/corpus/world.py
       - psag/geometry.py
       - psag/sim/__init__.py
@@ -97,12 +103,15 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/config.py
       - psag/corpus/errors.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
       - psag/corpus/scene.py
+      - psag/corpus/videofile.py
       - psag/determinism.py
       - psag/geometry.py
       - psag/shapes/__init__.py
@@ -152,15 +161,19 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/config.py
       - psag/corpus/errors.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
       - psag/corpus/scene.py
+      - psag/corpus/videofile.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
       - psag/determinism.py
+      - psag/evaluation.py
       - psag/geometry.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py
@@ -214,7 +227,7 @@ stages:
           cache: false
           persist: true
   perceive:
-    # per video: backend depth + detections, DIS flow, tracks (data/perceive); metrics against the corpus ground truth
+    # per video: backend depth + detections, DIS flow, tracks (data/perceive); metrics against the corpus ground truth where there is one
     cmd: .venv/bin/psag run perceive --profile ${profile}
     deps:
       - data/corpus
@@ -236,16 +249,20 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/config.py
       - psag/corpus/errors.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
+      - psag/corpus/videofile.py
       - psag/determinism.py
+      - psag/evaluation.py
       - psag/geometry.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py
       - psag/perception/backends/models.py
-      - psag/perception/backends/synthetic.py
+      - psag/perception/backends/oracle.py
       - psag/perception/config.py
       - psag/perception/contracts.py
       - psag/perception/error_model.py
@@ -304,9 +321,12 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/config.py
       - psag/corpus/errors.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
+      - psag/corpus/videofile.py
       - psag/depth/__init__.py
       - psag/depth/camera.py
       - psag/depth/config.py
@@ -321,12 +341,13 @@ stages:
       - psag/depth/result.py
       - psag/depth/stage.py
       - psag/determinism.py
+      - psag/evaluation.py
       - psag/geometry.py
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py
       - psag/perception/backends/models.py
-      - psag/perception/backends/synthetic.py
+      - psag/perception/backends/oracle.py
       - psag/perception/config.py
       - psag/perception/contracts.py
       - psag/perception/error_model.py
@@ -387,6 +408,7 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/camera.py
       - psag/corpus/config.py
       - psag/corpus/demo.py
@@ -396,14 +418,17 @@ stages:
       - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
       - psag/corpus/render.py
       - psag/corpus/scene.py
       - psag/corpus/scripts.py
       - psag/corpus/success.py
+      - psag/corpus/videofile.py
       - psag/corpus/world.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
+      - psag/evaluation.py
       - psag/geometry.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py
@@ -493,6 +518,7 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/camera.py
       - psag/corpus/cell.py
       - psag/corpus/config.py
@@ -503,15 +529,18 @@ stages:
       - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
       - psag/corpus/render.py
       - psag/corpus/scene.py
       - psag/corpus/scripts.py
       - psag/corpus/success.py
+      - psag/corpus/videofile.py
       - psag/corpus/world.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
       - psag/determinism.py
+      - psag/evaluation.py
       - psag/geometry.py
       - psag/graph/__init__.py
       - psag/graph/anchor.py

@@ -111,9 +111,12 @@ shapes:  # helper stage of graph: the procedural shape library and its encoder
     threads: 1
 
 perceive:
-  backend: synthetic         # synthetic: corpus ground truth through the error model below; models: ZoeDepth + Grounding DINO + SAM
-  prompts: {}                # per-video prompt overrides, e.g. {cutting_avocado: "knife. avocado. hand."}; else meta.json's
-  synthetic:
+  # oracle: the corpus ground truth through the error model below (an upper bound; refuses a video
+  # without ground truth); models: ZoeDepth + Grounding DINO + SAM from perceive.models.weights_dir
+  backend: oracle
+  seed: 0
+  prompts: {}                # per-video prompt overrides, e.g. {cutting_avocado: "knife. avocado. hand."}; else its prompt.txt
+  oracle:
     seed: 0
     # per-frame depth scale drift (log std, AR(1) correlation in frames) and shift, smooth distortion, noise:
     # about what ZoeDepth shows frame to frame on real video (AbsRel ~0.1)

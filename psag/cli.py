@@ -2,6 +2,7 @@
 
     psag run corpus [--profile ci] [--video pouring_liquid ...]
     psag batch [--profile ci]
+    psag ingest VIDEO.mp4 --prompt "knife. avocado. hand. table." --intrinsics K.yaml [--name ID]
     psag dashboard [--port 4200]
     psag stages
 
@@ -40,6 +41,16 @@ def _parser() -> argparse.ArgumentParser:
     dash.add_argument("--host", default="127.0.0.1")
     dash.add_argument("--port", type=int, default=4200)
     sub.add_parser("stages", help="list the pipeline's stages and which exist")
+    ing = sub.add_parser("ingest", help="add your own video to the corpus (no ground truth); the stages then take it",
+                         description="Check a video, its camera intrinsics and its prompt, and file them under "
+                                     "videos/<ID>/; `psag run corpus` (or `dvc repro`) then imports it into the corpus.")
+    ing.add_argument("video", help="the video file (anything OpenCV decodes; stored as MP4)")
+    ing.add_argument("--prompt", required=True, help='the object categories to look for, e.g. "knife. avocado. hand. table."')
+    ing.add_argument("--intrinsics", required=True, metavar="K.yaml",
+                     help="camera calibration: width, height and K (3x3) or fx, fy, cx, cy (psag/corpus/calibration.py)")
+    ing.add_argument("--name", metavar="ID", help="video id (default: the file's stem)")
+    ing.add_argument("--root", default=str(ROOT), help="the checkout whose videos/ receives it (default: %(default)s)")
+    ing.add_argument("--params", default=str(DEFAULT_PARAMS), help="parameter file (its corpus.videos ids are taken)")
     return p
 
 
@@ -61,13 +72,30 @@ def cmd_stages(_args) -> int:
     return _commands().list_stages()
 
 
+def cmd_ingest(args) -> int:
+    """No Prefect: a check and a copy. 0 filed, 2 a bad file, named with its problem."""
+    from psag.config import ConfigError, load_config
+    from psag.corpus.config import CorpusConfig
+    from psag.corpus.errors import CorpusError
+    from psag.corpus.user import ingest
+    try:
+        taken = set(load_config("corpus", CorpusConfig, pathlib.Path(args.params)).videos)
+        dest = ingest(args.video, args.prompt, args.intrinsics, pathlib.Path(args.root), args.name, taken)
+    except (CorpusError, ConfigError) as exc:
+        print(f"psag ingest: {exc}", file=sys.stderr)
+        return 2
+    print(f"added {dest.name}: {dest} (no ground truth); `psag run corpus` or `dvc repro` takes it through the stages")
+    return 0
+
+
 def cmd_dashboard(args) -> int:
     return _commands().dashboard(args.host, args.port)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    return {"run": cmd_run, "batch": cmd_batch, "dashboard": cmd_dashboard, "stages": cmd_stages}[args.command](args)
+    return {"run": cmd_run, "batch": cmd_batch, "dashboard": cmd_dashboard, "stages": cmd_stages,
+            "ingest": cmd_ingest}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""Writing one recorded demonstration: video.mp4, gt.zarr, Parquet ground truth, meta.json.
+"""Writing one recorded demonstration: video.mp4 with calibration.yaml and prompt.txt (what a user
+would give: psag.corpus.calibration, psag.corpus.prompt), gt.zarr, Parquet ground truth, meta.json.
 
 Each artifact is built beside its final path and renamed into place (psag.contracts), and
 meta.json comes last, so a video folder with a meta.json is complete.
@@ -50,6 +51,16 @@ def write_video(path: pathlib.Path, frames: list[np.ndarray], fps: float) -> Non
             writer.write(np.ascontiguousarray(f[..., ::-1]))
         writer.release()
         os.replace(staged, tmp)
+
+
+def write_user_inputs(out_dir: pathlib.Path, rec: Recording) -> dict[str, str]:
+    """Beside the video, what a user's calibrated camera and typed prompt give: the intrinsics of the
+    first frame's camera (the corpus camera's intrinsics are fixed; its pose wobbles) and the prompt."""
+    from psag.corpus.calibration import CALIBRATION_FILE, write_calibration
+    from psag.corpus.prompt import PROMPT_FILE, parse_prompt, write_prompt
+    cam = rec.cameras[0]
+    return {"calibration": str(write_calibration(out_dir / CALIBRATION_FILE, cam.K, cam.width, cam.height)),
+            "prompt": str(write_prompt(out_dir / PROMPT_FILE, parse_prompt(rec.world.spec.detection_prompt())))}
 
 
 def write_gt(path: pathlib.Path, rec: Recording, fps: float) -> None:
@@ -168,7 +179,7 @@ def write_meta(path: pathlib.Path, rec: Recording, video: str, cfg_slice: dict) 
         roles.setdefault(o.role, []).append(o.name)
     meta = {
         "video": video, "task": spec.task, "scene": spec.name, "scene_digest": spec.digest,
-        "prompt": spec.detection_prompt(), "fps": rec.fps, "frames": len(rec.times),
+        "fps": rec.fps, "frames": len(rec.times),
         "width": rec.cameras[0].width, "height": rec.cameras[0].height,
         "roles_for_evaluation_only": roles,
         "labels": {str(k): v for k, v in sorted(rec.labels.items())},

@@ -1,41 +1,59 @@
 """Reading the corpus stage's output: what other stages may know of a corpus video.
 
 corpus_config / corpus_videos: the corpus section of a workspace and its video ids (every per-video
-stage's items). CorpusVideo(folder): the video, its calibration, prompt and meta; the ground truth
-only through the explicit `.ground_truth()` accessor, which evaluation modules alone call.
+stage's items: the rendered ones of corpus.videos and the users' under videos/). CorpusVideo(folder):
+what a user gives for a video (the video file, its calibration.yaml, its prompt.txt) and meta.json;
+the ground truth only through the explicit `.ground_truth()` accessor, which evaluation modules alone
+(and the oracle perception backend, which corrupts it) call.
 """
 from __future__ import annotations
 
+import functools
 import os
 import pathlib
 
 import numpy as np
 
+from psag.contracts import ContractError
 from psag.contracts.atomic import read_json
-from psag.contracts.errors import ContractError
 from psag.contracts.frames import open_frames, read_attrs, read_frames
+from psag.corpus.calibration import CALIBRATION_FILE, Calibration, read_calibration
 from psag.corpus.config import CorpusConfig
 from psag.corpus.errors import CorpusError
+from psag.corpus.prompt import PROMPT_FILE, read_prompt
 from psag.stage import Workspace
 
 GT_STORE = "gt.zarr"   # the ground-truth store of a corpus video (written by psag.corpus.io)
+VIDEO_FILE = "video.mp4"
+USER_VIDEOS = "videos"  # a workspace's users' videos: videos/<id>/{video.mp4, calibration.yaml, prompt.txt}
 
 
 def corpus_config(ws: Workspace) -> CorpusConfig:
     return ws.config("corpus", CorpusConfig)
 
 
+def user_videos(ws: Workspace) -> list[str]:
+    """Ids of the users' videos (folders of <root>/videos holding a video file; `psag ingest` adds them)."""
+    root = ws.root / USER_VIDEOS
+    return sorted(p.name for p in root.iterdir() if (p / VIDEO_FILE).is_file()) if root.is_dir() else []
+
+
 def corpus_videos(ws: Workspace) -> list[str]:
-    """The corpus's video ids, in order: the items of every per-video stage."""
-    return sorted(corpus_config(ws).videos)
+    """The corpus's video ids, in order: the items of every per-video stage (rendered and users')."""
+    rendered, users = set(corpus_config(ws).videos), set(user_videos(ws))
+    both = sorted(rendered & users)
+    if both:
+        raise CorpusError(f"video ids {both} name both a corpus.videos entry of params.yaml and a user's video "
+                          f"in {ws.root / USER_VIDEOS}; rename one of them")
+    return sorted(rendered | users)
 
 
 class CorpusVideo:
-    """One rendered corpus video (data/corpus/<video>/, written by psag.corpus.stage and io).
+    """One corpus video folder (data/corpus/<video>/, written by psag.corpus.stage and io).
 
-    What any stage may read: the video file, meta.json (prompt, fps, size), the calibration. The
-    ground truth (gt.zarr, the true PSAG tables, the wrench) only through `.ground_truth()`, which
-    evaluation modules (and the oracle perception backend that corrupts it) alone call.
+    What any stage may read: the video file, calibration.yaml (intrinsics, image size), prompt.txt
+    (the categories to look for) and meta.json. The ground truth (gt.zarr, the true PSAG tables, the
+    wrench; a user's video has none) only through `.ground_truth()`, which evaluation modules alone call.
     """
 
     def __init__(self, folder: str | os.PathLike, video_id: str | None = None):
@@ -48,17 +66,25 @@ class CorpusVideo:
 
     @property
     def video_path(self) -> pathlib.Path:
-        return self.folder / "video.mp4"
+        return self.folder / VIDEO_FILE
 
     @property
     def meta_path(self) -> pathlib.Path:
         return self.folder / "meta.json"
 
     @property
+    def calibration_path(self) -> pathlib.Path:
+        return self.folder / CALIBRATION_FILE
+
+    @property
+    def prompt_path(self) -> pathlib.Path:
+        return self.folder / PROMPT_FILE
+
+    @property
     def meta(self) -> dict:
         if self._meta is None:
             if not self.meta_path.is_file():
-                raise CorpusError(f"video {self.id!r}: no meta.json in {self.folder} (render the corpus first)")
+                raise CorpusError(f"video {self.id!r}: no meta.json in {self.folder} (run the corpus stage first)")
             try:
                 self._meta = read_json(self.meta_path)
             except ContractError as exc:
@@ -67,40 +93,42 @@ class CorpusVideo:
 
     @property
     def prompt(self) -> str:
-        return self.meta.get("prompt", "")
+        """The prompt's text (prompt.txt), e.g. 'knife. avocado. hand. table.'."""
+        try:
+            return read_prompt(self.prompt_path)
+        except CorpusError as exc:
+            raise CorpusError(f"video {self.id!r}: {exc}") from None
 
     @property
     def has_ground_truth(self) -> bool:
         return (self.folder / GT_STORE).is_dir()
 
-    def calibration(self) -> np.ndarray:
-        """The camera's 3x3 intrinsics: meta.json's `intrinsics` if given, else the corpus camera's
-        (the renderer's calibration, stored beside its ground truth; no ground-truth data is read)."""
-        if "intrinsics" in self.meta:
-            return np.asarray(self.meta["intrinsics"], float).reshape(3, 3)
+    def calibration(self) -> Calibration:
+        """The camera's intrinsics and image size (calibration.yaml)."""
         try:
-            return np.asarray(read_frames(self.folder / GT_STORE, "intrinsics")[0], float)
-        except ContractError as exc:
-            raise CorpusError(f"video {self.id!r}: no intrinsics (neither meta.json 'intrinsics' "
-                              f"nor a usable {self.folder / GT_STORE}: {exc})") from None
+            return read_calibration(self.calibration_path)
+        except CorpusError as exc:
+            raise CorpusError(f"video {self.id!r}: {exc}") from None
 
-    def times(self) -> np.ndarray:
-        """The frame times in seconds as the renderer stored them (empty where unknown)."""
-        if not self.has_ground_truth:
-            return np.zeros(0)
-        return np.asarray(read_attrs(self.folder / GT_STORE).get("times_s", []), float)
+    @functools.cached_property
+    def _info(self):
+        from psag.corpus.videofile import probe
+        try:
+            return probe(self.video_path)
+        except CorpusError as exc:
+            raise CorpusError(f"video {self.id!r}: {exc}") from None
 
     def fps(self) -> float:
-        """Frames per second as the renderer stored them (1 where unknown)."""
-        if not self.has_ground_truth:
-            return 1.0
-        return float(read_attrs(self.folder / GT_STORE).get("fps", 1.0))
+        """Frames per second as the video file's container gives them."""
+        return self._info.fps
 
     def frame_count(self) -> int | None:
-        """How many frames the renderer wrote (None where its store is absent)."""
-        if not (self.folder / GT_STORE / "depth").exists():
-            return None
-        return open_frames(self.folder / GT_STORE, "depth").shape[0]
+        """How many frames the video file decodes to (None where there is no video file)."""
+        return self._info.frames if self.video_path.is_file() else None
+
+    def times(self) -> np.ndarray:
+        """Frame times in seconds (frame / fps)."""
+        return np.arange(self._info.frames) / self._info.fps
 
     def ground_truth(self) -> "GroundTruthStore":
         """The ground truth of the video, for evaluation only (a grep for this call is the audit)."""

@@ -78,15 +78,18 @@ class SceneSpec:
                 if (physics is None or o.physics == physics) and (role is None or o.role == role)]
 
     def detection_prompt(self) -> str:
-        """Object labels for a text-prompted detector (hands and the table are always named)."""
+        """The categories a person would type for this demonstration (the spec's `prompt` if set): those
+        of the objects the task involves (roles hand, tool, object, receptacle) and the work surface
+        the graph anchors on (psag.corpus.prompt.SUPPORT); no hidden part (the pit), no distractor."""
         if self.prompt:
             return self.prompt
+        from psag.corpus.prompt import SUPPORT, format_prompt
         labels = []
         for o in self.objects:
             label = o.label or o.kind
-            if label not in labels:
+            if (o.role != "other" or label == SUPPORT) and label not in labels:
                 labels.append(label)
-        return ". ".join(labels) + "."
+        return format_prompt(labels)
 
 
 def resolve_spec_path(scene: str, root: pathlib.Path | None = None) -> pathlib.Path:

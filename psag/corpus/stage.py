@@ -1,7 +1,9 @@
-"""Stage `corpus`: render every demonstration video of the corpus with its ground truth.
+"""Stage `corpus`: render every demonstration video of the corpus with its ground truth, and import
+the users' videos (videos/<id>/, filed by `psag ingest`: psag.corpus.user) without any.
 
-Items are the videos of corpus.videos; each writes data/corpus/<video>/ (video.mp4, gt.zarr,
-tables, meta.json, contact_sheet.png) and reports/corpus/<video>.png. Once every video ran, the
+Items are the videos of corpus.videos and the users' videos; a rendered one writes data/corpus/<video>/
+(video.mp4, calibration.yaml, prompt.txt, gt.zarr, tables, meta.json, contact_sheet.png) and
+reports/corpus/<video>.png, a user's its video.mp4, calibration.yaml, prompt.txt and meta.json. Once every video ran, the
 summary (reports/metrics/corpus.json) and the manifest (data/corpus/manifest.parquet) cover the
 videos that were done. An item's key holds its spec file's content (an input), so editing one
 scene re-renders that video alone.
@@ -22,13 +24,13 @@ from psag.corpus.scene import load_spec, spec_path
 from psag.stage import Item, ItemResult, Stage, Workspace
 
 MANIFEST = TableContract(
-    name="corpus_manifest", version=1,
+    name="corpus_manifest", version=2,
     fields=tuple(pa.field(n, t, nullable=nl) for n, t, nl in (
-        ("video", pa.string(), False), ("task", pa.string(), False), ("scene", pa.string(), False),
+        ("video", pa.string(), False), ("task", pa.string(), True), ("scene", pa.string(), True),
         ("frames", pa.int32(), False), ("fps", pa.float64(), False), ("width", pa.int32(), False),
         ("height", pa.int32(), False), ("success", pa.bool_(), True), ("dir", pa.string(), False),
-        ("video_path", pa.string(), False), ("gt_path", pa.string(), False), ("meta_path", pa.string(), False))),
-)
+        ("video_path", pa.string(), False), ("gt_path", pa.string(), True), ("meta_path", pa.string(), False))),
+)   # task, scene and gt_path are null for a user's video
 
 
 def list_videos(cfg: CorpusConfig) -> list[str]:
@@ -71,6 +73,7 @@ def run_video(cfg: CorpusConfig, video_id: str, out_dir: pathlib.Path, progress:
     paths.update(io.write_tables(out_dir, rec))
     io.write_video(out_dir / "video.mp4", rec.rgb, cfg.render.fps)
     paths["video"] = str(out_dir / "video.mp4")
+    paths.update(io.write_user_inputs(out_dir, rec))
     sheet = contact_sheet(rec.rgb, rec.instance, rec.depth, rec.labels, cfg.render.contact_sheet_frames,
                           f"{video_id} ({spec.task})")
     write_png(out_dir / "contact_sheet.png", sheet)
@@ -89,12 +92,15 @@ def summarize(cfg: CorpusConfig, results: dict[str, dict]) -> dict:
     out = {}
     for video, paths in sorted(results.items()):
         meta = json.loads(pathlib.Path(paths["meta"]).read_text())
+        if meta.get("source") == "user":
+            out[video] = {"source": "user", "ground_truth": False, "frames": meta["frames"]}
+            continue
         s = meta["success"]
         out[video] = {"task": meta["task"], "success": bool(s.get("success")),
                       **{k: v for k, v in s.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
                       "frames": meta["frames"],
                       "particles": meta["particles"]}
-    out["all_succeeded"] = all(v["success"] for v in out.values() if isinstance(v, dict))
+    out["all_succeeded"] = all(v["success"] for v in out.values() if isinstance(v, dict) and "success" in v)
     return out
 
 
@@ -102,18 +108,32 @@ def write_manifest(results: dict[str, dict], path) -> None:
     rows = []
     for video, paths in sorted(results.items()):
         meta = json.loads(pathlib.Path(paths["meta"]).read_text())
-        rows.append(dict(video=video, task=meta["task"], scene=meta["scene"], frames=meta["frames"], fps=meta["fps"],
-                         width=meta["width"], height=meta["height"], success=meta["success"].get("success"),
-                         dir=str(pathlib.Path(paths["meta"]).parent), video_path=paths["video"],
-                         gt_path=paths["gt"], meta_path=paths["meta"]))
+        rows.append(dict(video=video, task=meta.get("task"), scene=meta.get("scene"), frames=meta["frames"],
+                         fps=meta["fps"], width=meta["width"], height=meta["height"],
+                         success=meta.get("success", {}).get("success"), dir=str(pathlib.Path(paths["meta"]).parent),
+                         video_path=paths["video"], gt_path=paths.get("gt"), meta_path=paths["meta"]))
     MANIFEST.write(rows, path)
 
 
 def items(cfg: CorpusConfig, ws: Workspace) -> list[Item]:
-    # the key: the video's entry and the shared settings, and its spec file's content (an input)
-    return [Item(id=v, params=video_params_plain(cfg, v),
-                 inputs={"scene": spec_path(cfg.videos[v].scene)}, out_dir=ws.data("corpus") / v,
-                 reports=ws.reports("corpus")) for v in list_videos(cfg)]
+    """Rendered videos (key: the video's entry and the shared settings, and its spec file's content, an
+    input) and the users' videos (key: their three files)."""
+    from psag.corpus.calibration import CALIBRATION_FILE
+    from psag.corpus.prompt import PROMPT_FILE
+    from psag.corpus.reader import USER_VIDEOS, VIDEO_FILE, corpus_videos
+
+    out = []
+    for v in corpus_videos(ws):
+        if v in cfg.videos:
+            out.append(Item(id=v, params=video_params_plain(cfg, v), inputs={"scene": spec_path(cfg.videos[v].scene)},
+                            out_dir=ws.data("corpus") / v, reports=ws.reports("corpus")))
+        else:
+            src = ws.root / USER_VIDEOS / v
+            out.append(Item(id=v, params={"user_video": v},
+                            inputs={k: src / f for k, f in (("video", VIDEO_FILE), ("calibration", CALIBRATION_FILE),
+                                                            ("prompt", PROMPT_FILE))},
+                            out_dir=ws.data("corpus") / v))
+    return out
 
 
 def video_params_plain(cfg: CorpusConfig, video_id: str) -> dict:
@@ -122,6 +142,9 @@ def video_params_plain(cfg: CorpusConfig, video_id: str) -> dict:
 
 
 def run_item(cfg: CorpusConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    if isinstance(item.params, dict) and "user_video" in item.params:
+        from psag.corpus.user import import_video
+        return ItemResult(import_video(inputs["video"].parent, item.id, out_dir))
     return ItemResult(run_video(cfg, item.id, out_dir, reports_dir=item.reports))
 
 

@@ -1,4 +1,4 @@
-"""The per-video depth correction optimized with the synthetic backend (the counterpart of
+"""The per-video depth correction optimized for every backend but `models` (the counterpart of
 fine-tuning the depth network): per frame a log-scale, a shift and a smooth multiplicative field,
 bilinear over a coarse grid of knots: D_t = D_raw_t * exp(a_t + G_t(x)) + b_t * depth_scale.
 `at` evaluates it at sampled pixels only (what the optimization needs), `forward` on whole maps.

@@ -5,8 +5,10 @@ depth.zarr (one chunk per frame): depth (frame, y, x) float32 m with intrinsics;
 world_from_camera (frame, row, col) float32, estimated from the video (world = camera 0's frame);
 points (frame, y, x, xyz) float32 m, the semantic point cloud in that world (labels: percept
 `instance`); dynamic (frame, y, x) bool, the pixels of tracks found moving (kept out of the losses).
-STAGE: the items are the corpus's videos; reports/metrics/depth.json holds each video's before/after
-metrics (and the seconds of its run, from the cached record) and their means.
+Evaluation against the corpus ground truth runs after the estimate, where the video has ground truth
+(reported as skipped where not). STAGE: the items are the corpus's videos; reports/metrics/depth.json
+holds, per perception backend, each video's before/after metrics (and the seconds of its run, from
+the cached record) and their means.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import pathlib
 import numpy as np
 
 from psag.contracts import atomic_zarr, write_frames, write_json
+from psag import evaluation
 from psag.depth.config import DepthConfig
 from psag.determinism import pin
 from psag.depth.optimize import consistent_depth
@@ -52,7 +55,8 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
     intr = p["attrs"]["intrinsics"]
     W = res.world_from_camera
     points = np.stack([backproject(d, p["K"]) @ W[t][:3, :3].T + W[t][:3, 3] for t, d in enumerate(res.depth)])
-    attrs = {"video": video_id, "world": "camera 0 at the start of the video (estimated poses)",
+    attrs = {"video": video_id, "backend": p["attrs"].get("backend"),
+             "world": "camera 0 at the start of the video (estimated poses)",
              "tracks": p["attrs"]["tracks"], "intrinsics": intr, "log_scale": res.log_scale.tolist(),
              "shift_m": res.shift_m.tolist(), "losses": res.losses, "moving_tracks": res.moving,
              "camera_convention": "OpenCV (x right, y down, z forward)",
@@ -70,10 +74,10 @@ def run_video(cfg: DepthConfig, video_id: str, percept_dir: pathlib.Path, corpus
         if gt.depth.shape != p["depth_raw"].shape:
             raise PerceptionError(f"video {video_id!r}: the percept has frames {p['depth_raw'].shape}, the corpus "
                                   f"{gt.depth.shape}: the corpus changed since perceive ran (run perceive again)")
-    scores = {}
+    scores = {"backend": p["attrs"].get("backend"), "evaluation": evaluation.status(gt is not None)}
     if gt is not None:
         from psag.depth.evaluate import evaluate
-        scores = evaluate(p["depth_raw"], res.depth, W, gt)
+        scores.update(evaluate(p["depth_raw"], res.depth, W, gt))
     scores.update(pairs=res.pairs, correspondences=res.correspondences, losses=res.losses)
     write_json(out_dir / "metrics.json", _finite(scores))
     paths["metrics"] = str(out_dir / "metrics.json")
@@ -114,8 +118,8 @@ def run_item(cfg: DepthConfig, item: Item, inputs, out_dir: pathlib.Path) -> Ite
 
 
 def summary(cfg: DepthConfig, ws: Workspace, results) -> dict:
-    from psag.perception.items import summarize
-    return summarize(results, SUMMARY_KEYS)
+    from psag.perception.items import summarize_by_backend
+    return summarize_by_backend(ws, "depth", results, SUMMARY_KEYS)
 
 
 STAGE = Stage(name="depth", config=DepthConfig, entry=__name__, items=items, run_item=run_item, summarize=summary)

@@ -1,10 +1,10 @@
 """Per-object world point clouds of every frame, from depth + instance masks + intrinsics + camera poses.
 
 Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, intrinsics,
-world_from_camera, labels); `depth` reads the depth stage's data/depth/<video>/depth.zarr (depth
+world_from_camera, labels: the labelled upper bound, for videos with ground truth); `depth` reads the depth stage's data/depth/<video>/depth.zarr (depth
 with its intrinsics, world_from_camera: its world is camera 0's frame) and the perceive stage's
 data/perceive/<video>/percept.zarr (instance masks, track labels in the `tracks` attribute; a
-label held by several tracks names them label_<track>). Both give the same Observation, so everything downstream
+label held by several tracks names them label_<track>) and nothing of the corpus's ground truth. Both give the same Observation, so everything downstream
 is blind to where the points came from.
 Perceived depth is anchored on the table (psag.graph.anchor: per-frame scale from the table plane,
 a z-up world with the table at z = 0) when a track carries the support label, and its clouds are
@@ -98,6 +98,15 @@ def track_names(tracks: dict[int, str]) -> dict[int, str]:
     return {k: (lab if count[lab] == 1 else f"{lab}_{k}") for k, lab in sorted(tracks.items()) if k != 0}
 
 
+def _call(read):
+    """A corpus reader's answer, its CorpusError as a GraphError."""
+    from psag.corpus.errors import CorpusError
+    try:
+        return read()
+    except CorpusError as exc:
+        raise GraphError(str(exc)) from None
+
+
 def _frames(store, name: str, dims=None):
     """A frame array of a reader's store (GroundTruthStore, DepthStore, PerceptStore), errors as GraphError."""
     try:
@@ -125,11 +134,13 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
     ``support_label``: the perceived track whose plane anchors the depth source (None: not anchored).
     """
     vid = video.id
-    if not video.has_ground_truth:
-        raise GraphError(f"video {vid!r}: {video.folder / GT_STORE} not found; render the corpus first (psag run corpus)")
-    times = video.times()
+    times = None
     if source == "gt":
+        if not video.has_ground_truth:
+            raise GraphError(f"video {vid!r}: graph.source 'gt' builds from ground truth, and {video.folder / GT_STORE} "
+                             "is missing (a user's video has none; its graph comes from graph.source 'depth')")
         gt = video.ground_truth()
+        times = np.asarray(gt.attrs.get("times_s", []), float)
         depth_m = _read(gt, "depth", ("frame", "y", "x"))
         instance = _read(gt, "instance", ("frame", "y", "x"))
         K = _read(gt, "intrinsics")
@@ -152,7 +163,9 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
         if not isinstance(tracks, dict) or not tracks:
             raise GraphError(f"video {vid!r}: {percept.path}: attribute 'tracks' (track id -> label) missing")
         names = track_names({int(k): str(v) for k, v in tracks.items()})
-        n_video = video.frame_count() or len(depth_m)
+        fps = percept.attrs.get("fps")
+        times = np.arange(len(depth_m)) / float(fps) if fps else None
+        n_video = _call(video.frame_count) or len(depth_m)
         if not (len(depth_m) == len(instance) == n_video):
             raise GraphError(f"video {vid!r}: depth.zarr has {len(depth_m)} frames, percept.zarr {len(instance)}, the "
                              f"corpus video {n_video}: the perception outputs are stale; re-run perceive and depth")
@@ -171,8 +184,8 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
             depth = depth / a.scale[:, None, None].astype(depth.dtype)
             T, anchored, scale = a.world_from_camera, True, a.scale
     n = len(depth)
-    if len(times) != n:
-        times = np.arange(n) / video.fps()
+    if times is None or len(times) != n:
+        times = np.arange(n) / (_call(video.fps) if video.video_path.is_file() else 1.0)
     if not (len(instance) == len(K) == len(T) == n):
         raise GraphError(f"video {vid!r}: depth, masks, intrinsics and camera poses disagree on the frame count "
                          f"({n}, {len(instance)}, {len(K)}, {len(T)})")

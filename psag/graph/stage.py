@@ -2,7 +2,7 @@
 
 run_video writes data/graph/<video>/ (data/graph_<source>/<video>/ for the comparison source): nodes.parquet, edges.parquet, subtasks.parquet (the PSAG
 contracts; nodes carry the retrieved shape, subtasks their goal relations), metrics.json (against
-the corpus's ground truth); and reports/graph/<video>_<source>_graph.png (the
+the corpus's ground truth where the video has one, else saying the evaluation was skipped); and reports/graph/<video>_<source>_graph.png (the
 graph over the video at key frames) and <video>_<source>_contacts.png (the contact timeline).
 """
 from __future__ import annotations
@@ -11,6 +11,7 @@ import json
 import pathlib
 import time
 
+from psag import evaluation
 from psag.config import to_plain
 from psag.contracts import EDGES, NODES, SUBTASKS, write_json
 from psag.determinism import pin
@@ -33,14 +34,18 @@ def _shapes_dir(ws: Workspace) -> pathlib.Path:
 def items(cfg: GraphConfig, ws: Workspace) -> list[Item]:
     """Per build (graph.source into data/graph, graph.compare_source into data/graph_<source>) and
     video: its corpus folder (with the depth source: its depth and perceive folders too) and the
-    shape library."""
-    from psag.corpus.reader import corpus_videos
+    shape library. The ground-truth build is left out for a video without ground truth (a user's)."""
+    from psag.corpus.reader import CorpusVideo, corpus_videos, user_videos
 
     builds = cfg.builds()
+    users = set(user_videos(ws))
     out = []
     for c in builds:
         data = ws.data("graph") if c is cfg else ws.data(f"graph_{c.source}")
         for v in corpus_videos(ws):
+            video = CorpusVideo(ws.data("corpus") / v)
+            if c.source == "gt" and (v in users or (video.meta_path.is_file() and not video.has_ground_truth)):
+                continue
             inputs = {"corpus": ws.data("corpus") / v, "shapes": _shapes_dir(ws)}
             if c.source == "depth":
                 inputs.update(depth=ws.data("depth") / v, perceive=ws.data("perceive") / v)
@@ -90,9 +95,12 @@ def run_video(cfg: GraphConfig, video_id: str, inputs, out_dir: pathlib.Path, re
     NODES.write(tables.node_rows(g), paths["nodes"])
     EDGES.write(tables.edge_rows(g), paths["edges"])
     SUBTASKS.write(tables.subtask_rows(g), paths["subtasks"])
-    align, rename = metrics.gt_alignment(obs, video) if cfg.source == "depth" else (None, None)
-    m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames, align, rename)
-    m.update(source=cfg.source,
+    # evaluation, after the estimate and only where the video has ground truth
+    rename, m = None, {"nodes": len(g.states), "frames": len(g.times)}
+    if video.has_ground_truth:
+        align, rename = metrics.gt_alignment(obs, video) if cfg.source == "depth" else (None, None)
+        m = metrics.evaluate(g, paths["nodes"], paths["edges"], corpus_dir, cfg.min_subtask_frames, align, rename)
+    m.update(source=cfg.source, backend=_backend(cfg, percept), evaluation=evaluation.status(video.has_ground_truth),
              icp_residual_m={n: round(sum(r) / len(r), 5) for n, r in g.residuals.items()},
              retrieval={n: v for n, v in g.retrieval.items() if "." not in n})
     write_json(paths["metrics"], m)
@@ -100,21 +108,28 @@ def run_video(cfg: GraphConfig, video_id: str, inputs, out_dir: pathlib.Path, re
     paths["graph_png"] = reports / f"{video_id}_{cfg.source}_graph.png"
     paths["contacts_png"] = reports / f"{video_id}_{cfg.source}_contacts.png"
     figures.graph_over_frames(g, obs, rgb, figures.key_frames(g, cfg.key_frames), paths["graph_png"])
-    figures.contact_timeline(g, metrics.true_contacts(g, video, rename), paths["contacts_png"])
+    truth = metrics.true_contacts(g, video, rename) if video.has_ground_truth else {}
+    figures.contact_timeline(g, truth, paths["contacts_png"])
     # the build's seconds are a fact of the cached record, not of metrics.json (stable bytes)
     return ItemResult(paths, {"build_seconds": round(t_build, 2)})
 
 
+def _backend(cfg: GraphConfig, percept) -> str:
+    """The perception the graph was built from: the perceive backend, or the ground truth itself."""
+    return str(percept.attrs.get("backend")) if cfg.source == "depth" else "ground truth"
+
+
 def summary(cfg: GraphConfig, ws: Workspace, results) -> dict:
-    """graph.json: per perception source, per video, its metrics and build seconds (the entries of
-    sources not built now are kept)."""
+    """graph.json: per perception source (`gt`, or `depth_<perceive backend>`), per video, its metrics
+    and build seconds (the entries of sources not built now are kept)."""
     path = ws.metrics("graph")
     out = json.loads(path.read_text()) if path.exists() else {}
     built: dict[str, dict] = {}
     for r in results.values():
         m = json.loads(pathlib.Path(r.artifacts["metrics"]).read_text())
         m["build_seconds"] = r.facts.get("build_seconds")
-        built.setdefault(m["source"], {})[pathlib.Path(r.artifacts["metrics"]).parent.name] = m
+        source = m["source"] if m["source"] == "gt" else f"{m['source']}_{m['backend']}"
+        built.setdefault(source, {})[pathlib.Path(r.artifacts["metrics"]).parent.name] = m
     out.update({source: dict(sorted(videos.items())) for source, videos in built.items()})
     return out
 

@@ -19,7 +19,9 @@ def _video_entry(m: dict) -> dict:
         out[f"loss_{when}"] = {k: round(sum(s[when][k] for s in m["subtasks"]), 6)
                                for k in ("total", "C", "separation", "D", "E")}
     ev = m.get("evaluation")
-    if ev:
+    if isinstance(ev, str):   # skipped: the video has no ground truth
+        out["evaluation"] = ev
+    elif ev:
         out["force"] = {c: {k: f.get(k) for k in ("node", "rmse_N", "peak_true_N", "peak_twin_N", "peak_error_pct",
                                                   "correlation")} for c, f in ev["force"].items()}
         out["replay_optimized_success"] = bool(ev["replay_optimized"].get("success"))

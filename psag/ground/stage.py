@@ -103,6 +103,9 @@ def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
         m["evaluation"] = evaluation(psag, g, corpus_dir)
         truth = m["evaluation"].pop("_truth")
         t_eval = time.perf_counter() - t
+    elif cfg.evaluate:
+        from psag.evaluation import SKIPPED
+        m["evaluation"] = SKIPPED
     paths["force_png"] = reports / f"{tag}_force.png"
     figures.force_over_time(sched.times(), twin_force, truth, video, paths["force_png"])
     paths["metrics"] = out_dir / "metrics.json"

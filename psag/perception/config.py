@@ -1,8 +1,8 @@
 """PerceiveConfig: the `perceive` section of params.yaml after the profile is applied.
 
-`backend` picks an entry of the backend registry (psag.perception.backends): `synthetic` passes the
-corpus ground truth through the error model below; `models` runs ZoeDepth, Grounding DINO and SAM
-from a local weights folder. Flow (OpenCV DIS) and the tracker are the same for every backend.
+`backend` picks an entry of the backend registry (psag.perception.backends): `oracle` passes the
+corpus ground truth through the error model below (an upper bound; a video without ground truth is
+refused); `models` runs ZoeDepth, Grounding DINO and SAM from a local weights folder. Flow (OpenCV DIS) and the tracker are the same for every backend.
 """
 from __future__ import annotations
 
@@ -55,7 +55,7 @@ class DetectionErrorConfig:
 
 
 @dataclass(frozen=True)
-class SyntheticConfig:
+class OracleConfig:
     seed: int = 0
     depth_error: DepthErrorConfig = DepthErrorConfig()
     detection_error: DetectionErrorConfig = DetectionErrorConfig()
@@ -104,9 +104,10 @@ class TrackerConfig:
 
 @dataclass(frozen=True)
 class PerceiveConfig:
-    backend: str = "synthetic"
-    prompts: dict[str, str] = field(default_factory=dict)   # per-video prompt overrides (else meta.json's)
-    synthetic: SyntheticConfig = SyntheticConfig()
+    backend: str = "oracle"
+    seed: int = 0                         # pinned before each video (torch, OpenCV; psag.determinism)
+    prompts: dict[str, str] = field(default_factory=dict)   # per-video prompt overrides (else its prompt.txt)
+    oracle: OracleConfig = OracleConfig()
     models: ModelsConfig = ModelsConfig()
     flow: FlowConfig = FlowConfig()
     tracker: TrackerConfig = TrackerConfig()

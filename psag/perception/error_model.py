@@ -1,5 +1,5 @@
-"""The error model of the `synthetic` backend: what a monocular depth net and an open-vocabulary
-detector + segmenter do wrong on video, applied to the ground truth (parameters: perceive.synthetic).
+"""The error model of the `oracle` backend: what a monocular depth net and an open-vocabulary
+detector + segmenter do wrong on video, applied to the ground truth (parameters: perceive.oracle).
 
 Depth: D = blur(D_gt) * s_t * exp(F_t) * (1 + n) + b_t, with a smooth per-frame scale drift s_t and
 shift b_t (AR(1) over frames), a low-frequency multiplicative field F_t (bicubic over a coarse random

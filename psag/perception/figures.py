@@ -69,6 +69,6 @@ def percept_figure(p, gt, n_frames: int, path: pathlib.Path) -> pathlib.Path:
             ys, xs = np.nonzero(p.tracks.instance[t] == k)
             if len(xs):
                 ax.text(xs.mean(), ys.mean(), f"{k}:{label}", fontsize=5, color="white", ha="center")
-    fig.suptitle(f"perceive {p.video.video_id}: depth colour range {lo:.2f}-{hi:.2f} m", fontsize=9)
+    fig.suptitle(f"perceive {p.video.video_id} (backend {p.backend}): depth colour range {lo:.2f}-{hi:.2f} m", fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)

@@ -1,4 +1,4 @@
-"""The corpus ground truth of one video as perception sees it: read by the `synthetic` backend
+"""The corpus ground truth of one video as perception sees it: read by the `oracle` backend
 (to corrupt it) and by evaluation (to score against it), through psag.corpus.reader's accessor.
 """
 from __future__ import annotations

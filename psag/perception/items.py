@@ -9,24 +9,25 @@ import pathlib
 from psag.config import to_plain
 from psag.corpus.reader import GT_STORE
 
-CORPUS_FILES = ("video.mp4", "meta.json")
+CORPUS_FILES = ("video.mp4", "calibration.yaml", "prompt.txt", "meta.json")   # what a user's video has too
 GROUND_TRUTH_FILES = (GT_STORE, "nodes.parquet")
 
 
 def perceive_params(cfg, video_id: str) -> dict:
-    """The perceive config this video depends on (other videos' prompt overrides left out)."""
+    """The perceive config this video depends on (other videos' prompt overrides and the sections of
+    the backends not chosen left out)."""
+    from psag.perception.backends import BACKENDS
     plain = to_plain(cfg)
     plain["prompts"] = {video_id: cfg.prompts[video_id]} if video_id in cfg.prompts else {}
-    if cfg.backend != "synthetic":
-        plain.pop("synthetic")
-    if cfg.backend != "models":
-        plain.pop("models")
+    for name in BACKENDS:
+        if name != cfg.backend:
+            plain.pop(name, None)
     return plain
 
 
 def corpus_inputs(corpus_dir: pathlib.Path, video_id: str, ground_truth: bool = True) -> dict[str, pathlib.Path]:
     """Files of the corpus video that a stage reads, by name (ground truth, where the corpus has it:
-    for the synthetic backend and scoring)."""
+    for the oracle backend and for evaluation)."""
     d = pathlib.Path(corpus_dir) / video_id
     names = CORPUS_FILES + (GROUND_TRUTH_FILES if ground_truth else ())
     return {n.split(".")[0]: d / n for n in names if n in CORPUS_FILES or (d / n).exists()}
@@ -60,3 +61,18 @@ def _get(d: dict, dotted: str):
             return None
         d = d[part]
     return d
+
+
+def summarize_by_backend(ws, stage: str, results, keys) -> dict:
+    """reports/metrics/<stage>.json: {backend: summarize() of the videos it perceived}. The sections
+    of backends not run now are kept from the file, so the oracle's figures stay beside another's."""
+    from psag.perception.backends import BACKENDS
+    path = ws.metrics(stage)
+    old = json.loads(path.read_text()) if path.exists() else {}
+    out = {k: v for k, v in old.items() if k in BACKENDS}
+    groups: dict[str, dict] = {}
+    for video, r in results.items():
+        backend = json.loads(pathlib.Path(r.artifacts["metrics"]).read_text()).get("backend", "unknown")
+        groups.setdefault(backend, {})[video] = r
+    out.update({b: summarize(rs, keys) for b, rs in groups.items()})
+    return dict(sorted(out.items()))

@@ -1,8 +1,10 @@
 """Stage `perceive` for one video: backend (depth + detections), DIS flow, tracking, point clouds.
 
-run(cfg, video) is pure (arrays in, arrays out); run_video reads the corpus folder, writes
-data/perceive/<video>/ (percept.zarr, tracks.parquet, detections.parquet, metrics.json) and the
-report picture. STAGE: the items are the corpus's videos; reports/metrics/perceive.json holds each
+run(cfg, video) is pure (arrays in, arrays out): estimation from the video's frames, calibration and
+prompt. run_video reads the corpus folder, writes data/perceive/<video>/ (percept.zarr,
+tracks.parquet, detections.parquet, metrics.json) and the report picture; the evaluation against the
+ground truth is a separate step, run where the video has ground truth and reported as skipped where
+not. STAGE: the items are the corpus's videos; reports/metrics/perceive.json holds, per backend, each
 video's metrics (and the seconds of its run, from the cached record) and their means.
 """
 from __future__ import annotations
@@ -12,8 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from psag import evaluation
 from psag.contracts import atomic_zarr, write_frames, write_json
 from psag.contracts.frames import intrinsics as intrinsics_attr
+from psag.corpus.prompt import HAND
 from psag.determinism import pin
 from psag.perception.backends import Detection, VideoInput, check_output, make_backend
 from psag.perception.config import PerceiveConfig
@@ -44,9 +48,13 @@ def run(cfg: PerceiveConfig, video: VideoInput, progress: bool = True) -> Percep
     backend = make_backend(cfg)
     frames = check_output(video, backend.perceive(video, progress), backend.name)
     dets = [f.detections for f in frames]
+    where = f"video {video.video_id!r} ({video.source_dir / 'video.mp4' if video.source_dir else 'frames'})"
     if not any(dets):
-        raise PerceptionError(f"video {video.video_id!r}: the prompt {list(video.labels)} finds nothing "
+        raise PerceptionError(f"{where}: the prompt {list(video.labels)} finds nothing "
                               f"in any of {len(frames)} frames (backend {backend.name})")
+    if HAND in video.labels and not any(d.label == HAND for ds in dets for d in ds):
+        raise PerceptionError(f"{where}: no hand in any of its {len(frames)} frames (backend {backend.name}); "
+                              "the PSAG is rooted at the hand that acts")
     fwd, bwd = video_flows(video.frames, cfg.flow.preset, progress, f"flow {video.video_id}")
     valid = np.stack([fb_consistent(f, b, cfg.flow.fb_threshold_px) for f, b in zip(fwd, bwd)]) \
         if len(fwd) else np.zeros((0, *video.shape), bool)
@@ -104,13 +112,15 @@ def run_video(cfg: PerceiveConfig, video_id: str, corpus_dir: pathlib.Path, out_
     from psag.perception.groundtruth import read_ground_truth
     from psag.perception.video import read_video
 
-    pin(cfg.synthetic.seed)
+    pin(cfg.seed)
     video = read_video(corpus_dir / video_id, video_id, cfg.prompts.get(video_id))
     p = run(cfg, video, progress)
     paths = write_percept(p, pathlib.Path(out_dir))
-    gt = read_ground_truth(corpus_dir / video_id, video_id) if CorpusVideo(corpus_dir / video_id).has_ground_truth else None
-    scores = evaluate(p, gt) if gt is not None else {}
-    scores.update(frames=len(video.frames), backend=p.backend)  # no timings: the cached record has them
+    # evaluation: only here, after estimation, and only where the video has ground truth
+    has_gt = CorpusVideo(corpus_dir / video_id).has_ground_truth
+    gt = read_ground_truth(corpus_dir / video_id, video_id) if has_gt else None
+    scores = {"backend": p.backend, "frames": len(video.frames), "evaluation": evaluation.status(has_gt)}
+    scores.update(evaluate(p, gt) if gt is not None else {})   # no timings: the cached record has them
     write_json(pathlib.Path(out_dir) / "metrics.json", _finite(scores))
     paths["metrics"] = str(pathlib.Path(out_dir) / "metrics.json")
     if reports_dir is not None:
@@ -139,8 +149,8 @@ def run_item(cfg: PerceiveConfig, item: Item, inputs, out_dir: pathlib.Path) -> 
 
 
 def summary(cfg: PerceiveConfig, ws: Workspace, results) -> dict:
-    from psag.perception.items import summarize
-    return summarize(results, SUMMARY_KEYS)
+    from psag.perception.items import summarize_by_backend
+    return summarize_by_backend(ws, "perceive", results, SUMMARY_KEYS)
 
 
 STAGE = Stage(name="perceive", config=PerceiveConfig, entry=__name__, items=items, run_item=run_item,

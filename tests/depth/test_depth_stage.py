@@ -30,23 +30,23 @@ def test_depth_stage_on_both_backends(tmp_path):
     corpus = tmp_path / "corpus"
     write_corpus_video(make_scene(frames=5, card_speed=0.01, shake=0.004, seed=9), corpus / "slide")
     weights = write_tiny_weights(tmp_path / "weights", ["table", "card"])
-    synthetic = PerceiveConfig(tracker=dataclasses.replace(PerceiveConfig().tracker, min_length=2))
-    models = dataclasses.replace(synthetic, backend="models", models=ModelsConfig(weights_dir=str(weights)))
+    oracle = PerceiveConfig(tracker=dataclasses.replace(PerceiveConfig().tracker, min_length=2))
+    models = dataclasses.replace(oracle, backend="models", models=ModelsConfig(weights_dir=str(weights)))
     cfg = DepthConfig(gaps=(1, 2), iterations=40, points_per_pair=300, network_iterations=8, network_lr=1e-3)
     stores = {}
-    for pc in (synthetic, models):
+    for pc in (oracle, models):
         run_video(pc, "slide", corpus, tmp_path / pc.backend / "perceive" / "slide", progress=False)
         paths = depth_video(cfg, "slide", tmp_path / pc.backend / "perceive", corpus,
                             tmp_path / pc.backend / "depth" / "slide", tmp_path / "reports", progress=False)
         stores[pc.backend] = paths
-    assert contract(stores["synthetic"]["depth"]) == contract(stores["models"]["depth"])
+    assert contract(stores["oracle"]["depth"]) == contract(stores["models"]["depth"])
     g = zarr.open_group(stores["models"]["depth"], mode="r")
     assert g.attrs["method"] == "fine-tuned depth network"
     raw = zarr.open_group(str(tmp_path / "models/perceive/slide/percept.zarr"), mode="r")["depth_raw"][...]
     assert not np.allclose(g["depth"][...], raw)                       # the network's weights moved
     m = json.loads(open(stores["models"]["metrics"]).read())
     assert m["losses"][-1]["total"] < m["losses"][0]["total"]
-    s = json.loads(open(stores["synthetic"]["metrics"]).read())
+    s = json.loads(open(stores["oracle"]["metrics"]).read())
     assert s["after"]["temporal_consistency"] < s["before"]["temporal_consistency"]
     # points are the consistent depth lifted into the estimated world frame
     W = g["world_from_camera"][3].astype(float)

@@ -13,6 +13,7 @@ import numpy as np
 import zarr
 
 from psag.contracts import NODES, atomic_zarr, write_frames
+from psag.corpus.calibration import write_calibration
 
 H, W = 60, 80
 K = np.array([[70.0, 0.0, 40.0], [0.0, 70.0, 30.0], [0.0, 0.0, 1.0]])
@@ -78,7 +79,8 @@ def make_scene(frames: int = 6, card_speed: float = 0.01, shake: float = 0.01, s
 
 
 def write_corpus_video(scene: Scene, video_dir: pathlib.Path, prompt: str = "table. card.", fps: float = 10.0) -> pathlib.Path:
-    """The scene as a corpus video folder (psag/corpus/io.py layout): video.mp4, gt.zarr, nodes.parquet, meta.json."""
+    """The scene as a corpus video folder (psag/corpus/io.py layout): video.mp4, calibration.yaml, prompt.txt,
+    gt.zarr, nodes.parquet, meta.json."""
     video_dir = pathlib.Path(video_dir)
     video_dir.mkdir(parents=True, exist_ok=True)
     writer = cv2.VideoWriter(str(video_dir / "video.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps, (W, H))
@@ -100,6 +102,8 @@ def write_corpus_video(scene: Scene, video_dir: pathlib.Path, prompt: str = "tab
         rows.append(dict(common, node="table", label="table", role="receptacle", pos_world=[0.0, 0.0, 0.0]))
         rows.append(dict(common, node="card", label="card", role="object", pos_world=scene.card_pos[t].tolist()))
     NODES.write(rows, video_dir / "nodes.parquet")
-    (video_dir / "meta.json").write_text(json.dumps({"video": video_dir.name, "prompt": prompt, "fps": fps,
-                                                     "frames": T, "width": W, "height": H}))
+    write_calibration(video_dir / "calibration.yaml", K, W, H)
+    (video_dir / "prompt.txt").write_text(prompt + "\n")
+    (video_dir / "meta.json").write_text(json.dumps({"video": video_dir.name, "fps": fps, "frames": T,
+                                                     "width": W, "height": H}))
     return video_dir

@@ -1,4 +1,4 @@
-"""The synthetic backend's error model has the statistics its parameters say."""
+"""The oracle backend's error model has the statistics its parameters say."""
 import numpy as np
 import pytest
 

@@ -29,14 +29,17 @@ def test_a_corrupt_video_fails_alone_and_the_batch_goes_on(tmp_path):
     """))
     with pytest.raises(StageFailed) as err:
         stage_flow(stages.get("perceive"))(params_path=str(params), root=str(root))
-    assert set(err.value.failed) == {"broken"} and "corrupt or too short" in err.value.failed["broken"]
+    assert set(err.value.failed) == {"broken"} and "not a video" in err.value.failed["broken"]
     assert (root / "data/perceive/good/percept.zarr").is_dir()
     metrics = json.loads((root / "reports/metrics/perceive.json").read_text())
+    assert set(metrics) == {"oracle"}          # per backend: the default's figures
+    metrics = metrics["oracle"]
     assert set(metrics) == {"good", "mean"} and metrics["mean"]["mask_iou"] == metrics["good"]["mask_iou"]
+    assert metrics["good"]["backend"] == "oracle" and metrics["good"]["evaluation"].startswith("against")
     with pytest.raises(StageFailed) as err:
         stage_flow(stages.get("depth"))(params_path=str(params), root=str(root))
     assert set(err.value.failed) == {"broken"}
-    d = json.loads((root / "reports/metrics/depth.json").read_text())
+    d = json.loads((root / "reports/metrics/depth.json").read_text())["oracle"]
     assert d["good"]["after"]["temporal_consistency"] < d["good"]["before"]["temporal_consistency"]
     assert (root / "reports/depth/good.png").is_file() and (root / "reports/perceive/good.png").is_file()
     # the good video alone runs clean, from the cache

@@ -42,21 +42,21 @@ def contract_of(video_dir: pathlib.Path) -> dict:
 
 
 def test_both_backends_write_identical_contracts(corpus, weights, tmp_path):
-    synthetic = PerceiveConfig(tracker=dataclasses.replace(PerceiveConfig().tracker, min_length=2))
-    models = dataclasses.replace(synthetic, backend="models", models=ModelsConfig(weights_dir=str(weights)))
+    oracle = PerceiveConfig(tracker=dataclasses.replace(PerceiveConfig().tracker, min_length=2))
+    models = dataclasses.replace(oracle, backend="models", models=ModelsConfig(weights_dir=str(weights)))
     paths = {}
-    for cfg in (synthetic, models):
+    for cfg in (oracle, models):
         out = tmp_path / cfg.backend / "slide"
         paths[cfg.backend] = run_video(cfg, "slide", corpus, out, tmp_path / "reports", progress=False)
-    a, b = contract_of(tmp_path / "synthetic" / "slide"), contract_of(tmp_path / "models" / "slide")
+    a, b = contract_of(tmp_path / "oracle" / "slide"), contract_of(tmp_path / "models" / "slide")
     assert a == b
     assert a["depth_raw"][0] == (6, H, W) and a["flow_fwd"][0] == (5, H, W, 2)
-    # the synthetic backend passes the truth through its error model: close to it, not equal
+    # the oracle backend passes the truth through its error model: close to it, not equal
     import json
-    m = json.loads(pathlib.Path(paths["synthetic"]["metrics"]).read_text())
+    m = json.loads(pathlib.Path(paths["oracle"]["metrics"]).read_text())
     assert 0.01 < m["depth_abs_rel"] < 0.25 and m["mask_iou"] > 0.5 and m["flow_epe_px"] < 1.0
     # points are the depth back-projected with the intrinsics
-    g = zarr.open_group(str(tmp_path / "synthetic" / "slide" / "percept.zarr"), mode="r")
+    g = zarr.open_group(str(tmp_path / "oracle" / "slide" / "percept.zarr"), mode="r")
     assert np.allclose(g["points"][2][..., 2], g["depth_raw"][2])
     assert pathlib.Path(paths["models"]["figure"]).is_file()
 
@@ -73,9 +73,9 @@ def test_corrupt_empty_and_unanswered_videos_get_clear_errors(corpus, tmp_path):
                          ("empty", lambda p: p.write_bytes(b""))):
         shutil.copytree(corpus / "slide", tmp_path / name)
         damage(tmp_path / name / "video.mp4")
-    with pytest.raises(PerceptionError, match=r"video 'garbled': .*corrupt or too short"):
+    with pytest.raises(PerceptionError, match=r"video 'garbled': .*video.mp4: not a video"):
         run_video(PerceiveConfig(), "garbled", tmp_path, tmp_path / "out" / "garbled", progress=False)
-    with pytest.raises(PerceptionError, match=r"video 'empty': .*is empty"):
+    with pytest.raises(PerceptionError, match=r"video 'empty': .*video.mp4: the file is empty"):
         run_video(PerceiveConfig(), "empty", tmp_path, tmp_path / "out" / "empty", progress=False)
     with pytest.raises(PerceptionError, match=r"video 'slide': the prompt \['avocado'\] finds nothing"):
         run_video(PerceiveConfig(prompts={"slide": "avocado."}), "slide", corpus, tmp_path / "out" / "slide",

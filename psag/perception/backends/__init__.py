@@ -6,7 +6,7 @@ import importlib
 from .base import Backend, Detection, FramePercept, VideoInput, check_output
 
 BACKENDS = {
-    "synthetic": "psag.perception.backends.synthetic:SyntheticBackend",
+    "oracle": "psag.perception.backends.oracle:OracleBackend",
     "models": "psag.perception.backends.models:ModelsBackend",
 }
 

@@ -1,7 +1,7 @@
 """The small interface every perception backend implements, and what it is given and returns.
 
-A backend sees one video (decoded RGB frames, intrinsics, the prompt's labels, and the corpus folder
-for backends that read ground truth) and returns, per frame, a metric depth map and a list of
+A backend sees one video (decoded RGB frames, the calibration's intrinsics, the prompt's categories;
+the corpus folder only for the oracle, which reads ground truth) and returns, per frame, a metric depth map and a list of
 detections with masks. Detections carry no identities: the tracker associates them across frames.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ class VideoInput:
     K: np.ndarray                         # 3x3 pinhole intrinsics (calibration, px)
     labels: tuple[str, ...]               # prompt phrases, e.g. ("board", "cucumber", "hand")
     fps: float
-    source_dir: pathlib.Path | None = None  # the corpus folder of the video (ground truth for `synthetic`)
+    source_dir: pathlib.Path | None = None  # the corpus folder of the video (ground truth for the oracle alone)
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -1,7 +1,10 @@
-"""`synthetic` backend: the corpus ground truth through the error model (psag.perception.error_model).
+"""`oracle` backend: the corpus ground truth through the error model (psag.perception.error_model).
 
-Detections are made per frame from the ground-truth instance masks of objects whose category is
-named in the prompt; their order is shuffled and they carry no identity, as a detector's would.
+An upper bound, not perception from the video: object count, identity and category come from the
+ground truth, and the depth stage's correction has the form of the error model. Detections are made
+per frame from the ground-truth instance masks of objects whose category is named in the prompt;
+their order is shuffled and they carry no identity, as a detector's would. A video without ground
+truth (a user's) is refused.
 """
 from __future__ import annotations
 
@@ -16,15 +19,19 @@ from psag.perception.errors import PerceptionError
 from psag.perception.groundtruth import read_ground_truth
 
 
-class SyntheticBackend:
-    name = "synthetic"
+class OracleBackend:
+    name = "oracle"
 
     def __init__(self, cfg):
-        self.cfg = cfg.synthetic
+        self.cfg = cfg.oracle
 
     def perceive(self, video: VideoInput, progress: bool = True) -> list[FramePercept]:
-        if video.source_dir is None:
-            raise PerceptionError(f"video {video.video_id!r}: the synthetic backend needs the corpus folder")
+        from psag.corpus.reader import GT_STORE, CorpusVideo
+        if video.source_dir is None or not CorpusVideo(video.source_dir).has_ground_truth:
+            where = video.source_dir / GT_STORE if video.source_dir is not None else "its corpus folder"
+            raise PerceptionError(f"video {video.video_id!r}: the oracle backend passes ground truth through an error "
+                                  f"model, and there is none ({where} missing); a video without ground truth needs "
+                                  "a backend that perceives (perceive.backend: learned or models)")
         gt = read_ground_truth(video.source_dir, video.video_id)
         if gt.frames != len(video.frames) or gt.depth.shape[1:] != video.shape:
             raise PerceptionError(f"video {video.video_id!r}: ground truth has {gt.frames} frames of "
@@ -39,7 +46,7 @@ class SyntheticBackend:
         depth = corrupt_depth(gt.depth, self.cfg.depth_error, rng)
         err = self.cfg.detection_error
         out = []
-        for t in tqdm(range(gt.frames), desc=f"synthetic perception {video.video_id}", disable=not progress, leave=False):
+        for t in tqdm(range(gt.frames), desc=f"oracle perception {video.video_id}", disable=not progress, leave=False):
             dets = []
             for k, label in wanted.items():
                 mask = gt.instance[t] == k
