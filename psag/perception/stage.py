@@ -9,6 +9,7 @@ video's metrics (and the seconds of its run, from the cached record) and their m
 """
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 from dataclasses import dataclass
 
@@ -46,7 +47,10 @@ class Percept:
 
 def run(cfg: PerceiveConfig, video: VideoInput, progress: bool = True) -> Percept:
     backend = make_backend(cfg)
-    frames = check_output(video, backend.perceive(video, progress), backend.name)
+    # only the oracle is handed the corpus folder (its ground truth); a perceiving backend sees the
+    # frames, the intrinsics and the prompt's categories
+    given = video if getattr(backend, "reads_ground_truth", False) else dataclasses.replace(video, source_dir=None)
+    frames = check_output(video, backend.perceive(given, progress), backend.name)
     dets = [f.detections for f in frames]
     where = f"video {video.video_id!r} ({video.source_dir / 'video.mp4' if video.source_dir else 'frames'})"
     if not any(dets):

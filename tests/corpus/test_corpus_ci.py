@@ -61,6 +61,18 @@ def test_demonstration_succeeds_and_its_artifacts_follow_the_contracts(dough):
     assert np.mean([e["force"][2] for e in pressed]) < 0
 
 
+def test_beside_the_video_lie_its_calibration_and_prompt_as_a_user_gives_them(dough):
+    from psag.corpus.reader import CorpusVideo
+    cfg, root, paths = dough
+    video = CorpusVideo(pathlib.Path(paths["meta"]).parent)
+    c = video.calibration()
+    K = open_frames(paths["gt"], "intrinsics")[0]     # the renderer's camera, for this check only
+    assert np.allclose(c.K, K) and (c.width, c.height) == (cfg.render.width, cfg.render.height)
+    assert video.prompt == "table. board. dough. rolling_pin. hand."   # roles of the spec; no bottle, no cup
+    assert "prompt" not in json.loads(video.meta_path.read_text())     # one place for it
+    assert video.frame_count() == json.loads(video.meta_path.read_text())["frames"]
+
+
 def test_a_re_render_writes_the_same_bytes(dough, tmp_path):
     # nothing of the run (timings, paths) is in the data: downstream caches survive a re-render
     cfg, root, paths = dough

@@ -8,7 +8,7 @@ from psag import cli
 def test_help_lists_the_commands():
     out = subprocess.run([sys.executable, "-m", "psag.cli", "--help"], capture_output=True, text=True)
     assert out.returncode == 0
-    for command in ("run", "batch", "dashboard", "stages"):
+    for command in ("run", "batch", "dashboard", "stages", "ingest"):
         assert command in out.stdout
 
 

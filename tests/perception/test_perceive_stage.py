@@ -13,7 +13,7 @@ from psag.perception.stage import run_video
 from psag.perception.backends.models import ModelsBackend
 from psag.perception.config import ModelsConfig
 from psag.perception.contracts import DETECTIONS, PERCEPT_ARRAYS, TRACKS
-from tests.perception.scene import H, W, make_scene, write_corpus_video
+from tests.perception.scene import H, K, W, make_scene, write_corpus_video
 from tests.perception.tiny_models import write_tiny_weights
 
 
@@ -81,3 +81,41 @@ def test_corrupt_empty_and_unanswered_videos_get_clear_errors(corpus, tmp_path):
         run_video(PerceiveConfig(prompts={"slide": "avocado."}), "slide", corpus, tmp_path / "out" / "slide",
                   progress=False)
     assert not (tmp_path / "out" / "slide" / "percept.zarr").exists()     # nothing half-written
+
+
+def test_a_prompted_hand_that_is_in_no_frame_is_an_error_naming_the_video_file(corpus, tmp_path):
+    # the slide scene has a table and a card, no hand; no spurious detections either (their label is random)
+    import psag.perception.config as pc
+    oracle = PerceiveConfig(prompts={"slide": "table. card. hand."}, oracle=pc.OracleConfig(
+        detection_error=dataclasses.replace(pc.DetectionErrorConfig(), spurious_rate=0.0)))
+    with pytest.raises(PerceptionError, match=r"video 'slide' \(.*slide/video.mp4\): no hand in any of its 6 frames"):
+        run_video(oracle, "slide", corpus, tmp_path / "out" / "slide", progress=False)
+    assert not (tmp_path / "out" / "slide" / "percept.zarr").exists()
+
+
+def test_a_video_without_ground_truth_is_perceived_and_its_evaluation_skipped(corpus, tmp_path, monkeypatch):
+    """The perceive stage reads the frames, calibration.yaml and prompt.txt only; with the ground truth
+    gone, a perceiving backend (here a replay of the oracle's percepts) still runs, the oracle does not."""
+    import shutil
+    from psag.perception.backends import BACKENDS
+    from psag.perception.backends.oracle import OracleBackend
+    from psag.perception.video import read_video
+    from tests.corpus import replay
+
+    cfg = PerceiveConfig(tracker=dataclasses.replace(PerceiveConfig().tracker, min_length=2))
+    video = read_video(corpus / "slide", "slide")
+    replay.RECORDED.update(frames=OracleBackend(cfg).perceive(video, progress=False), K=K, labels=("table", "card"),
+                           shape=(6, H, W))
+    bare = tmp_path / "corpus" / "slide"
+    shutil.copytree(corpus / "slide", bare)
+    shutil.rmtree(bare / "gt.zarr")
+    (bare / "nodes.parquet").unlink()
+    with pytest.raises(PerceptionError, match=r"video 'slide': the oracle backend .* there is none"):
+        run_video(cfg, "slide", bare.parent, tmp_path / "oracle" / "slide", progress=False)
+    monkeypatch.setitem(BACKENDS, "replay", "tests.corpus.replay:ReplayBackend")
+    paths = run_video(dataclasses.replace(cfg, backend="replay"), "slide", bare.parent, tmp_path / "replay" / "slide",
+                      tmp_path / "reports", progress=False)
+    import json
+    m = json.loads(pathlib.Path(paths["metrics"]).read_text())
+    assert m == {"backend": "replay", "frames": 6, "evaluation": "skipped: the video has no ground truth"}
+    assert contract_of(tmp_path / "replay" / "slide")["depth_raw"][0] == (6, H, W)

@@ -50,6 +50,8 @@ class FramePercept:
 
 class Backend(Protocol):
     name: str
+    # reads_ground_truth = True (the oracle alone): handed VideoInput.source_dir; every other backend
+    # gets source_dir None, so it can only perceive
 
     def perceive(self, video: VideoInput, progress: bool = True) -> list[FramePercept]:
         """One FramePercept per frame of `video`."""

@@ -21,6 +21,7 @@ from psag.perception.groundtruth import read_ground_truth
 
 class OracleBackend:
     name = "oracle"
+    reads_ground_truth = True     # the perceive stage hands it the corpus folder (no other backend gets it)
 
     def __init__(self, cfg):
         self.cfg = cfg.oracle
