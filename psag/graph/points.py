@@ -1,11 +1,12 @@
 """Per-object world point clouds of every frame, from depth + instance masks + intrinsics + camera poses.
 
 Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, intrinsics,
-world_from_camera, labels: the labelled upper bound, for videos with ground truth); `depth` reads the depth stage's data/depth/<video>/depth.zarr (depth
-with its intrinsics, world_from_camera: its world is camera 0's frame) and the perceive stage's
-data/perceive/<video>/percept.zarr (instance masks, track labels in the `tracks` attribute; a
-label held by several tracks names them label_<track>) and nothing of the corpus's ground truth. Both give the same Observation, so everything downstream
-is blind to where the points came from.
+world_from_camera, labels: the labelled upper bound, for videos with ground truth); `depth` reads
+the depth stage's data/depth/<video>/depth.zarr (depth with its intrinsics, world_from_camera: its
+world is camera 0's frame) and the perceive stage's data/perceive/<video>/percept.zarr (instance
+masks, track labels in the `tracks` attribute; a label held by several tracks names them
+label_<track>; the frame rate), and nothing of the corpus's ground truth. Both give the same
+Observation, so everything downstream is blind to where the points came from.
 Perceived depth is anchored on the table (psag.graph.anchor: per-frame scale from the table plane,
 a z-up world with the table at z = 0) when a track carries the support label, and its clouds are
 made robust (psag.graph.clean: mask borders and depth edges out, outliers and stray clusters out).

@@ -2,8 +2,9 @@
 
 run_video writes data/graph/<video>/ (data/graph_<source>/<video>/ for the comparison source): nodes.parquet, edges.parquet, subtasks.parquet (the PSAG
 contracts; nodes carry the retrieved shape, subtasks their goal relations), metrics.json (against
-the corpus's ground truth where the video has one, else saying the evaluation was skipped); and reports/graph/<video>_<source>_graph.png (the
-graph over the video at key frames) and <video>_<source>_contacts.png (the contact timeline).
+the corpus's ground truth where the video has one, else saying the evaluation was skipped); and
+reports/graph/<video>_<source>_graph.png (the graph over the video at key frames) and
+<video>_<source>_contacts.png (the contact timeline).
 """
 from __future__ import annotations
 
