@@ -125,6 +125,7 @@ def summary(cfg: GraphConfig, ws: Workspace, results) -> dict:
     and build seconds (the entries of sources not built now are kept)."""
     path = ws.metrics("graph")
     out = json.loads(path.read_text()) if path.exists() else {}
+    out = {k: v for k, v in out.items() if k == "gt" or k.startswith("depth_")}   # the unnamed `depth` of old
     built: dict[str, dict] = {}
     for r in results.values():
         m = json.loads(pathlib.Path(r.artifacts["metrics"]).read_text())

@@ -6,8 +6,9 @@ The expectation is the scene spec's roles, read here (evaluation) from meta.json
 (metrics.json `kept.<node>.true_object`), a ground-truth piece ('cucumber.2') as its body.
 Each video runs corpus -> perceive -> depth -> graph on the ci profile in a temporary workspace (the
 shape library once per module); rolling_dough is in the default test run, the other four are slow
-(`pytest -m slow tests/graph/test_ci_graph.py`). From perceived depth, pouring_liquid and
-slicing_pizza still miss roles for reasons of the ci perception (DEPTH_MISSES): strict xfails.
+(`pytest -m slow tests/graph/test_ci_graph.py`). From perceived depth, pouring_liquid,
+slicing_pizza and (since the prompt names only the task's objects) rolling_dough still miss roles
+for reasons of the ci perception (DEPTH_MISSES): strict xfails.
 """
 import json
 import pathlib
@@ -68,6 +69,8 @@ def built(workspace):
 
 # limits of the ci perception, not of the graph (a contact carries interaction once it lasts 3 frames)
 DEPTH_MISSES = {"pouring_liquid": "the perceived water is seen in 2 of 20 frames: no lasting contact",
+                "rolling_dough": "prompted as a person would (no cup, no bottle), the ci depth loses the dough-board "
+                                 "contact (recall 0.34; 0.82 with the distractors prompted): board dropped",
                 "slicing_pizza": "the perceived hand is two 4-frame tracks, touching the slicer < 3 frames in a row"}
 
 
