@@ -123,9 +123,7 @@ def write_tables(cfg: EvaluateConfig, verdicts: list[dict], reports: pathlib.Pat
 
 def summarize(cfg: EvaluateConfig, ws: Workspace, results) -> dict:
     verdicts = [read_json(r.artifacts["verdicts"]) for _, r in sorted(results.items())]
-    out = write_tables(cfg, verdicts, ws.reports("evaluate"))
-    out["seconds"] = {name: r.facts.get("seconds") for name, r in sorted(results.items())}
-    return out
+    return write_tables(cfg, verdicts, ws.reports("evaluate"))
 
 
 STAGE = Stage(name="evaluate", config=EvaluateConfig, entry="psag.evaluate.stage", items=items, run_item=run_item,

@@ -108,13 +108,12 @@ def run_item(cfg: ExecuteConfig, item: Item, inputs, out_dir: pathlib.Path) -> I
 def summarize(cfg: ExecuteConfig, ws: Workspace, results) -> dict:
     from psag.execute.figures import status_chart
 
-    per, tasks, facts = {}, {}, {}
+    per, tasks = {}, {}
     for trial in trials_of(cfg):
         d = ws.data("execute") / trial.id
         if trial.id in results and d.is_dir():
             per[trial.id], tasks[trial.id] = read_statuses(d), trial.task
-            facts[trial.id] = dict(results[trial.id].facts.get("methods", {}))
-    summary = summarize_trials(per, tasks, facts)
+    summary = summarize_trials(per, tasks)
     if per:
         status_chart({m: v["statuses"] for m, v in summary["methods"].items()}, ws.reports("execute") / "statuses.png")
     return summary

@@ -41,10 +41,9 @@ def test_summary_counts_statuses_per_method_and_task():
     s = lambda m, t, st, c="": {"method": m, "trial": t, "status": st, "cause": c}
     per = {"a-s0": {"psag": s("psag", "a-s0", "completed"), "yodo": s("yodo", "a-s0", "force_limit", "force_limit: x")},
            "b-s0": {"psag": s("psag", "b-s0", "diverged", "diverged: y"), "yodo": s("yodo", "b-s0", "completed")}}
-    out = summarize_trials(per, {"a-s0": "cutting_avocado", "b-s0": "rolling_dough"},
-                           {"a-s0": {"psag": {"seconds": 10.0}, "yodo": {"seconds": 20.0}}})
+    out = summarize_trials(per, {"a-s0": "cutting_avocado", "b-s0": "rolling_dough"})
     assert out["trials"] == 2
     assert out["methods"]["psag"]["statuses"] == {"completed": 1, "diverged": 1}
     assert out["methods"]["psag"]["per_task"]["rolling_dough"] == {"trials": 1, "completed": 0, "statuses": {"diverged": 1}}
     assert out["methods"]["yodo"]["failures"] == {"a-s0": "force_limit: x"}
-    assert out["methods"]["psag"]["seconds_per_trial_mean"] == 10.0
+    assert "seconds_per_trial_mean" not in out["methods"]["psag"]   # timings: reports/bench/timings/execute.json
