@@ -681,6 +681,7 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
       - psag/corpus/camera.py
       - psag/corpus/cell.py
       - psag/corpus/config.py
@@ -691,15 +692,18 @@ stages:
       - psag/corpus/io.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
+      - psag/corpus/prompt.py
       - psag/corpus/reader.py
       - psag/corpus/render.py
       - psag/corpus/scene.py
       - psag/corpus/scripts.py
       - psag/corpus/success.py
+      - psag/corpus/videofile.py
       - psag/corpus/world.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
       - psag/determinism.py
+      - psag/evaluation.py
       - psag/execute/__init__.py
       - psag/execute/config.py
       - psag/execute/figures.py
