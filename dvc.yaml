@@ -213,6 +213,66 @@ stages:
       - reports/graph:
           cache: false
           persist: true
+  vision:
+    # helper stage of perceive: randomised training scenes + depth and instance U-Nets (data/vision)
+    cmd: .venv/bin/psag run vision --profile ${profile}
+    deps:
+      - psag/corpus/scenes
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/camera.py
+      - psag/corpus/config.py
+      - psag/corpus/errors.py
+      - psag/corpus/hand.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/reader.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/determinism.py
+      - psag/geometry.py
+      - psag/stage.py
+      - psag/vision/__init__.py
+      - psag/vision/config.py
+      - psag/vision/dataset.py
+      - psag/vision/figures.py
+      - psag/vision/fit.py
+      - psag/vision/infer.py
+      - psag/vision/layout.py
+      - psag/vision/metrics.py
+      - psag/vision/nets.py
+      - psag/vision/stage.py
+      - psag/vision/train.py
+    params:
+      - profile
+      - vision
+      - corpus.videos
+      - profiles.ci.vision
+      - profiles.default.vision
+      - profiles.paper.vision
+    outs:
+      - data/vision:
+          persist: true
+    metrics:
+      - reports/metrics/vision.json:
+          cache: false
+          persist: true     # a failed run must not delete the last good metrics
   perceive:
     # per video: backend depth + detections, DIS flow, tracks (data/perceive); metrics against the corpus ground truth
     cmd: .venv/bin/psag run perceive --profile ${profile}
@@ -244,6 +304,7 @@ stages:
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py
+      - psag/perception/backends/learned.py
       - psag/perception/backends/models.py
       - psag/perception/backends/synthetic.py
       - psag/perception/config.py
@@ -262,6 +323,10 @@ stages:
       - psag/perception/tracker.py
       - psag/perception/video.py
       - psag/stage.py
+      - psag/vision/__init__.py
+      - psag/vision/config.py
+      - psag/vision/infer.py
+      - psag/vision/nets.py
     params:
       - profile
       - perceive
@@ -325,6 +390,7 @@ stages:
       - psag/perception/__init__.py
       - psag/perception/backends/__init__.py
       - psag/perception/backends/base.py
+      - psag/perception/backends/learned.py
       - psag/perception/backends/models.py
       - psag/perception/backends/synthetic.py
       - psag/perception/config.py
@@ -341,6 +407,10 @@ stages:
       - psag/perception/metrics.py
       - psag/perception/reader.py
       - psag/stage.py
+      - psag/vision/__init__.py
+      - psag/vision/config.py
+      - psag/vision/infer.py
+      - psag/vision/nets.py
     params:
       - profile
       - depth

@@ -110,6 +110,44 @@ shapes:  # helper stage of graph: the procedural shape library and its encoder
     seed: 0
     threads: 1
 
+vision:  # helper stage of perceive: randomised training scenes and the depth and instance networks
+  dir: data/vision/default   # the stage's output, one folder per profile (the learned backend reads it)
+  dataset:
+    scenes: 150              # training layouts, seeds from `seed` on (validation: seed + 1000000 on)
+    val_scenes: 15
+    views: 4                 # camera views (images) of every layout
+    seed: 104729
+    width: 160               # the networks' working size (videos are resized to this width)
+    height: 120
+    supersample: 2
+    hfov_deg:
+    - 40.0
+    - 70.0
+    near_copy_layout_m: 0.05
+    near_copy_camera_m: 0.08
+  nets:
+    depth_channels:
+    - 16
+    - 32
+    - 64
+    - 96
+    seg_channels:
+    - 16
+    - 32
+    - 64
+    - 96
+  train:
+    epochs: 4
+    batch: 8
+    lr: 0.002
+    offset_weight: 1.0
+    seed: 0
+    threads: 1
+  group:
+    min_area_frac: 0.0004
+    min_prob: 0.4
+    peak_radius_px: 6.0
+
 perceive:
   backend: synthetic         # synthetic: corpus ground truth through the error model below; models: ZoeDepth + Grounding DINO + SAM
   prompts: {}                # per-video prompt overrides, e.g. {cutting_avocado: "knife. avocado. hand."}; else meta.json's
@@ -314,6 +352,27 @@ profiles:
         epochs: 6
         views_per_shape: 3
       dir: data/shapes/ci
+    vision:
+      dir: data/vision/ci
+      dataset:
+        scenes: 40
+        val_scenes: 6
+        views: 2
+        width: 80
+        height: 60
+      nets:
+        depth_channels:
+        - 8
+        - 16
+        - 32
+        - 48
+        seg_channels:
+        - 8
+        - 16
+        - 32
+        - 48
+      train:
+        epochs: 4
     ground:
       res: 16
       particles: 600
@@ -342,6 +401,7 @@ profiles:
     corpus: {}
     graph: {}
     shapes: {}
+    vision: {}
     ground: {}
     transfer: {}
   paper:
@@ -365,6 +425,13 @@ profiles:
         epochs: 120
         views_per_shape: 12
       dir: data/shapes/paper
+    vision:
+      dir: data/vision/paper
+      dataset:
+        scenes: 600
+        val_scenes: 60
+      train:
+        epochs: 8
     ground:
       res: 48
       particles: 20000

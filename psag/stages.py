@@ -12,6 +12,7 @@ from psag.stage import Stage
 PIPELINE: dict[str, str] = {
     "corpus": "psag.corpus.stage",
     "shapes": "psag.shapes.stage",       # helper stage of graph: shape library + encoder
+    "vision": "psag.vision.stage",       # helper stage of perceive: the trained depth and instance networks
     "perceive": "psag.perception.stage",
     "depth": "psag.depth.stage",
     "graph": "psag.graph.stage",

@@ -8,6 +8,7 @@ from .base import Backend, Detection, FramePercept, VideoInput, check_output
 BACKENDS = {
     "synthetic": "psag.perception.backends.synthetic:SyntheticBackend",
     "models": "psag.perception.backends.models:ModelsBackend",
+    "learned": "psag.perception.backends.learned:LearnedBackend",   # trained here by the vision stage
 }
 
 
