@@ -26,6 +26,7 @@ from psag.corpus.scene import load_spec
 from psag.perception import metrics
 from psag.perception.backends.learned import LearnedConfig
 from psag.perception.config import PerceiveConfig
+from psag.perception.errors import PerceptionError
 from psag.perception.evaluate import evaluate
 from psag.perception.groundtruth import read_ground_truth
 from psag.perception.stage import run
@@ -73,17 +74,21 @@ def main(corpus: pathlib.Path, models: pathlib.Path, out: pathlib.Path, videos: 
     cfg.backend, cfg.learned = "learned", LearnedConfig(models_dir=str(models))
     videos = videos or sorted(p.name for p in corpus.iterdir() if (p / "video.mp4").is_file())
     result = {}
-    for v in videos:
-        meta = json.loads((corpus / v / "meta.json").read_text())
-        prompts = {"full": meta["prompt"], "user": user_prompt(load_spec(meta["scene"]))}
-        gt = None
-        for name, prompt in prompts.items():
+    for name in ("full", "user"):          # the oracle's prompt first: its figures compare
+        for v in videos:
+            meta = json.loads((corpus / v / "meta.json").read_text())
+            prompt = meta["prompt"] if name == "full" else user_prompt(load_spec(meta["scene"]))
             t0 = time.perf_counter()
             video = read_video(corpus / v, v, prompt)
             video = type(video)(video.video_id, video.frames, video.K, video.labels, video.fps, None)  # no corpus folder
-            p = run(cfg, video, progress=False)
+            try:
+                p = run(cfg, video, progress=False)
+            except PerceptionError as exc:          # reported, and the other videos are still done
+                result.setdefault(v, {})[name] = {"error": str(exc), "prompt": prompt}
+                print(v, name, "error:", exc, flush=True)
+                continue
             secs = time.perf_counter() - t0
-            gt = gt or read_ground_truth(corpus / v, v)            # evaluation only, after estimation
+            gt = read_ground_truth(corpus / v, v)            # evaluation only, after estimation
             s = evaluate(p, gt)
             objs = [k for k, c in gt.category.items() if c in set(video.labels) and (gt.instance == k).any()]
             m = metrics.match_instances(p.tracks.instance, gt.instance, objs)
@@ -93,13 +98,19 @@ def main(corpus: pathlib.Path, models: pathlib.Path, out: pathlib.Path, videos: 
             result.setdefault(v, {})[name] = s
             print(v, name, {k: s[k] for k in ("depth_abs_rel", "mask_iou", "objects", "tracks", "objects_missed",
                                                "spurious_tracks", "frame_mask_iou")}, flush=True)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(result, indent=2, sort_keys=True, default=float))
     mean = {}
     for name in ("full", "user"):
+        if any(name not in result[v] for v in result):
+            continue
+        ok = [v for v in result if "error" not in result[v][name]]
         for k in ("depth_abs_rel", "depth_delta1", "temporal_consistency", "mask_iou", "frame_mask_iou"):
-            vals = [result[v][name][k] for v in result if result[v][name].get(k) is not None]
+            vals = [result[v][name][k] for v in ok if result[v][name].get(k) is not None]
             mean.setdefault(name, {})[k] = float(np.mean(vals)) if vals else None
         for k in ("objects", "objects_missed", "spurious_tracks", "tracks"):
-            mean[name][k] = int(sum(result[v][name][k] for v in result))
+            mean[name][k] = int(sum(result[v][name][k] for v in ok))
+        mean[name]["failed_videos"] = sorted(set(result) - set(ok))
     result["mean"] = mean
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2, sort_keys=True, default=float))

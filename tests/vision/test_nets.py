@@ -98,3 +98,8 @@ def test_predict_resizes_to_the_working_width_and_back(samples):
     assert np.allclose(big.prob.sum(0), 1, atol=1e-5)
     # the same scene at twice the size and twice the focal length: the same metric depth
     assert np.median(np.abs(big.depth[::2, ::2] - small.depth) / small.depth) < 0.1
+
+
+def test_the_vocabulary_is_the_corpus_kinds_and_the_hand():
+    from psag.corpus.objects import KINDS
+    assert CATEGORIES == ("background", *KINDS, "hand")
