@@ -1,6 +1,10 @@
 """Evaluation of the `learned` perceive backend on corpus videos against their ground truth.
 
     PYTHONPATH=$PWD .venv/bin/python scripts/measure_learned.py CORPUS_DIR MODELS_DIR OUT.json [VIDEO ...]
+    PYTHONPATH=$PWD .venv/bin/python scripts/measure_learned.py --raw STRIDE CORPUS_DIR MODELS_DIR OUT.json
+
+--raw scores the backend's own output (no flow, no tracker) on every STRIDE-th frame: depth AbsRel and
+the per-frame detections matched to the visible ground-truth objects (a quick look on a slow machine).
 
 For every video (default: all in CORPUS_DIR) and two prompts, the corpus's full prompt (meta.json:
 every label, hidden pit and distractors included, as the oracle's figures were measured) and the
@@ -117,5 +121,47 @@ def main(corpus: pathlib.Path, models: pathlib.Path, out: pathlib.Path, videos: 
     print(json.dumps(mean, indent=2))
 
 
+def raw(stride: int, corpus: pathlib.Path, models: pathlib.Path, out: pathlib.Path) -> None:
+    from psag.perception.backends.learned import LearnedBackend
+    backend = LearnedBackend(types.SimpleNamespace(learned=LearnedConfig(models_dir=str(models))))
+    result = {}
+    for v in sorted(p.name for p in corpus.iterdir() if (p / "video.mp4").is_file()):
+        meta = json.loads((corpus / v / "meta.json").read_text())
+        for name, prompt in (("full", meta["prompt"]), ("user", user_prompt(load_spec(meta["scene"])))):
+            video = read_video(corpus / v, v, prompt)
+            idx = list(range(0, len(video.frames), stride))
+            video = type(video)(v, tuple(video.frames[i] for i in idx), video.K, video.labels, video.fps, None)
+            frames = backend.perceive(video, progress=False)
+            gt = read_ground_truth(corpus / v, v)                  # evaluation only, after estimation
+            depth = np.stack([f.depth for f in frames])
+            p = types.SimpleNamespace(video=video, detections=[f.detections for f in frames])
+            g = types.SimpleNamespace(category=gt.category, instance=gt.instance[idx])
+            s = {"frames": idx, "prompt": prompt, "depth_abs_rel": metrics.abs_rel(depth, gt.depth[idx]),
+                 "depth_delta1": metrics.delta1(depth, gt.depth[idx]), **frame_scores(p, g)}
+            per = {}
+            for t, dets in enumerate(p.detections):                # IoU per object (best detection of any label)
+                for k, c in gt.category.items():
+                    gm = g.instance[t] == k
+                    if c in set(video.labels) and gm.sum() >= 20:
+                        best = max((np.logical_and(gm, d.mask).sum() / np.logical_or(gm, d.mask).sum() for d in dets), default=0.0)
+                        per.setdefault(gt.names[k], []).append(float(best))
+            s["frame_iou_per_object"] = {k: round(float(np.mean(x)), 4) for k, x in sorted(per.items())}
+            result.setdefault(v, {})[name] = s
+            print(v, name, {k: s[k] for k in ("depth_abs_rel", "frame_mask_iou", "frame_objects", "frame_missed",
+                                               "frame_spurious")}, flush=True)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(result, indent=2, sort_keys=True, default=float))
+    result["mean"] = {name: {k: float(np.mean([result[v][name][k] for v in result if v != "mean" and result[v][name][k] is not None]))
+                             for k in ("depth_abs_rel", "depth_delta1", "frame_mask_iou")} for name in ("full", "user")}
+    for name in ("full", "user"):
+        for k in ("frame_objects", "frame_missed", "frame_spurious"):
+            result["mean"][name][k] = int(sum(result[v][name][k] for v in result if v != "mean"))
+    out.write_text(json.dumps(result, indent=2, sort_keys=True, default=float))
+    print(json.dumps(result["mean"], indent=2))
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "--raw":
+        raw(int(sys.argv[2]), pathlib.Path(sys.argv[3]), pathlib.Path(sys.argv[4]), pathlib.Path(sys.argv[5]))
+        sys.exit(0)
     main(pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3]), sys.argv[4:])
