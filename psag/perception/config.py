@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from psag.perception.backends.learned import LearnedConfig
+
 
 @dataclass(frozen=True)
 class DepthErrorConfig:
@@ -109,6 +111,7 @@ class PerceiveConfig:
     prompts: dict[str, str] = field(default_factory=dict)   # per-video prompt overrides (else its prompt.txt)
     oracle: OracleConfig = OracleConfig()
     models: ModelsConfig = ModelsConfig()
+    learned: LearnedConfig = LearnedConfig()   # the vision stage's networks (perceive.backend: learned)
     flow: FlowConfig = FlowConfig()
     tracker: TrackerConfig = TrackerConfig()
     report_frames: int = 4                # frames shown in reports/perceive/<video>.png

@@ -144,7 +144,9 @@ def _finite(obj):
 def items(cfg: PerceiveConfig, ws: Workspace) -> list[Item]:
     from psag.corpus.reader import corpus_videos
     from psag.perception.items import corpus_inputs, perceive_params
-    return [Item(id=v, params=perceive_params(cfg, v), inputs=corpus_inputs(ws.data("corpus"), v),
+    # the learned backend's networks are an input (retrained models re-perceive every video)
+    models = {"vision": ws.root / cfg.learned.models_dir} if cfg.backend == "learned" else {}
+    return [Item(id=v, params=perceive_params(cfg, v), inputs={**corpus_inputs(ws.data("corpus"), v), **models},
                  out_dir=ws.data("perceive") / v, reports=ws.reports("perceive")) for v in corpus_videos(ws)]
 
 

@@ -8,6 +8,7 @@ from .base import Backend, Detection, FramePercept, VideoInput, check_output
 BACKENDS = {
     "oracle": "psag.perception.backends.oracle:OracleBackend",
     "models": "psag.perception.backends.models:ModelsBackend",
+    "learned": "psag.perception.backends.learned:LearnedBackend",   # trained here by the vision stage
 }
 
 
