@@ -38,7 +38,7 @@ QUAT = pa.list_(pa.float64(), 4)
 POINTS = pa.list_(pa.list_(pa.float32(), 3))
 
 # the role vocabulary of the whole project, in the order of the interaction hierarchy
-ROLES = ("hand", "tool", "object", "receptacle", "other")
+ROLES = ("hand", "tool", "object", "receptacle", "support", "other")
 RELATIONS = frozenset({"contact", "inside", "split"})
 TRIGGERS = frozenset({"start", "contact_made", "contact_broken", "split"})
 
@@ -93,7 +93,7 @@ NODE_FIELDS_V1 = (
         _f("frame", pa.int32()), _f("time", pa.float64(), doc="s"),
         _f("node", pa.string(), doc="node id, stable over frames"),
         _f("label", pa.string(), doc="category, e.g. avocado, knife"),
-        _f("role", pa.string(), doc="hand | tool | object | receptacle | other"),
+        _f("role", pa.string(), doc="hand | tool | object | receptacle | support | other"),
         _f("level", pa.int8(), nullable=True, doc="interaction level from the hand"),
         _f("parent", pa.string(), nullable=True, doc="node this piece was cut from"),
         _f("pos_world", VEC3, doc="m"), _f("quat_world", QUAT, doc="w, x, y, z"),

@@ -17,8 +17,8 @@ from psag.geometry import quat
 from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts, pixel_footprint
 from psag.graph.errors import GraphError
-from psag.graph.fit import fit_rigid, principal_pose, scaled_model
-from psag.graph.hierarchy import Hierarchy, build_hierarchy, is_dynamic, persistent_frames, scene_jitter
+from psag.graph.fit import fit_clip, principal_pose, scaled_model
+from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion, is_dynamic, persistent_frames, scene_jitter
 from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
 
@@ -92,8 +92,16 @@ def root_of(name: str, parents: dict[str, str]) -> str:
     return name
 
 
-def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = True) -> Graph:
-    pin()  # open3d's ICP sums on TBB threads in a varying order: one thread, same bits every run
+@dataclass
+class Interactions:
+    parents: dict[str, str]                      # piece -> the body it was cut from
+    splits: dict[int, list[tuple[str, str]]]
+    contacts: dict[int, list[PairContact]]
+    hierarchy: Hierarchy
+
+
+def interactions(obs: Observation, cfg: GraphConfig, progress: bool = True) -> Interactions:
+    """Pieces, per-frame contacts, and the hierarchy (levels, roles) of the objects seen."""
     names = sorted({n for c in obs.clouds for n in c})
     hands = [n for n in names if is_hand(n)]
     if not hands:
@@ -116,7 +124,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     # and bodies that split; only contacts lasting a few frames carry interaction
     tracks = {n: [c[n] for c in obs.clouds if n in c] for n in names}
     floor = scene_jitter(list(tracks.values()))
-    dynamic = {n for n in names if is_dynamic(tracks[n], cfg.motion_threshold_m, cfg.motion_noise_factor, floor)}
+    moved = {n: cloud_motion(tracks[n]) for n in names}
+    dynamic = {n for n in names if is_dynamic(tracks[n], cfg.motion_threshold_m, cfg.motion_noise_factor, floor, moved[n])}
     if obs.anchored:    # the support the world is anchored on is still by construction: its jitter is the depth's
         dynamic -= {n for n in names if base_name(n) == cfg.support_label}
     dynamic |= set(parents) | set(parents.values())
@@ -128,7 +137,9 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     runs = {q: persistent_frames(f, cfg.contact_min_frames) for q, f in by_body.items()}
     lasting = {p: f & runs[frozenset(body(n) for n in p)] for p, f in contact_frames.items()}
     lasting = {p: f for p, f in lasting.items() if f}
-    hier = build_hierarchy(names, hands, lasting, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents})
+    support = next((n for n in names if base_name(n) == cfg.support_label), None) if cfg.support_label else None
+    hier = build_hierarchy(names, hands, lasting, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents},
+                           moved, support)
     for child, parent in sorted(parents.items()):       # pieces of a kept object are kept, as their parent
         root = root_of(child, parents)
         if root in hier.levels and child not in hier.levels:
@@ -136,6 +147,13 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         if root in hier.levels:
             hier.roles[child] = hier.roles.get(root, "other")
     hier.dropped = sorted(set(names) - set(hier.levels))
+    return Interactions(parents, splits, contacts, hier)
+
+
+def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = True) -> Graph:
+    pin()  # open3d's ICP sums on TBB threads in a varying order: one thread, same bits every run
+    ia = interactions(obs, cfg, progress)
+    parents, splits, contacts, hier = ia.parents, ia.splits, ia.contacts, ia.hierarchy
     kept = set(hier.levels)
 
     labels, retrieval, shapes = {}, {}, {}
@@ -167,14 +185,12 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
             seen = np.quantile([principal_pose(obs.clouds[t][n])[2] for t in frames], SEEN_QUANTILE, axis=0)
             model = scaled_model(r.points, seen)
             models[n] = model
-            prev = None
+            fits = fit_clip({t: _thin(obs.clouds[t][n], FIT_POINTS) for t in frames}, model,
+                            cfg.icp_max_distance_m, cfg.icp_iterations)
+            lo, hi = model.min(0), model.max(0)
             for t in frames:
-                fit = fit_rigid(_thin(obs.clouds[t][n], FIT_POINTS), model, prev, cfg.icp_max_distance_m, cfg.icp_iterations)
-                prev = fit.T
-                local = model
-                lo, hi = local.min(0), local.max(0)
-                states[n][t] = NodeState(t, fit.T, hi - lo, lo, len(obs.clouds[t][n]))
-                residuals.setdefault(n, []).append(fit.residual)
+                states[n][t] = NodeState(t, fits[t].T, hi - lo, lo, len(obs.clouds[t][n]))
+                residuals.setdefault(n, []).append(fits[t].residual)
         else:
             axes = None
             for t in frames:

@@ -43,7 +43,7 @@ def key_frames(g: Graph, k: int) -> list[int]:
 def graph_over_frames(g: Graph, obs: Observation, rgb: list[np.ndarray], frames: list[int], path: pathlib.Path) -> None:
     fig, axes = plt.subplots(1, len(frames), figsize=(4.2 * len(frames), 3.6))
     axes = np.atleast_1d(axes)
-    colors = dict(zip(ROLES, ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:gray")))
+    colors = dict(zip(ROLES, ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:gray")))
     for ax, t in zip(axes, frames):
         ax.imshow(rgb[min(t, len(rgb) - 1)]) if rgb else ax.imshow(obs.instance[t])
         uv = {}

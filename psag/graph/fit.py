@@ -2,11 +2,13 @@
 
 A rigid node's pose is the pose of its retrieved library shape's category frame in the world: the
 shape is scaled per axis to the box extents seen over the video (near the largest seen, since
-occlusion only shrinks them: a high quantile over frames, since noise grows them), every right-handed axis-sign choice that maps its box onto the observed box
-is tried, each refined by point-to-plane ICP (open3d) of the observed points onto the shape (the
-observed side is partial, so correspondences run from the observation to the model), and the one
-with the smallest mean residual is kept; from the second frame on the previous pose is a candidate
-too. A deformable node's pose is the centroid and principal axes of its points (DESIGN.md).
+occlusion only shrinks them: a high quantile over frames, since noise grows them). Its poses over
+the clip are fitted jointly (fit_clip): the minimal-volume box seeds every way of laying the shape's
+box onto the observed one, each refined by point-to-plane ICP (open3d) of the observed points onto
+the shape (the observed side is partial, so correspondences run from the observation to the model)
+and scored by its mean residual, once, at the frame that sees most of it; the winner is tracked
+through the clip and the track smoothed. A deformable node's pose is the centroid and principal
+axes of its points (DESIGN.md).
 """
 from __future__ import annotations
 
@@ -20,8 +22,13 @@ SIGN_FLIPS = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1,
 
 
 def obb(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centre, axes (columns, by decreasing extent, right-handed) and extents of open3d's oriented box."""
-    box = o3d.geometry.OrientedBoundingBox.create_from_points(o3d.utility.Vector3dVector(points.astype(float)))
+    """Centre, axes (columns, by decreasing extent, right-handed) and extents of open3d's minimal-volume
+    oriented box (the O'Rourke box the paper seeds with; the PCA box only where the points are flat)."""
+    pts = o3d.utility.Vector3dVector(points.astype(float))
+    try:
+        box = o3d.geometry.OrientedBoundingBox.create_from_points_minimal(pts)
+    except RuntimeError:        # coplanar points: qhull has no hull
+        box = o3d.geometry.OrientedBoundingBox.create_from_points(pts)
     R, ext = np.asarray(box.R).copy(), np.asarray(box.extent).copy()
     order = np.argsort(-ext)
     R, ext = R[:, order], ext[order]
@@ -82,22 +89,81 @@ def scaled_model(shape_points: np.ndarray, seen_extents: np.ndarray) -> np.ndarr
     return c + (local * s) @ A.T
 
 
-def fit_rigid(observed: np.ndarray, model: np.ndarray, prev: np.ndarray | None, max_distance: float,
-              iterations: int) -> RigidFit:
-    """Best of the OBB candidates (and the previous pose) after ICP."""
+def box_candidates(observed: np.ndarray, model: np.ndarray, flips=SIGN_FLIPS) -> list[np.ndarray]:
+    """World-from-model poses mapping the model's box axes onto the observed box's, one per flip."""
     c_o, A_o, _ = obb(observed)
     c_m, A_m, _ = obb(model)
-    candidates = []
-    for D in SIGN_FLIPS:
+    out = []
+    for D in flips:
         R = A_o @ D @ A_m.T
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, c_o - R @ c_m
-        candidates.append(T)
-    if prev is not None:
-        candidates.append(prev)
+        out.append(T)
+    return out
+
+
+def best_icp(observed: np.ndarray, model: np.ndarray, candidates, max_distance: float, iterations: int) -> RigidFit:
     best = None
     for T0 in candidates:
         T, r = icp(observed, model, T0, max_distance, iterations)
         if best is None or r < best.residual:
             best = RigidFit(model, T, r)
     return best
+
+
+def fit_rigid(observed: np.ndarray, model: np.ndarray, prev: np.ndarray | None, max_distance: float,
+              iterations: int) -> RigidFit:
+    """Best of the OBB candidates (and the previous pose) after ICP."""
+    return best_icp(observed, model, box_candidates(observed, model) + ([prev] if prev is not None else []),
+                    max_distance, iterations)
+
+
+def all_axis_rotations() -> list[np.ndarray]:
+    from psag.graph.symmetry import cube_rotations
+    return cube_rotations()
+
+
+def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: float, iterations: int,
+             lost_factor: float = 2.0) -> dict[int, RigidFit]:
+    """The pose of one rigid shape over the clip, fitted jointly: the orientation hypothesis is chosen
+    once, at the frame that sees most of it, among all 24 ways of laying the model's box axes onto
+    the observed box's (a partial view can reorder the extents), by ICP residual; from there the pose
+    is tracked frame to frame in both directions (ICP from the neighbour's pose), re-seeded from the
+    box hypotheses only where the track's residual grows past `lost_factor` times the reference's;
+    finally the track is smoothed over neighbouring frames (a rigid body does not jitter)."""
+    frames = sorted(observed)
+    ref = max(frames, key=lambda t: (len(observed[t]), -t))
+    fits = {ref: best_icp(observed[ref], model, box_candidates(observed[ref], model, all_axis_rotations()),
+                          max_distance, iterations)}
+    r0 = max(fits[ref].residual, 1e-4)
+    i0 = frames.index(ref)
+    for order in (frames[i0 + 1:], frames[:i0][::-1]):
+        prev = fits[ref].T
+        for t in order:
+            f = best_icp(observed[t], model, [prev], max_distance, iterations)
+            if f.residual > lost_factor * r0:
+                f = best_icp(observed[t], model, box_candidates(observed[t], model) + [prev], max_distance, iterations)
+            fits[t] = f
+            prev = f.T
+    return smooth_track(fits, observed)
+
+
+def smooth_track(fits: dict[int, RigidFit], observed: dict[int, np.ndarray], half: int = 1) -> dict[int, RigidFit]:
+    """Each pose the mean of its neighbours' within `half` frames, where both sides are seen (a centred
+    window: no lag on a steady motion; rotations by the chordal mean, the SVD projection of their
+    sum), where that does not fit its points worse."""
+    frames = sorted(fits)
+    out = {}
+    for t in frames:
+        window = range(t - half, t + half + 1)
+        if not all(u in fits for u in window):
+            out[t] = fits[t]
+            continue
+        near = [fits[u].T for u in window]
+        U, _, Vt = np.linalg.svd(sum(T[:3, :3] for T in near))
+        R = U @ np.diag([1, 1, np.linalg.det(U @ Vt)]) @ Vt
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, np.mean([T_[:3, 3] for T_ in near], axis=0)
+        r = residual(observed[t], fits[t].model, T)
+        out[t] = RigidFit(fits[t].model, T, r) if r <= fits[t].residual * 1.1 else fits[t]
+    return out

@@ -17,11 +17,13 @@ floor is at most the video's (`scene_jitter`: the median object's, most objects 
 And only contacts that persist for a
 few consecutive frames (`persistent_frames`) carry interaction: a noisy cloud brushing its
 neighbour for one frame does not pull it in.
-Roles (pieces count as their body): the tool is the level-1 object the hands touch longest; the
-object is the one the tool touches longest, a dynamic one first (the water, not the table the
-carton stood on); the receptacle is the kept object the object touches
-longest besides the tool; a hand can be the receptacle (holding the avocado). Objects kept without
-one of these roles are `other`.
+Roles (pieces count as their body): the tool is what the hand holds and moves, the level-1 object
+the hands touch that moves most; the object is what the tool acts on: of the tool's partners one
+it cuts (that splits), else a dynamic one, else any, the longest touched (the water, not the table
+the carton stood on; the pizza, not the board under the cut); the receptacle is what holds or
+receives the object, the kept object it touches longest besides the tool (the board under the cut,
+the cup poured into; a hand holding the avocado); the support (the table) is `support`. Objects
+kept without a role are `other` if they move, else distractors the hand brushed, dropped.
 """
 from __future__ import annotations
 
@@ -79,10 +81,12 @@ def scene_jitter(tracks: list[list[np.ndarray]]) -> float | None:
     return float(np.median(js)) if js else None
 
 
-def is_dynamic(frames: list[np.ndarray], threshold: float, noise_factor: float, floor: float | None = None) -> bool:
-    """Moves or deforms: its motion exceeds both `threshold` and `noise_factor` times its frame jitter,
-    the jitter taken as at most `floor` (the scene's, scene_jitter) when given."""
-    m = cloud_motion(frames)
+def is_dynamic(frames: list[np.ndarray], threshold: float, noise_factor: float, floor: float | None = None,
+               moved: float | None = None) -> bool:
+    """Moves or deforms: its motion (`moved`, cloud_motion of the frames if not given) exceeds both
+    `threshold` and `noise_factor` times its frame jitter, the jitter taken as at most `floor` (the
+    scene's, scene_jitter) when given."""
+    m = cloud_motion(frames) if moved is None else moved
     jitter = frame_jitter(frames) if floor is None else min(frame_jitter(frames), floor)
     return m > threshold and m > noise_factor * jitter
 
@@ -135,11 +139,25 @@ def _longest(candidates, partner: str, contact_frames, exclude=()) -> str | None
     return best
 
 
+def _carried(candidates, hands, contact_frames, moved: dict[str, float]) -> str | None:
+    """The tool: of the bodies the hands touch, the one that moves most (held and moved), ties by contact."""
+    score = {n: (moved.get(n, 0.0), sum(len(contact_frames.get(frozenset((h, n)), ())) for h in hands))
+             for n in sorted(candidates)}
+    score = {n: s for n, s in score.items() if s[1] > 0}
+    return max(score, key=lambda n: score[n]) if score else None
+
+
 def build_hierarchy(objects: list[str], hands: list[str], contact_frames: dict[frozenset, set[int]],
-                    dynamic: set[str], max_level: int, body_of: dict[str, str] | None = None) -> Hierarchy:
+                    dynamic: set[str], max_level: int, body_of: dict[str, str] | None = None,
+                    moved: dict[str, float] | None = None, support: str | None = None) -> Hierarchy:
     """Levels and roles of `objects` (hands among them) from per-frame contacts.
 
-    `dynamic`: objects that move, deform or split; `body_of`: piece -> the body it was cut from.
+    `dynamic`: objects that move, deform or split; `body_of`: piece -> the body it was cut from;
+    `moved`: how far each body moves (cloud_motion; the tool is the touched body that moves most,
+    by contact duration if not given); `support`: the object everything stands on (the table), role
+    `support` when kept without another role. A kept object with no role that neither moves nor is
+    the support is a distractor the hand brushed (the board beside the avocado held in the air):
+    it is dropped.
     """
     pairs = {p for p in contact_frames if len(p) == 2}
     level = propagate([h for h in hands if h in objects], pairs, max_level, set(dynamic) | set(hands))
@@ -157,19 +175,30 @@ def build_hierarchy(objects: list[str], hands: list[str], contact_frames: dict[f
         if p <= kept:
             inter.setdefault(q, set()).update(f)
     kept_bodies = {body(n) for n in kept}
-    tool = max(((sum(len(inter.get(frozenset((h, n)), ())) for h in hands), n)
-                for n in sorted(kept_bodies - set(hands)) if level.get(n) == 1), default=(0, None))
-    tool = tool[1] if tool[0] > 0 else None
-    # the object is acted on, so it moves or deforms: prefer dynamic partners of the tool
+    touched = {n for n in kept_bodies - set(hands) if level.get(n) == 1}
+    if moved is None:
+        moved = {}
+    tool = _carried(touched, hands, inter, moved)
+    # the object is what the tool acts on: one it cuts first, else one that moves or deforms, else
+    # the longest touched (the water, not the table the carton stood on; the pizza, not the board)
     obj = None
     if tool:
-        obj = _longest((kept_bodies & {body(d) for d in dynamic}) - set(hands), tool, inter) or \
-            _longest(kept_bodies - set(hands), tool, inter)
+        split = {body(c) for c in (body_of or {})}
+        others = kept_bodies - set(hands)
+        obj = _longest(others & split, tool, inter) or \
+            _longest(others & {body(d) for d in dynamic}, tool, inter) or _longest(others, tool, inter)
     receptacle = _longest(kept_bodies, obj, inter, exclude={tool}) if obj else None
     for name, role in ((tool, "tool"), (obj, "object"), (receptacle, "receptacle")):
         if name is not None and name in kept:
             roles[name] = role
-    for n in kept:
-        roles.setdefault(n, "other")
-    dropped = sorted(set(objects) - kept)
+    if support in kept and support not in roles:
+        roles[support] = "support"
+    for n in sorted(kept):
+        if n not in roles and body(n) in roles:         # pieces play their body's role
+            roles[n] = roles[body(n)]
+        if n not in roles and n not in dynamic:
+            del level[n]
+        else:
+            roles.setdefault(n, "other")
+    dropped = sorted(set(objects) - set(level))
     return Hierarchy(level, roles, dropped, receptacle, set(dynamic))

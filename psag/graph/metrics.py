@@ -1,16 +1,21 @@
 """The graph against the corpus's ground truth (nodes.parquet, edges.parquet, meta.json, scene geometry).
 
-- node position error (m) and orientation error (deg, the smallest over the four axis-sign choices
-  an oriented box cannot tell apart), and the angle of the first axis (sign-free: what a round
-  cross-section leaves defined), per node over the frames both see it (hands excluded: their true
-  frame is the grasp frame, not a box);
+- node position error (m) and orientation error (deg), raw (the geodesic angle) and symmetry-aware
+  (to the nearest copy of the true orientation under the true shape's symmetries, psag.graph.symmetry:
+  a cylinder's turns about its axis, a box's half-turns; a piece, whose true shape is not built here,
+  under the four axis-sign choices an oriented box cannot tell apart), and the angle of the first
+  axis (sign-free), per node over the frames both see it (hands excluded: their true frame is the
+  grasp frame, not a box);
 - retrieval category accuracy and the Chamfer distance (m) of each fitted rigid shape to the true
   one, both posed, at the frame with the most points;
 - contact precision / recall per frame over the pairs of the ground truth's interacting objects
   (roles hand, tool, object, receptacle, and their pieces); mean over frames where defined;
 - subtask boundary error (frames): the same splitting rule on the true contacts, mean distance of
   each true boundary to the nearest estimated one;
-- fraction of distractors kept: objects of role `other` in the corpus's evaluation roles.
+- fraction of distractors kept: objects of role `other` in the corpus's evaluation roles that the
+  graph keeps, the support excepted (the table, role `support`: what grounding stands the scene on);
+- the role table: per role (hand, tool, object, receptacle) the true objects of the nodes given it
+  (pieces as their body) against the corpus's evaluation roles; `roles_correct` when all four match.
 With perceived input (source `depth`) the estimate lives in its own world under track names: for
 evaluation only, it is mapped to the corpus world and each node is named after the true object
 whose mask covers most of its pixels. An anchored estimate (z-up, table at z = 0, as the corpus)
@@ -29,15 +34,16 @@ from psag.geometry import pose_matrix
 from psag.graph.build import Graph
 from psag.graph.fit import SIGN_FLIPS
 from psag.graph.subtasks import boundary_error, split_subtasks
+from psag.graph.symmetry import NONE, Symmetry, symmetric_angle_deg, symmetries
 from psag.shapes.library import chamfer, sample_surface
 
 
+BOX_SIGNS = Symmetry(tuple(SIGN_FLIPS))    # what an oriented box leaves undefined
+
+
 def angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    best = 180.0
-    for D in SIGN_FLIPS:
-        c = (np.trace((Ra @ D).T @ Rb) - 1) / 2
-        best = min(best, float(np.degrees(np.arccos(np.clip(c, -1, 1)))))
-    return best
+    """The smallest angle over the four axis-sign choices of an oriented box."""
+    return symmetric_angle_deg(Ra, Rb, BOX_SIGNS)
 
 
 def _root(name: str) -> str:
@@ -120,21 +126,24 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
     gt = {(r["frame"], r["node"]): r for r in gt_nodes}
     labels = {r["node"]: r["label"] for r in gt_nodes}
 
-    pos, ang, axis, per_node = [], [], [], {}
+    meta_ok = "params" in meta
+    surfaces = true_surfaces(meta) if meta_ok else {}   # scene geometry of the corpus
+    sym = {n: symmetries(p) for n, p in surfaces.items()}
+    pos, ang, raw, axis, per_node = [], [], [], [], {}
     for r in nodes:
         t = gt.get((r["frame"], r["node"]))
         if t is None or r["role"] == "hand":
             continue
         dp = float(np.linalg.norm(np.subtract(r["pos_world"], t["pos_world"])))
         Ra, Rb = pose_matrix(r["pos_world"], r["quat_world"])[:3, :3], pose_matrix(t["pos_world"], t["quat_world"])[:3, :3]
-        da = angle_deg(Ra, Rb)
+        da = symmetric_angle_deg(Ra, Rb, sym.get(r["node"], BOX_SIGNS))
+        dr = symmetric_angle_deg(Ra, Rb, NONE)
         dx = float(np.degrees(np.arccos(np.clip(abs(Ra[:, 0] @ Rb[:, 0]), 0, 1))))
-        pos.append(dp), ang.append(da), axis.append(dx)
-        e = per_node.setdefault(r["node"], {"pos": [], "ang": [], "axis": []})
-        e["pos"].append(dp), e["ang"].append(da), e["axis"].append(dx)
+        pos.append(dp), ang.append(da), raw.append(dr), axis.append(dx)
+        e = per_node.setdefault(r["node"], {"pos": [], "ang": [], "raw": [], "axis": []})
+        e["pos"].append(dp), e["ang"].append(da), e["raw"].append(dr), e["axis"].append(dx)
 
     cats = {rn(n): v["category"] for n, v in g.retrieval.items() if rn(n) in labels and "." not in rn(n)}
-    surfaces = true_surfaces(meta) if g.models and "params" in meta else {}   # scene geometry of the corpus
     fit_chamfer = {}
     for n, model in g.models.items():
         true = rn(n)
@@ -170,13 +179,18 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
     seen = {rn(n) for n in set(g.states) | set(g.hierarchy.dropped)}
     kept_true = {rn(n) for n in g.hierarchy.levels}
     distractors = [n for n in roles.get("other", []) if n in seen]
-    kept_d = [n for n in distractors if n in kept_true]
+    support = {rn(n) for n, r in g.hierarchy.roles.items() if r == "support"}
+    kept_d = [n for n in distractors if n in kept_true - support]
+    role_table = {r: {"estimated": sorted({_root(rn(n)) for n, x in g.hierarchy.roles.items() if x == r}),
+                      "true": sorted(roles.get(r, []))} for r in ("hand", "tool", "object", "receptacle")}
     mean = lambda v: round(float(np.mean(v)), 5) if v else None
     return {
         "nodes": len(g.states), "frames": n_frames,
-        "position_error_m": mean(pos), "orientation_error_deg": mean(ang), "first_axis_error_deg": mean(axis),
+        "position_error_m": mean(pos), "orientation_error_deg": mean(ang), "orientation_error_raw_deg": mean(raw),
+        "first_axis_error_deg": mean(axis),
         "per_node": {n: {"position_error_m": mean(v["pos"]), "orientation_error_deg": mean(v["ang"]),
-                         "first_axis_error_deg": mean(v["axis"])}
+                         "orientation_error_raw_deg": mean(v["raw"]), "first_axis_error_deg": mean(v["axis"]),
+                         "symmetry": sym[n].kind if n in sym else "box signs"}
                      for n, v in sorted(per_node.items())},
         "category_accuracy": mean([float(c == labels[n]) for n, c in cats.items()]),
         "categories": {n: {"retrieved": c, "true": labels[n]} for n, c in sorted(cats.items())},
@@ -185,7 +199,9 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
         "subtask_boundaries": {"estimated": est_b, "true": true_b,
                                "error_frames": (round(b_err, 3) if b_err is not None and np.isfinite(b_err) else None)},
         "distractors_kept_fraction": round(len(kept_d) / len(distractors), 4) if distractors else 0.0,
-        "distractors": {"seen": distractors, "kept": kept_d},
+        "distractors": {"seen": distractors, "kept": kept_d, "support": sorted(support)},
+        "roles_correct": all(v["estimated"] == v["true"] for v in role_table.values()) if roles else None,
+        "roles": role_table,
         "kept": {n: {"level": g.hierarchy.levels[n], "role": g.hierarchy.roles[n], "true_object": rn(n)}
                  for n in sorted(g.hierarchy.levels)},
         "dropped": g.hierarchy.dropped,

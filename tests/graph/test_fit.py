@@ -49,3 +49,26 @@ def test_oriented_box_of_a_rotated_box_gives_its_extents_and_axes():
     _, P, pext, _ = principal_pose(pts @ R.T)
     np.testing.assert_allclose(np.abs(P.T @ R), np.eye(3), atol=1e-3)
     assert np.linalg.det(P) > 0
+
+
+def test_fit_clip_tracks_a_moving_shape_seen_from_one_side_with_noise():
+    """A clip of 12 frames: the L turns and slides; each frame sees the half facing the camera, with
+    2 mm noise. The jointly fitted track is within 2 deg and 2 mm of the truth everywhere, and
+    smoother than fitting each frame alone."""
+    from psag.graph.fit import fit_clip
+    model = _l_shape()
+    rng = np.random.default_rng(5)
+    truth, observed = {}, {}
+    view = np.array([0.2, -0.3, 0.93])
+    for t in range(12):
+        T = _pose([0.4 + 0.05 * t, -0.3, 1.0 + 0.04 * t], [0.2 + 0.004 * t, 0.05, 0.1 - 0.002 * t])
+        pts = model @ T[:3, :3].T + T[:3, 3]
+        pts = pts[pts @ view < np.quantile(pts @ view, 0.6)]
+        truth[t], observed[t] = T, pts + rng.normal(scale=0.002, size=pts.shape)
+    fits = fit_clip(observed, model, max_distance=0.02, iterations=60)
+    ang = [np.degrees(Rotation.from_matrix(fits[t].T[:3, :3] @ truth[t][:3, :3].T).magnitude()) for t in truth]
+    pos = [np.linalg.norm(fits[t].T[:3, 3] - truth[t][:3, 3]) for t in truth]
+    assert max(ang) < 2.0 and max(pos) < 0.002
+    alone = [fit_rigid(observed[t], model, None, 0.02, 60).T for t in truth]
+    err_alone = np.mean([np.linalg.norm(alone[t][:3, 3] - truth[t][:3, 3]) for t in truth])
+    assert np.mean(pos) <= err_alone + 1e-4

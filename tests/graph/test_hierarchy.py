@@ -52,8 +52,11 @@ def test_build_hierarchy_roles_from_contact_durations():
     cf = {frozenset(("h", "k")): set(range(10)), frozenset(("k", "o")): set(range(4, 10)),
           frozenset(("o", "r")): set(range(10)), frozenset(("h", "x")): {3}}
     h = build_hierarchy(["h", "k", "o", "r", "x"], ["h"], cf, dynamic={"k", "o"}, max_level=3)
-    assert h.roles == {"h": "hand", "k": "tool", "o": "object", "r": "receptacle", "x": "other"}
-    assert h.levels == {"h": 0, "k": 1, "x": 1, "o": 2, "r": 3}
+    assert h.roles == {"h": "hand", "k": "tool", "o": "object", "r": "receptacle"}
+    assert h.levels == {"h": 0, "k": 1, "o": 2, "r": 3}     # x, still and brushed once, is a distractor
+    assert h.dropped == ["x"]
+    h = build_hierarchy(["h", "k", "o", "r", "x"], ["h"], cf, dynamic={"k", "o", "x"}, max_level=3)
+    assert h.roles["x"] == "other"                          # one that moves stays, without a role
 
 
 def test_a_deforming_object_passes_interaction_on_to_its_support():
@@ -75,8 +78,9 @@ def test_a_deforming_object_passes_interaction_on_to_its_support():
 def test_the_object_is_the_dynamic_partner_of_the_tool_before_a_longer_still_one():
     cf = {frozenset(("h", "carton")): set(range(10)), frozenset(("carton", "table")): set(range(6)),
           frozenset(("carton", "water")): {6, 7}, frozenset(("water", "cup")): {8, 9}}
-    h = build_hierarchy(["h", "carton", "table", "water", "cup"], ["h"], cf, dynamic={"carton", "water"}, max_level=3)
-    assert h.roles == {"h": "hand", "carton": "tool", "water": "object", "cup": "receptacle", "table": "other"}
+    h = build_hierarchy(["h", "carton", "table", "water", "cup"], ["h"], cf, dynamic={"carton", "water"}, max_level=3,
+                        support="table")
+    assert h.roles == {"h": "hand", "carton": "tool", "water": "object", "cup": "receptacle", "table": "support"}
 
 
 def test_only_contacts_lasting_a_few_frames_persist():
@@ -150,3 +154,32 @@ def test_the_anchoring_support_passes_nothing_on_though_its_points_drift():
     obs.anchored = True                                                             # table = the world's z = 0
     h = build_graph(obs, cfg, exact_retriever(), progress=False).hierarchy
     assert "table" not in h.dynamic and h.levels == {"hand": 0, "table": 1}
+
+
+def test_the_tool_is_what_the_hand_moves_not_the_board_it_leans_on():
+    """slicing_pizza as perceived: the hand touches the board a frame longer than the wheel it holds;
+    the wheel moves 20 cm, the board (depth noise) 4 cm; the pizza is cut (a piece), the board holds it."""
+    cf = {frozenset(("hand", "board")): set(range(30, 50)), frozenset(("hand", "slicer")): set(range(0, 19)),
+          frozenset(("slicer", "board")): set(range(16, 45)), frozenset(("slicer", "pizza")): set(range(20, 48)),
+          frozenset(("board", "pizza")): set(range(60)), frozenset(("board", "table")): set(range(60)),
+          frozenset(("pizza.1", "board")): set(range(43, 60))}
+    moved = {"hand": 0.38, "board": 0.047, "slicer": 0.22, "pizza": 0.058, "pizza.1": 0.03, "table": 0.0}
+    dyn = {"hand", "board", "slicer", "pizza", "pizza.1"}
+    names = ["hand", "board", "slicer", "pizza", "pizza.1", "table"]
+    h = build_hierarchy(names, ["hand"], cf, dyn, 3, {"pizza.1": "pizza"}, moved, support="table")
+    assert h.roles == {"hand": "hand", "slicer": "tool", "pizza": "object", "pizza.1": "object",
+                       "board": "receptacle", "table": "support"}
+    assert h.receptacle == "board"
+
+
+def test_a_still_object_the_hand_brushes_is_a_dropped_distractor_and_a_hand_can_be_the_receptacle():
+    """cutting_avocado: the left hand holds the avocado the knife cuts; the right hand rests on the
+    board once; the board never moves."""
+    cf = {frozenset(("right", "knife")): set(range(60)), frozenset(("right", "board")): set(range(10, 20)),
+          frozenset(("knife", "avocado")): set(range(20, 50)), frozenset(("left", "avocado")): set(range(60)),
+          frozenset(("knife", "board")): {44, 45, 46}}
+    moved = {"right": 0.3, "left": 0.05, "knife": 0.25, "board": 0.002, "avocado": 0.04}
+    h = build_hierarchy(["right", "left", "knife", "board", "avocado", "apple"], ["right", "left"], cf,
+                        {"knife", "avocado", "right", "left"}, 3, {}, moved, support="table")
+    assert h.roles == {"right": "hand", "left": "receptacle", "knife": "tool", "avocado": "object"}
+    assert h.dropped == ["apple", "board"]
