@@ -177,6 +177,7 @@ stages:
       - psag/graph/retrieval.py
       - psag/graph/stage.py
       - psag/graph/subtasks.py
+      - psag/graph/symmetry.py
       - psag/graph/tables.py
       - psag/perception/__init__.py
       - psag/perception/contracts.py
@@ -526,6 +527,7 @@ stages:
       - psag/graph/reader.py
       - psag/graph/retrieval.py
       - psag/graph/subtasks.py
+      - psag/graph/symmetry.py
       - psag/ground/__init__.py
       - psag/ground/actions.py
       - psag/ground/augment.py
