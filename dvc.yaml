@@ -173,6 +173,7 @@ stages:
       - psag/graph/fit.py
       - psag/graph/hierarchy.py
       - psag/graph/metrics.py
+      - psag/graph/physical.py
       - psag/graph/points.py
       - psag/graph/retrieval.py
       - psag/graph/stage.py

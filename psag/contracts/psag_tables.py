@@ -1,4 +1,4 @@
-"""The PSAG tables (DESIGN.md, Data products): nodes v2, edges v1, subtasks v2.
+"""The PSAG tables (DESIGN.md, Data products): nodes v3, edges v2, subtasks v3.
 
 Frames and units: SI, world z-up; positions in m; quaternions (w, x, y, z), unit norm.
 nodes: one row per (frame, node). `pos/quat_receptacle` is the node's pose in the frame of its
@@ -17,8 +17,16 @@ subtasks: one row per subtask, frames [start_frame, end_frame), with the constra
   starts it (`trigger`) and the edge it concerns (`src`, `dst`), which are null for `start`. v2: its
   goal, the relations the next subtask starts with: `goal_frame` and `goal_contacts`, the pairs of
   nodes in contact there.
-Reading a v1 nodes or subtasks file gives the v2 table with the new columns null; any other
-version is refused, naming it.
+v3 (what grounding and transfer need): nodes carry `pose_frame` (the world their poses are in:
+`table`, z-up with the table top at z = 0, or `camera0`, camera 0's frame), `material` (the engine
+preset of the node's category, psag.sim.MATERIALS; null for rigid bodies), `mass_kg` and `com_node`
+(estimated mass and centre of mass, node frame), the NUNOCS canonical frame of the category
+(`nunocs_origin`, node frame, the centre of mass; `nunocs_extent`, the per-axis normalisation:
+n = (p_node - origin) / extent) and, for deformables at key frames, `points` (world). Edges v2:
+`contact_weights`, the smoothed contact distribution over `contact_points` (sums to 1). Subtasks v3:
+`expected_pieces`, for a cut, the pieces of the cut body at its goal.
+Reading a file of an older version gives the current table with the columns added since null; any
+other version is refused, naming it.
 """
 from __future__ import annotations
 
@@ -69,8 +77,8 @@ def _frames_ordered(table: pa.Table):
 
 @dataclasses.dataclass(frozen=True)
 class UpgradingContract(TableContract):
-    """A contract that also reads files of its previous version: validated as that version, then given
-    the columns added since (all nullable) as nulls."""
+    """A contract that also reads files of its previous versions (a chain): validated as that version,
+    then given the columns added since (all nullable) as nulls."""
     previous: TableContract | None = None
 
     def read(self, path: str | os.PathLike) -> pa.Table:
@@ -80,13 +88,16 @@ class UpgradingContract(TableContract):
                 version = ((pq.read_schema(path).metadata or {}).get(VERSION_KEY, b"")).decode()
             except (pa.ArrowInvalid, OSError):
                 version = None                      # not Parquet: the plain reader names the problem
-            if version == str(self.previous.version):
+            if version != str(self.version) and self.previous.reads(version):
                 old = self.previous.read(path)
                 for f in self.fields:
                     if f.name not in old.column_names:
                         old = old.append_column(f, pa.nulls(len(old), f.type))
                 return self.validate(old.select([f.name for f in self.fields]).cast(self.schema), str(path))
         return super().read(path)
+
+    def reads(self, version: str | None) -> bool:
+        return super().reads(version) or (self.previous is not None and self.previous.reads(version))
 
 
 NODE_FIELDS_V1 = (
@@ -106,18 +117,28 @@ NODE_FIELDS_V1 = (
 )
 _NODE_CHECKS = dict(allowed={"role": frozenset(ROLES)}, checks=(_unit_quaternions("quat_world", "quat_receptacle"),))
 NODES_V1 = TableContract(name="nodes", version=1, fields=NODE_FIELDS_V1, **_NODE_CHECKS)
-NODES = UpgradingContract(
-    name="nodes", version=2,
-    fields=NODE_FIELDS_V1 + (
+NODE_FIELDS_V2 = NODE_FIELDS_V1 + (
         _f("shape_category", pa.string(), nullable=True, doc="category of the retrieved library shape"),
         _f("shape_index", pa.int32(), nullable=True, doc="row of the shape library fitted to the node"),
         _f("shape_similarity", pa.float64(), nullable=True, doc="cosine of the embeddings, retrieval"),
+)
+NODES_V2 = UpgradingContract(name="nodes", version=2, fields=NODE_FIELDS_V2, previous=NODES_V1, **_NODE_CHECKS)
+POSE_FRAMES = frozenset({"table", "camera0"})
+NODES = UpgradingContract(
+    name="nodes", version=3,
+    fields=NODE_FIELDS_V2 + (
+        _f("pose_frame", pa.string(), nullable=True, doc="table (z-up, table top z = 0) | camera0"),
+        _f("material", pa.string(), nullable=True, doc="engine preset of the category; null = rigid"),
+        _f("mass_kg", pa.float64(), nullable=True, doc="estimated mass"),
+        _f("com_node", VEC3, nullable=True, doc="estimated centre of mass, node frame, m"),
+        _f("nunocs_origin", VEC3, nullable=True, doc="NUNOCS origin (the centre of mass), node frame, m"),
+        _f("nunocs_extent", VEC3, nullable=True, doc="NUNOCS per-axis normalisation, m"),
+        _f("points", POINTS, nullable=True, doc="deformables at key frames: the node's points, world, m"),
     ),
-    previous=NODES_V1, **_NODE_CHECKS)
+    previous=NODES_V2, allowed={"role": frozenset(ROLES), "pose_frame": POSE_FRAMES},
+    checks=_NODE_CHECKS["checks"])
 
-EDGES = TableContract(
-    name="edges", version=1,
-    fields=(
+EDGE_FIELDS_V1 = (
         _f("frame", pa.int32()), _f("time", pa.float64(), doc="s"),
         _f("src", pa.string()), _f("dst", pa.string()),
         _f("relation", pa.string(), doc="contact | inside | split"),
@@ -132,9 +153,15 @@ EDGES = TableContract(
         _f("contact_area", pa.float64(), nullable=True, doc="m^2"),
         _f("force", VEC3, nullable=True, doc="N, by src on dst, world; null until ground"),
         _f("torque", VEC3, nullable=True, doc="N m, about dst's origin, world; null until ground"),
-    ),
-    allowed={"relation": RELATIONS},
 )
+EDGES_V1 = TableContract(name="edges", version=1, fields=EDGE_FIELDS_V1, allowed={"relation": RELATIONS})
+EDGES = UpgradingContract(
+    name="edges", version=2,
+    fields=EDGE_FIELDS_V1 + (
+        _f("contact_weights", pa.list_(pa.float32()), nullable=True,
+           doc="smoothed contact distribution over contact_points, sums to 1"),
+    ),
+    previous=EDGES_V1, allowed={"relation": RELATIONS})
 
 SUBTASK_FIELDS_V1 = (
     _f("subtask", pa.int32(), doc="index in time order"),
@@ -146,13 +173,18 @@ SUBTASK_FIELDS_V1 = (
 )
 _SUBTASK_CHECKS = dict(allowed={"trigger": TRIGGERS}, checks=(_frames_ordered,))
 SUBTASKS_V1 = TableContract(name="subtasks", version=1, fields=SUBTASK_FIELDS_V1, **_SUBTASK_CHECKS)
-SUBTASKS = UpgradingContract(
-    name="subtasks", version=2,
-    fields=SUBTASK_FIELDS_V1 + (
+SUBTASK_FIELDS_V2 = SUBTASK_FIELDS_V1 + (
         _f("goal_frame", pa.int32(), nullable=True, doc="frame whose relations are the goal"),
         _f("goal_contacts", pa.list_(pa.list_(pa.string(), 2)), nullable=True,
            doc="goal: the node pairs in contact at goal_frame"),
+)
+SUBTASKS_V2 = UpgradingContract(name="subtasks", version=2, fields=SUBTASK_FIELDS_V2, previous=SUBTASKS_V1,
+                                **_SUBTASK_CHECKS)
+SUBTASKS = UpgradingContract(
+    name="subtasks", version=3,
+    fields=SUBTASK_FIELDS_V2 + (
+        _f("expected_pieces", pa.int32(), nullable=True, doc="a cut: pieces of the cut body at the goal"),
     ),
-    previous=SUBTASKS_V1, **_SUBTASK_CHECKS)
+    previous=SUBTASKS_V2, **_SUBTASK_CHECKS)
 
 TABLES = {c.name: c for c in (NODES, EDGES, SUBTASKS)}

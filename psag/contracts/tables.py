@@ -41,6 +41,10 @@ class TableContract:
     def label(self) -> str:
         return f"{self.name} v{self.version}"
 
+    def reads(self, version: str | None) -> bool:
+        """Whether this contract reads files of schema `version` (an upgrading one: older ones too)."""
+        return version == str(self.version)
+
     def build(self, data: pa.Table | Mapping[str, Sequence] | Sequence[Mapping[str, Any]],
               source: str = "<data>") -> pa.Table:
         """A table of this schema from a pyarrow table, a column mapping or a list of row dicts."""

@@ -24,6 +24,7 @@ from psag.graph.subtasks import Subtask, split_subtasks
 
 
 FIT_POINTS = 600      # ICP sees at most this many observed points (evenly spread): enough for a pose
+NODE_POINTS = 256     # a deformable node keeps at most this many of its points per frame
 SEEN_QUANTILE = 0.8   # rigid shapes are sized to this quantile of the per-frame extents (occlusion shrinks, noise grows them)
 
 
@@ -41,8 +42,9 @@ class NodeState:
     frame: int
     T: np.ndarray                 # world from node frame
     scale: np.ndarray             # extents along the node's axes
-    lo: np.ndarray                # box lower corner in the node frame (for NUNOCS)
+    lo: np.ndarray                # box lower corner in the node frame
     n_points: int
+    points: np.ndarray | None = None   # deformables: the node's points (world, thinned), what a twin is built from
 
 
 @dataclass
@@ -197,7 +199,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
                 c, axes, ext, lo = principal_pose(obs.clouds[t][n], axes)
                 T = np.eye(4)
                 T[:3, :3], T[:3, 3] = axes, c
-                states[n][t] = NodeState(t, T, ext, lo, len(obs.clouds[t][n]))
+                states[n][t] = NodeState(t, T, ext, lo, len(obs.clouds[t][n]),
+                                         _thin(obs.clouds[t][n], NODE_POINTS).astype(np.float32))
 
     kept_contacts = {t: [c for c in cs if c.src in kept and c.dst in kept] for t, cs in contacts.items()}
     sets = [frozenset(frozenset((c.src, c.dst)) for c in kept_contacts[t] if c.contact) for t in range(obs.n_frames)]

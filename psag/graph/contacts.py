@@ -3,8 +3,9 @@
 Two objects touch when the smallest distance between their point clouds is under the threshold.
 The contact region on dst is a Gaussian-smoothed indicator over dst's points: each dst point gets
 the weight sum_i exp(-|p - c_i|^2 / 2 sigma^2) of the dst points c_i within the threshold of src,
-normalized to a peak of 1; the region is the points whose weight exceeds `cutoff`. This spreads
-the few closest points of a noisy cloud over a coherent patch, as the optimization needs.
+normalized to a peak of 1; the region is the points whose weight exceeds `cutoff`, and the contact
+distribution their weights normalised to sum 1 (what a KL term compares). This spreads the few
+closest points of a noisy cloud over a coherent patch, as the optimization needs.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ class PairContact:
     closest_src: np.ndarray
     closest_dst: np.ndarray
     region: np.ndarray            # (k,3) contact region on dst (world)
+    weights: np.ndarray           # (k,) the smoothed contact distribution over the region, sums to 1
     normal: np.ndarray | None     # unit, from dst towards src
     area: float                   # m^2, region points times the area each point stands for
     contact: bool
@@ -56,20 +58,22 @@ def pair_contact(src_name: str, src: np.ndarray, dst_name: str, dst: np.ndarray,
     """The contact record of two point clouds (`spacing`: the clouds' point spacing, for the area)."""
     dist, i, j = pair_distance(src, dst)
     touching = dist <= threshold
-    region = np.zeros((0, 3))
+    region, weights = np.zeros((0, 3)), np.zeros(0)
     normal, area = None, 0.0
     if touching:
         w = smoothed_region(dst, src, threshold, sigma, cutoff)
-        region = dst[w > cutoff]
+        region, weights = dst[w > cutoff], w[w > cutoff]
         area = float(len(region) * spacing ** 2)
         if len(region) > MAX_REGION_POINTS:
-            region = region[np.linspace(0, len(region) - 1, MAX_REGION_POINTS).astype(int)]
+            keep = np.linspace(0, len(region) - 1, MAX_REGION_POINTS).astype(int)
+            region, weights = region[keep], weights[keep]
+        weights = weights / weights.sum() if len(weights) else weights
         # normal: from the region's centre on dst towards the nearby src points
         near_src = src[cKDTree(dst).query(src)[0] <= threshold]
         n = (near_src.mean(0) if len(near_src) else src[i]) - (region.mean(0) if len(region) else dst[j])
         if np.linalg.norm(n) > 1e-9:
             normal = n / np.linalg.norm(n)
-    return PairContact(src_name, dst_name, dist, src[i].copy(), dst[j].copy(), region, normal, area, touching)
+    return PairContact(src_name, dst_name, dist, src[i].copy(), dst[j].copy(), region, weights, normal, area, touching)
 
 
 def pixel_footprint(points: np.ndarray, camera_centre: np.ndarray, fx: float) -> float:

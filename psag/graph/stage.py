@@ -87,7 +87,8 @@ def run_video(cfg: GraphConfig, video_id: str, inputs, out_dir: pathlib.Path, re
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"nodes": out_dir / "nodes.parquet", "edges": out_dir / "edges.parquet",
              "subtasks": out_dir / "subtasks.parquet", "metrics": out_dir / "metrics.json"}
-    NODES.write(tables.node_rows(g), paths["nodes"])
+    # the ground truth's world and an anchored estimate's are z-up with the table top at z = 0
+    NODES.write(tables.node_rows(g, "table" if cfg.source == "gt" or obs.anchored else "camera0"), paths["nodes"])
     EDGES.write(tables.edge_rows(g), paths["edges"])
     SUBTASKS.write(tables.subtask_rows(g), paths["subtasks"])
     align, rename = metrics.gt_alignment(obs, video) if cfg.source == "depth" else (None, None)

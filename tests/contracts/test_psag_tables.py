@@ -37,7 +37,7 @@ def test_nodes_round_trip(tmp_path):
     np.testing.assert_allclose(np.array(table.column("pos_world").to_pylist()), nodes_rows()["pos_world"])
     assert table.column("size_nunocs").null_count == 3  # optional column left out: null
     meta = pq.read_schema(path).metadata
-    assert meta[b"psag.table"] == b"nodes" and meta[b"psag.version"] == b"2"
+    assert meta[b"psag.table"] == b"nodes" and meta[b"psag.version"] == b"3"
     assert table.column("shape_index").null_count == 3  # no shape retrieved: null
 
 
@@ -68,7 +68,7 @@ def raw_nodes(tmp_path, mutate, metadata=None):
     (lambda t: t.drop_columns(["scale"]), None, "missing column 'scale'"),
     (lambda t: t.set_column(0, "frame", pa.array([0.0, 0.0, 1.0])), None, "column 'frame' has type double"),
     (lambda t: t.append_column("colour", pa.array(["r", "g", "b"])), None, "unexpected column 'colour'"),
-    (lambda t: t, {b"psag.table": b"nodes", b"psag.version": b"3"}, "schema version 3, this code reads version 2"),
+    (lambda t: t, {b"psag.table": b"nodes", b"psag.version": b"4"}, "schema version 4, this code reads version 3"),
     (lambda t: t, {b"psag.table": b"edges", b"psag.version": b"1"}, "holds table 'edges'"),
     (lambda t: t, {}, "holds table '<unlabelled>'"),
     (lambda t: t.set_column(4, pa.field("role", pa.string()), pa.array(["hand", "cup", None])),
@@ -96,11 +96,11 @@ def test_non_unit_quaternion_is_refused_on_write(tmp_path):
 def test_write_refuses_unknown_columns_and_bad_rows(tmp_path):
     rows = nodes_rows()
     rows["colour"] = ["r", "g", "b"]
-    with pytest.raises(ContractError, match="column 'colour' is not in nodes v2"):
+    with pytest.raises(ContractError, match="column 'colour' is not in nodes v3"):
         NODES.write(rows, tmp_path / "n.parquet")
     bad = edges_rows()
     bad[0]["closest_src"] = [0.0, 1.0]  # a 2-vector where a 3-vector belongs
-    with pytest.raises(ContractError, match="do not fit edges v1"):
+    with pytest.raises(ContractError, match="do not fit edges v2"):
         EDGES.write(bad, tmp_path / "e.parquet")
 
 
@@ -140,11 +140,31 @@ def test_version_1_files_read_as_version_2_with_the_new_columns_null(tmp_path):
         NODES.read(tmp_path / "broken_v1.parquet")
 
 
+def test_version_2_files_read_as_version_3_and_edges_v1_as_v2(tmp_path):
+    from psag.contracts.psag_tables import EDGES_V1, NODES_V2, SUBTASKS_V2
+    table = NODES.read(NODES_V2.write(nodes_rows(), tmp_path / "nodes_v2.parquet"))
+    assert table.schema.equals(NODES.schema, check_metadata=False)
+    assert all(table.column(c).null_count == 3 for c in ("pose_frame", "material", "mass_kg", "nunocs_extent", "points"))
+    edges = EDGES.read(EDGES_V1.write(edges_rows(), tmp_path / "edges_v1.parquet"))
+    assert edges.column("contact_weights").null_count == len(edges)
+    sub = [{"subtask": 0, "start_frame": 0, "end_frame": 10, "t_start": 0.0, "t_end": 0.66, "label": "cut",
+            "trigger": "split", "src": "cucumber", "dst": "cucumber.1", "goal_frame": 10, "goal_contacts": []}]
+    back = SUBTASKS.read(SUBTASKS_V2.write(sub, tmp_path / "sub_v2.parquet")).to_pylist()
+    assert back[0]["expected_pieces"] is None and back[0]["goal_frame"] == 10
+
+
+def test_a_pose_frame_outside_the_vocabulary_is_refused(tmp_path):
+    rows = nodes_rows()
+    rows["pose_frame"] = ["table", "table", "somewhere"]
+    with pytest.raises(ContractError, match="column 'pose_frame' has values \\['somewhere'\\]"):
+        NODES.write(rows, tmp_path / "n.parquet")
+
+
 def test_subtask_goals_round_trip(tmp_path):
     rows = [{"subtask": 0, "start_frame": 0, "end_frame": 10, "t_start": 0.0, "t_end": 0.66, "label": "approach",
              "trigger": "start", "src": None, "dst": None, "goal_frame": 10, "goal_contacts": [["hand", "knife"]]}]
     back = SUBTASKS.read(SUBTASKS.write(rows, tmp_path / "s.parquet")).to_pylist()
     assert back[0]["goal_contacts"] == [["hand", "knife"]] and back[0]["goal_frame"] == 10
     rows[0]["goal_contacts"] = [["hand", "knife", "cup"]]              # a goal relation is a pair
-    with pytest.raises(ContractError, match="do not fit subtasks v2"):
+    with pytest.raises(ContractError, match="do not fit subtasks v3"):
         SUBTASKS.write(rows, tmp_path / "s2.parquet")

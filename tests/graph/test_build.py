@@ -105,3 +105,31 @@ def test_an_object_coming_into_view_out_of_another_is_no_piece_of_it():
     g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
     assert g.parents == {} and g.splits == {}
     assert base_label("cucumber.2") == "cucumber" and base_label("pizza_8") == "pizza" and base_label("right_hand") == "right_hand"
+
+
+def test_v3_rows_carry_the_cut_s_pieces_the_contact_distribution_and_what_a_twin_needs(tmp_path):
+    frames = cutting_scene(8)
+    whole = frames[0]["cucumber"]
+    for t in range(6, 8):
+        del frames[t]["cucumber"]
+        frames[t]["cucumber.1"] = whole[whole[:, 0] < -0.002]
+        frames[t]["cucumber.2"] = whole[whole[:, 0] > 0.002]
+    g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
+    nodes, edges, subs = tables.node_rows(g), tables.edge_rows(g), tables.subtask_rows(g)
+    cut = [s for s in subs if s["trigger"] == "split"]
+    assert [s["expected_pieces"] for s in cut] == [3]                     # the body and its two pieces
+    assert all(s["expected_pieces"] is None for s in subs if s["trigger"] != "split")
+    for e in edges:
+        if e["contact_points"]:
+            assert len(e["contact_weights"]) == len(e["contact_points"])
+            assert sum(e["contact_weights"]) == pytest.approx(1.0, abs=1e-5)
+    keys = {s["start_frame"] for s in subs} | {s["goal_frame"] for s in subs}
+    cuc = [r for r in nodes if r["node"] == "cucumber"]
+    assert cuc[0]["material"] == "cucumber" and cuc[0]["pose_frame"] == "table"
+    assert {r["frame"] for r in cuc if r["points"] is not None} == {r["frame"] for r in cuc if r["frame"] in keys} | {0, 5}
+    # a 12 x 4 x 4 cm box of cucumber (950 kg/m^3): the mass of its hull, its centre at the node origin
+    assert cuc[0]["mass_kg"] == pytest.approx(950 * 0.12 * 0.04 * 0.04, rel=0.02)
+    np.testing.assert_allclose(cuc[0]["com_node"], [0, 0, 0], atol=2e-3)
+    knife = [r for r in nodes if r["node"] == "knife"][0]
+    assert knife["material"] is None and knife["points"] is None and knife["mass_kg"] > 0
+    assert NODES.read(NODES.write(nodes, tmp_path / "n.parquet")).num_rows == len(nodes)
