@@ -50,11 +50,17 @@ def _root(name: str) -> str:
     return name.split(".")[0]
 
 
-def true_surfaces(meta: dict) -> dict[str, np.ndarray]:
+def true_surfaces(meta: dict, n: int = 1024, seed: int = 0) -> dict[str, np.ndarray]:
     from psag.corpus.scene import build_objects, load_spec
     p = meta["params"]["video"]
     spec = load_spec(p["scene"], meta["video"])
-    return {k: sample_surface(g.mesh, 1024, 0)[0] for k, g in build_objects(spec, p["seed"]).items()}
+    return {k: sample_surface(g.mesh, n, seed)[0] for k, g in build_objects(spec, p["seed"]).items()}
+
+
+def true_symmetries(meta: dict) -> dict[str, Symmetry]:
+    """The rotational symmetries of each true object's shape (two samplings of its mesh)."""
+    a, b = true_surfaces(meta, 3000, 1), true_surfaces(meta, 3000, 2)
+    return {k: symmetries(a[k], b[k]) for k in a}
 
 
 def plane_alignment(W_est: np.ndarray, W_true: np.ndarray) -> np.ndarray:
@@ -128,7 +134,7 @@ def evaluate(g: Graph, pred_nodes: pathlib.Path, pred_edges: pathlib.Path, corpu
 
     meta_ok = "params" in meta
     surfaces = true_surfaces(meta) if meta_ok else {}   # scene geometry of the corpus
-    sym = {n: symmetries(p) for n, p in surfaces.items()}
+    sym = true_symmetries(meta) if meta_ok else {}
     pos, ang, raw, axis, per_node = [], [], [], [], {}
     for r in nodes:
         t = gt.get((r["frame"], r["node"]))

@@ -2,10 +2,11 @@
 
 A box's orientation is defined only up to the half-turns that map it onto itself, a cylinder's up to
 any turn about its axis (and a half-turn across it): an orientation error that ignores this charges
-an estimate for what no observation can tell. `symmetries` finds them from the surface samples of
-the shape in its own frame: the turns about its frame axes (the 24 rotations of the cube) that map
-the surface onto itself within its sampling noise, and the frame axes about which any turn does
-(tested at two angles that divide no full turn). `symmetric_angle_deg` is the geodesic angle to the
+an estimate for what no observation can tell. `symmetries` finds them from two independent surface
+samplings of the shape in its own frame: the turns about its frame axes (the 24 rotations of the
+cube) that map the first onto the second as closely as the unturned first lies on the second (its
+sampling noise, within a factor), and the frame axes about which any turn does (tested at two
+angles that divide no full turn). `symmetric_angle_deg` is the geodesic angle to the
 nearest symmetric copy of the true orientation; about a continuous axis the best turn is closed form.
 """
 from __future__ import annotations
@@ -48,16 +49,14 @@ def _self_distance(points: np.ndarray, tree: cKDTree, R: np.ndarray, centre: np.
     return float(tree.query((points - centre) @ R.T + centre)[0].mean())
 
 
-def symmetries(points: np.ndarray, tolerance: float | None = None) -> Symmetry:
-    """The rotational symmetries of the surface sampled by `points` (its own frame, turns about its
-    centroid). `tolerance` (m): the mean self-distance under which a turn counts as a symmetry; by
-    default 3 times the mean nearest-neighbour spacing of the samples plus 1% of its size."""
+def symmetries(points: np.ndarray, resampled: np.ndarray, factor: float = 1.5) -> Symmetry:
+    """The rotational symmetries of the surface sampled by `points` and, independently, by `resampled`
+    (its own frame, turns about its centroid): the turns that take `points` within `factor` times
+    their unturned mean distance to `resampled`."""
     points = np.asarray(points, float)
-    tree = cKDTree(points)
+    tree = cKDTree(np.asarray(resampled, float))
     centre = points.mean(0)
-    if tolerance is None:
-        spacing = float(tree.query(points, k=2)[0][:, 1].mean())
-        tolerance = 3 * spacing + 0.01 * float(np.ptp(points, axis=0).max())
+    tolerance = factor * _self_distance(points, tree, np.eye(3), centre)
     kept = [R for R in cube_rotations() if _self_distance(points, tree, R, centre) <= tolerance]
     kept.sort(key=lambda R: -np.trace(R))          # identity first, then a fixed order
     axis = None

@@ -76,7 +76,7 @@ def test_receptacle_frame_poses_compose_back_to_world():
         Tw = pose_matrix(r["pos_world"], r["quat_world"])
         Tr = pose_matrix(r["pos_receptacle"], r["quat_receptacle"])
         Tb = pose_matrix(board[r["frame"]]["pos_world"], board[r["frame"]]["quat_world"])
-        np.testing.assert_allclose(Tb @ Tr, Tw, atol=1e-9)
+        np.testing.assert_allclose(Tb @ Tr, Tw, atol=1e-8)   # quaternion round trips
         assert max(r["size_nunocs"]) == pytest.approx(1.0)
 
 
@@ -120,7 +120,7 @@ def test_v3_rows_carry_the_cut_s_pieces_the_contact_distribution_and_what_a_twin
     assert [s["expected_pieces"] for s in cut] == [3]                     # the body and its two pieces
     assert all(s["expected_pieces"] is None for s in subs if s["trigger"] != "split")
     for e in edges:
-        if e["contact_points"]:
+        if e.get("contact_points"):
             assert len(e["contact_weights"]) == len(e["contact_points"])
             assert sum(e["contact_weights"]) == pytest.approx(1.0, abs=1e-5)
     keys = {s["start_frame"] for s in subs} | {s["goal_frame"] for s in subs}
