@@ -192,10 +192,12 @@ stages:
       - psag/graph/fit.py
       - psag/graph/hierarchy.py
       - psag/graph/metrics.py
+      - psag/graph/physical.py
       - psag/graph/points.py
       - psag/graph/retrieval.py
       - psag/graph/stage.py
       - psag/graph/subtasks.py
+      - psag/graph/symmetry.py
       - psag/graph/tables.py
       - psag/perception/__init__.py
       - psag/perception/contracts.py
@@ -646,6 +648,7 @@ stages:
       - psag/graph/reader.py
       - psag/graph/retrieval.py
       - psag/graph/subtasks.py
+      - psag/graph/symmetry.py
       - psag/ground/__init__.py
       - psag/ground/actions.py
       - psag/ground/augment.py
