@@ -812,6 +812,7 @@ stages:
       - psag/graph/reader.py
       - psag/graph/retrieval.py
       - psag/graph/subtasks.py
+      - psag/graph/symmetry.py
       - psag/ground/__init__.py
       - psag/ground/actions.py
       - psag/ground/augment.py
