@@ -604,3 +604,101 @@ stages:
       - reports/transfer:
           cache: false
           persist: true
+  report:
+    # reports/index.html over what the stages above wrote; pictures beside it under reports/ (relative links)
+    cmd: .venv/bin/psag run report --profile ${profile}
+    deps:
+      - reports/metrics/corpus.json
+      - reports/metrics/shapes.json
+      - reports/metrics/perceive.json
+      - reports/metrics/depth.json
+      - reports/metrics/graph.json
+      - reports/metrics/ground.json
+      - reports/metrics/transfer.json
+      - reports/corpus
+      - reports/perceive
+      - reports/depth
+      - reports/graph
+      - reports/ground
+      - reports/transfer
+      - data/ground          # losses.parquet of every grounded video: the loss curves' plot data
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/ground/__init__.py
+      - psag/ground/tables.py
+      - psag/report/__init__.py
+      - psag/report/browser.py
+      - psag/report/config.py
+      - psag/report/contents.py
+      - psag/report/figures.py
+      - psag/report/page.py
+      - psag/report/plots.py
+      - psag/report/stage.py
+      - psag/report/version.py
+      - psag/stage.py
+    params:
+      - profile
+      - report
+      - corpus.videos        # the page's videos
+      - transfer.scenes      # and test scenes
+      - graph.source         # which graph pictures it shows
+      - graph.compare_source
+      - profiles.default.report
+    outs:
+      - reports/index.html:
+          cache: false
+          persist: true
+      - reports/plots:       # the data of dvc.yaml's top-level plots (loss curves, depth metrics)
+          cache: false
+          persist: true
+      - data/report:         # contents.json: what the page shows
+          persist: true
+    metrics:
+      - reports/metrics/report.json:
+          cache: false
+          persist: true     # a failed run must not delete the last good metrics
+    plots:
+      - reports/report:
+          cache: false
+          persist: true
+# `dvc plots show` / `dvc plots diff <rev>`: the pictures that compare parameter versions
+plots:
+  - reports/plots/losses:   # one plot per grounded video (psag.report.plots)
+      x: step
+      y: total
+      title: Eq. 1 total loss over the Adam steps (ground)
+      x_label: step (subtasks one after another)
+      y_label: total loss
+  - depth AbsRel per video (depth stage):
+      template: bar_horizontal
+      x: abs_rel_after
+      y:
+        reports/plots/depth.csv: video
+      title: AbsRel after the depth stage
+  - depth temporal inconsistency per video (depth stage):
+      template: bar_horizontal
+      x: temporal_consistency_after
+      y:
+        reports/plots/depth.csv: video
+      title: temporal inconsistency after the depth stage
+  - success per task and method (evaluate):
+      template: bar_horizontal
+      x: success_rate
+      y:
+        reports/evaluate/success.csv: label   # label = "<task> / <method>" (the evaluate stage writes it)
+      title: success rate per task and method (Table I)

@@ -265,6 +265,23 @@ transfer:
     ik_restarts: 12
     ik_min_distance: 0.01
 
+report:
+  # reports/index.html: one static page over whatever the stages wrote (pictures beside it under reports/)
+  title: PSAG report
+  stages:  # whose metrics, pictures and parameter version the page shows, in this order
+  - corpus
+  - shapes
+  - perceive
+  - depth
+  - graph
+  - ground
+  - transfer
+  - execute
+  - evaluate
+  browser_check: true        # open the page in headless Chromium: no console error, every image loads; screenshot
+  chromium: /usr/bin/chromium
+  screenshot_width: 1280
+
 profiles:
   ci:
     perceive:
@@ -344,6 +361,7 @@ profiles:
     shapes: {}
     ground: {}
     transfer: {}
+    report: {}
   paper:
     perceive: {}
     depth:

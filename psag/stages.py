@@ -17,9 +17,10 @@ PIPELINE: dict[str, str] = {
     "graph": "psag.graph.stage",
     "ground": "psag.ground.stage",       # learning to simulate: the grounded PSAG
     "transfer": "psag.transfer.stage",   # PSAG-to-real transfer on the test scenes: the robot program
+    "report": "psag.report.stage",       # reports/index.html over whatever the stages above wrote
 }
 # stages of the design still to be built (`psag stages` lists them as such)
-PLANNED = ("execute", "evaluate", "report")
+PLANNED = ("execute", "evaluate")
 
 
 def available() -> list[str]:

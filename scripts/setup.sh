@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-apt_pkgs=(libusb-1.0-0 libgomp1)
+apt_pkgs=(libusb-1.0-0 libgomp1 chromium)  # chromium: the report page's browser test (psag/report/browser.py)
 missing=()
 for p in "${apt_pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

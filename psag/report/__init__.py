@@ -1,0 +1,1 @@
+"""The report stage: one static page (reports/index.html) over whatever the other stages wrote."""
