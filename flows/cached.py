@@ -144,11 +144,14 @@ def _input_hashes(item: Item, root: pathlib.Path) -> dict[str, str]:
 
 def map_items(stage: str, items: Sequence[Item], run: Callable[[Item, pathlib.Path], ItemResult], code: str,
               root: str | pathlib.Path = prefect_env.ROOT, storage: str | pathlib.Path | None = None,
-              show_progress: bool = True) -> StageOutcome:
-    """Run the cached task over `items` in order (inside a flow); failures are collected, not raised.
+              show_progress: bool = True, parallel: bool = False) -> StageOutcome:
+    """Run the cached task over `items` (inside a flow); failures are collected, not raised.
 
     `root` is the workspace the artifacts live in (records hold paths relative to it), `storage`
     the result storage (default: root/.prefect/results), `code` the hash of the stage's code.
+    `parallel`: submit every item to the flow's task runner (Dask workers, flows/engine.py) and
+    collect them as they finish; else run them here, in order. Keys, record checks and the outcome
+    (in item order) are the same either way: they are made here, before any task runs.
     """
     root = pathlib.Path(root).resolve()
     storage = pathlib.Path(storage).resolve() if storage else root / ".prefect" / "results"
@@ -161,6 +164,20 @@ def map_items(stage: str, items: Sequence[Item], run: Callable[[Item, pathlib.Pa
             raise ValueError(f"{stage}: item {item.name!r} is listed twice")
         by_name[item.name] = item
     runner = make_item_task(stage, run, by_name, root, storage)
+
+    def settle(name: str, state) -> None:
+        if state.is_completed():
+            record = state.result()
+            outcome.results[name] = ItemResult({n: root / p for n, p in record["artifacts"].items()},
+                                               dict(record.get("facts") or {}))
+            if state.name == "Cached":
+                outcome.cached.append(name)
+        else:
+            exc = state.result(raise_on_failure=False)
+            outcome.failed[name] = f"{type(exc).__name__}: {exc}" if isinstance(exc, BaseException) else str(exc)
+            logger.error(f"{stage}:{name} failed: {outcome.failed[name]}")
+
+    pending = {}
     with _progress() if show_progress else _NoProgress() as bar:
         bar_task = bar.add_task(stage, total=len(items), item="")
         for item in items:
@@ -189,18 +206,20 @@ def map_items(stage: str, items: Sequence[Item], run: Callable[[Item, pathlib.Pa
                     outcome.recomputed[name] = problem
                     logger.warning(f"{stage}:{name}: {problem}; recomputing")
             call = runner.with_options(refresh_cache=True) if refresh else runner
-            state = call(name, key, return_state=True)
-            if state.is_completed():
-                record = state.result()
-                outcome.results[name] = ItemResult({n: root / p for n, p in record["artifacts"].items()},
-                                                   dict(record.get("facts") or {}))
-                if state.name == "Cached":
-                    outcome.cached.append(name)
+            if parallel:
+                pending[name] = call.submit(name, key)
             else:
-                exc = state.result(raise_on_failure=False)
-                outcome.failed[name] = f"{type(exc).__name__}: {exc}" if isinstance(exc, BaseException) else str(exc)
-                logger.error(f"{stage}:{name} failed: {outcome.failed[name]}")
-            bar.advance(bar_task)
+                settle(name, call(name, key, return_state=True))
+                bar.advance(bar_task)
+        if pending:
+            from prefect.futures import as_completed
+            names = {id(f): n for n, f in pending.items()}
+            for future in as_completed(list(pending.values())):
+                bar.update(bar_task, item=f"{stage}:{names[id(future)]} done")
+                bar.advance(bar_task)
+            for name in (n for n in outcome.order if n in pending):
+                pending[name].wait()
+                settle(name, pending[name].state)
     logger.info(outcome.summary())
     return outcome
 

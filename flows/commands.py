@@ -40,19 +40,30 @@ def _run_flow(call: Callable) -> int:
 
 
 def run(stage_name: str, profile: str | None, videos: Sequence[str] | None, params_path: str,
-        root: str | None = None) -> int:
+        root: str | None = None, dask: str | None = None, workers: int | None = None) -> int:
+    from .engine import choose, scheduler
     from .stage_flow import check, stage_flow
     try:
         stage = stages.get(stage_name)
         check(stage, profile=profile, videos=videos, params_path=params_path, root=root)
+        engine = choose(dask, workers)
     except (ConfigError, ValueError) as exc:   # bad parameters are named before a Prefect server starts
         return _fail(str(exc), 2)
-    return _run_flow(lambda: stage_flow(stage)(profile=profile, videos=videos, params_path=params_path, root=root))
+    with scheduler(*engine) as address:
+        return _run_flow(lambda: stage_flow(stage, address)(profile=profile, videos=videos, params_path=params_path,
+                                                            root=root))
 
 
-def batch(profile: str | None, params_path: str, root: str | None = None) -> int:
+def batch(profile: str | None, params_path: str, root: str | None = None, dask: str | None = None,
+          workers: int | None = None) -> int:
     from .batch import batch_flow
-    return _run_flow(lambda: batch_flow(profile=profile, params_path=params_path, root=root))
+    from .engine import choose
+    try:
+        engine, workers = choose(dask, workers)
+    except ValueError as exc:
+        return _fail(str(exc), 2)
+    return _run_flow(lambda: batch_flow(profile=profile, params_path=params_path, root=root, dask=engine,
+                                        workers=workers))
 
 
 def list_stages() -> int:
@@ -91,3 +102,37 @@ def dashboard(host: str, port: int) -> int:
         return 0
     finally:
         prefect_env.DASHBOARD_FILE.unlink(missing_ok=True)
+
+
+DEPLOYMENT = "psag-batch"
+
+
+def batch_deployment(profile: str | None = None, dask: str = "local", workers: int | None = None,
+                     params_path: str | None = None):
+    """The batch flow as a Prefect deployment of this checkout: its parameters (profile, params_path,
+    root, dask, workers) can be changed for each run started from the dashboard."""
+    from .batch import batch_flow
+    params_path = pathlib.Path(params_path or prefect_env.ROOT / "params.yaml").resolve()
+    return batch_flow.to_deployment(
+        name=DEPLOYMENT, tags=["psag"],
+        description="Every registered stage over the corpus, in pipeline order (psag batch). Parameters: "
+                    "profile (ci, default, paper), dask ('local', 'off' or tcp://host:8786), workers.",
+        parameters={"profile": profile, "params_path": str(params_path),
+                    "root": str(prefect_env.ROOT), "dask": dask, "workers": workers})
+
+
+def serve(profile: str | None, dask: str | None, workers: int | None, params_path: str | None = None) -> int:
+    """Serve the batch deployment until Ctrl-C; runs started from the dashboard execute here."""
+    from .engine import choose
+    try:
+        engine, workers = choose(dask, workers)
+    except ValueError as exc:
+        return _fail(str(exc), 2)
+    if not os.environ.get("PREFECT_API_URL"):
+        return _fail("no Prefect server to serve to: start `psag dashboard` first (in another shell)", 2)
+    prefect_env.require_api()
+    from prefect import serve as prefect_serve
+    print(f"serving deployment batch/{DEPLOYMENT}: start a run with parameters from the dashboard's "
+          f"Deployments page ({os.environ['PREFECT_API_URL'].removesuffix('/api')}); Ctrl-C stops")
+    prefect_serve(batch_deployment(profile, engine, workers, params_path))
+    return 0

@@ -54,8 +54,11 @@ def check(stage: Stage, profile: str | None = None, videos: Sequence[str] | None
         stage.check(cfg, ws)
 
 
-def stage_flow(stage: Stage):
-    """The Prefect flow of `stage` (named after it); it returns the StageOutcome or raises StageFailed."""
+def stage_flow(stage: Stage, dask: str | None = None):
+    """The Prefect flow of `stage` (named after it); it returns the StageOutcome or raises StageFailed.
+
+    dask: a Dask scheduler address (flows/engine.py) whose workers run the items through Prefect's
+    DaskTaskRunner; None runs them in this process, one after another."""
 
     @flow(name=stage.name, persist_result=False)
     def run_stage(profile: str | None = None, videos: Sequence[str] | None = None,
@@ -67,7 +70,7 @@ def stage_flow(stage: Stage):
             stage.check(cfg, ws)
         code = code_version(code_files(stage), prefect_env.ROOT, stage.data_exclude)
         outcome = map_items(stage.name, chosen, lambda item, out: stage.run_item(cfg, item, item.inputs, out),
-                            code, root=ws.root)
+                            code, root=ws.root, parallel=dask is not None)
         if stage.summarize is not None and len(chosen) == len(every) and outcome.results:
             write_json(ws.metrics(stage.name), stage.summarize(cfg, ws, outcome.results))
             logger.info(f"wrote {ws.metrics(stage.name)} over {len(outcome.results)} items")
@@ -77,4 +80,7 @@ def stage_flow(stage: Stage):
             raise StageFailed(stage.name, outcome.failed, outcome.summary())
         return outcome
 
-    return run_stage
+    if dask is None:
+        return run_stage
+    from .engine import task_runner
+    return run_stage.with_options(task_runner=task_runner(dask))

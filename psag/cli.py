@@ -1,8 +1,9 @@
 """The `psag` command line: run one stage, the batch of all stages, or the Prefect dashboard.
 
-    psag run corpus [--profile ci] [--video pouring_liquid ...]
+    psag run corpus [--profile ci] [--video pouring_liquid ...] [--dask tcp://host:8786] [--workers 2]
     psag batch [--profile ci]
     psag dashboard [--port 4200]
+    psag serve [--profile ci]            # the batch flow as a deployment: runs started from the dashboard
     psag stages
 
 Exit status: 0 all done, 1 some video or stage failed (the others were done), 2 bad parameters
@@ -28,6 +29,12 @@ def _parser() -> argparse.ArgumentParser:
     def common(sp):
         sp.add_argument("--profile", help="profile of params.yaml (default: env PSAG_PROFILE, then the file's `profile`)")
         sp.add_argument("--params", default=str(DEFAULT_PARAMS), help="parameter file (default: %(default)s)")
+        sp.add_argument("--dask", metavar="ENGINE", help=(
+            "where the items run: 'local' (a local Dask cluster of worker processes), a scheduler address "
+            "(tcp://host:8786: an existing cluster) or 'off' (this process, one after another); "
+            "default: env PSAG_DASK, else local"))
+        sp.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes of the local Dask cluster (default: env PSAG_WORKERS, else the cores)")
 
     run = sub.add_parser("run", help="run one stage over its items")
     run.add_argument("stage", help="stage name, e.g. corpus (see `psag stages`)")
@@ -39,6 +46,9 @@ def _parser() -> argparse.ArgumentParser:
     dash = sub.add_parser("dashboard", help="start a local Prefect server; runs of this checkout show in its UI")
     dash.add_argument("--host", default="127.0.0.1")
     dash.add_argument("--port", type=int, default=4200)
+    serve = sub.add_parser("serve", help=("serve the batch flow as a Prefect deployment (needs `psag dashboard`): "
+                                          "start runs with parameters from the dashboard"))
+    common(serve)
     sub.add_parser("stages", help="list the pipeline's stages and which exist")
     return p
 
@@ -50,11 +60,15 @@ def _commands():
 
 
 def cmd_run(args) -> int:
-    return _commands().run(args.stage, args.profile, args.video, args.params)
+    return _commands().run(args.stage, args.profile, args.video, args.params, dask=args.dask, workers=args.workers)
 
 
 def cmd_batch(args) -> int:
-    return _commands().batch(args.profile, args.params)
+    return _commands().batch(args.profile, args.params, dask=args.dask, workers=args.workers)
+
+
+def cmd_serve(args) -> int:
+    return _commands().serve(args.profile, args.dask, args.workers, args.params)
 
 
 def cmd_stages(_args) -> int:
@@ -67,7 +81,8 @@ def cmd_dashboard(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    return {"run": cmd_run, "batch": cmd_batch, "dashboard": cmd_dashboard, "stages": cmd_stages}[args.command](args)
+    return {"run": cmd_run, "batch": cmd_batch, "dashboard": cmd_dashboard, "serve": cmd_serve,
+            "stages": cmd_stages}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ from psag import cli
 def test_help_lists_the_commands():
     out = subprocess.run([sys.executable, "-m", "psag.cli", "--help"], capture_output=True, text=True)
     assert out.returncode == 0
-    for command in ("run", "batch", "dashboard", "stages"):
+    for command in ("run", "batch", "dashboard", "serve", "stages"):
         assert command in out.stdout
 
 
@@ -16,8 +16,8 @@ def test_stages_lists_the_pipeline_in_order(capsys):
     assert cli.main(["stages"]) == 0
     lines = capsys.readouterr().out.splitlines()
     names = [line.split()[0] for line in lines]
-    assert names == ["corpus", "shapes", "perceive", "depth", "graph", "ground", "transfer", "execute", "evaluate",
-                     "report"]
+    assert names == ["corpus", "shapes", "perceive", "depth", "graph", "ground", "transfer", "report", "execute",
+                     "evaluate"]
     assert lines[0].endswith("ready") and lines[-1].endswith("not yet built")
 
 

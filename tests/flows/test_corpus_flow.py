@@ -31,6 +31,7 @@ PARAMS = """
 @pytest.fixture
 def fake(monkeypatch, tmp_path):
     fake_corpus.CALLS.clear()
+    monkeypatch.setenv("PSAG_DASK", "off")   # CALLS is read in this process (tests/flows/test_engine.py: Dask)
     monkeypatch.setattr(stages, "PIPELINE", {"corpus": "tests.flows.fake_corpus"})
     root = tmp_path / "work"
     real = generic.workspace

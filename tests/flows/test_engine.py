@@ -1,0 +1,69 @@
+"""Items on Dask worker processes (flows/engine.py): the same bytes and records as one worker."""
+import json
+import os
+import pathlib
+
+import pytest
+import yaml
+
+from flows import engine
+from flows.stage_flow import stage_flow
+from psag import stages
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+VIDEOS = ("rolling_dough", "cutting_avocado")
+
+
+def test_engine_choice_follows_arguments_then_environment(monkeypatch):
+    monkeypatch.delenv(engine.ENV_ENGINE, raising=False)
+    monkeypatch.delenv(engine.ENV_WORKERS, raising=False)
+    assert engine.choose() == ("local", None)
+    monkeypatch.setenv(engine.ENV_ENGINE, "tcp://10.0.0.5:8786")
+    monkeypatch.setenv(engine.ENV_WORKERS, "3")
+    assert engine.choose() == ("tcp://10.0.0.5:8786", 3)
+    assert engine.choose("off", 1) == ("off", 1)
+    with pytest.raises(ValueError, match="'gpu'"):
+        engine.choose("gpu")
+    with pytest.raises(ValueError, match="at least 1"):
+        engine.choose("local", 0)
+    monkeypatch.setenv(engine.ENV_WORKERS, "two")
+    with pytest.raises(ValueError, match="PSAG_WORKERS='two'"):
+        engine.choose("local")
+
+
+def _files(folder: pathlib.Path) -> dict[str, bytes]:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _records(root: pathlib.Path) -> dict[str, dict]:
+    out = {}
+    for p in (root / ".prefect/results").iterdir():
+        payload = json.loads(json.loads(p.read_text())["result"])
+        payload.pop("facts")   # run times: the only part that may differ
+        out[p.name] = payload
+    return out
+
+
+def test_two_workers_write_the_bytes_and_records_of_one(tmp_path):
+    """Two ci corpus videos (shortened to 0.6 s) rendered on a local cluster of 1, then of 2 workers."""
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    ci = params["profiles"]["ci"]["corpus"]["videos"]
+    params["corpus"]["videos"] = {v: params["corpus"]["videos"][v] for v in VIDEOS}
+    params["profiles"]["ci"]["corpus"]["videos"] = {v: {**ci[v], "seconds": 0.6} for v in VIDEOS}
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    corpus = stages.get("corpus")
+    api = os.environ.get("PREFECT_API_URL")
+    root, roots = tmp_path / "ws", {n: tmp_path / f"workers{n}" for n in (1, 2)}
+    with engine.shared_api():   # one Prefect server for both runs and their workers
+        for n, kept in roots.items():
+            root.mkdir()        # the same place each time: the manifest holds absolute paths
+            with engine.scheduler("local", n) as address:
+                outcome = stage_flow(corpus, address)(profile="ci", params_path=str(tmp_path / "params.yaml"),
+                                                      root=str(root))
+            assert sorted(outcome.results) == sorted(VIDEOS) and not outcome.cached and not outcome.failed
+            root.rename(kept)   # records and all: the next run starts from nothing
+    one, two = (_files(r / "data/corpus") for r in roots.values())
+    assert set(one) == set(two) and len(one) > 10
+    assert [k for k in one if one[k] != two[k]] == []
+    assert _records(roots[1]) == _records(roots[2]) and len(_records(roots[1])) == len(VIDEOS)
+    assert os.environ.get("PREFECT_API_URL") == api   # the shared server is gone with its context
