@@ -11,6 +11,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -82,6 +83,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -137,6 +139,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -221,6 +224,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -289,6 +293,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -372,6 +377,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -478,6 +484,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -625,6 +632,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py

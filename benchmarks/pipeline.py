@@ -75,21 +75,25 @@ def main(argv=None) -> int:
                 print(f"{stage}, {n} worker(s) ...", flush=True)
                 results[stage][n] = run(stage, n, root, params)
                 load.append(os.getloadavg()[0])
-                print(f"  {results[stage][n]}", flush=True)
-    write(pathlib.Path(args.out), args.videos, results, load)
+                print(f"  {stage} {n}: {json.dumps(results[stage][n])}", flush=True)
+            write(pathlib.Path(args.out), args.videos, results, load)   # after each stage: a stopped run keeps its figures
     shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
 
 def write(out: pathlib.Path, videos, results: dict, load: list[float]) -> None:
     rows = []
-    for stage, r in results.items():
-        one, two = r[1], r[2]
+    done = {stage: r for stage, r in results.items() if 1 in r and 2 in r}
+    for stage in results:
+        if stage not in done:
+            rows.append(f"| {stage} | | | | not measured (the run was stopped for time) | |")
+            continue
+        one, two = done[stage][1], done[stage][2]
         rows.append(f"| {stage} | {one['items']} | {one['wall_s']} | {two['wall_s']} | "
                     f"**{one['wall_s'] / two['wall_s']:.2f}x** | {one['item_s']} / {two['item_s']} |"
                     + (f" failed: {', '.join(one['failed'] + two['failed'])}" if one["failed"] or two["failed"] else ""))
-    total1 = sum(r[1]["wall_s"] for r in results.values())
-    total2 = sum(r[2]["wall_s"] for r in results.values())
+    total1 = sum(r[1]["wall_s"] for r in done.values())
+    total2 = sum(r[2]["wall_s"] for r in done.values())
     text = f"""# Parallel batches: corpus, perceive and ground on 1 and 2 Dask workers
 
 `PYTHONPATH=$PWD .venv/bin/python benchmarks/pipeline.py` ({time.strftime('%Y-%m-%d', time.gmtime())},
@@ -99,13 +103,16 @@ then 2 worker processes (flows/engine.py: Prefect's DaskTaskRunner), ci profile,
 cluster's start. ground grounds the default run's PSAGs (data/graph of /work/final) at ci size, evaluation off.
 
 **The machine was loaded by other sessions throughout** (load average {min(load):.1f} to {max(load):.1f}
-on {os.cpu_count()} cores, sampled before and after each run): a second worker competes with those
-processes too, so these ratios are lower bounds of what 2 idle cores give, and not a quiet-machine figure.
+on {os.cpu_count()} cores, sampled before and after each run). With that many runnable processes the
+kernel shares the CPU per process, so a second worker gains a further share whatever the core count:
+the ratios below show that the items split evenly over the workers and that nothing serialises them
+(the flow, the cache, Prefect's API), not what two idle cores give; the walls are several times an
+idle machine's.
 
 | stage | items | 1 worker: wall s | 2 workers: wall s | speedup | sum of item seconds (1 / 2 workers) |
 |---|---|---|---|---|---|
 {chr(10).join(rows)}
-| all three | | {total1:.1f} | {total2:.1f} | **{total1 / total2:.2f}x** | |
+| {" + ".join(done) or "none"} | | {total1:.1f} | {total2:.1f} | **{total1 / max(total2, 1e-9):.2f}x** | |
 
 Goal of issue 18: >= 1.7x on 2 cores. The item seconds (each item's own wall) show how much the
 items slowed down when two ran at once on this shared machine.

@@ -111,10 +111,13 @@ def batch_deployment(profile: str | None = None, dask: str = "local", workers: i
                      params_path: str | None = None):
     """The batch flow as a Prefect deployment of this checkout: its parameters (profile, params_path,
     root, dask, workers) can be changed for each run started from the dashboard."""
+    from prefect.deployments.runner import EntrypointType
+
     from .batch import batch_flow
     params_path = pathlib.Path(params_path or prefect_env.ROOT / "params.yaml").resolve()
     return batch_flow.to_deployment(
-        name=DEPLOYMENT, tags=["psag"],
+        name=DEPLOYMENT, tags=["psag"], entrypoint_type=EntrypointType.MODULE_PATH,  # flows.batch.batch_flow
+        # (imported as a module: a file path would lose the package's relative imports)
         description="Every registered stage over the corpus, in pipeline order (psag batch). Parameters: "
                     "profile (ci, default, paper), dask ('local', 'off' or tcp://host:8786), workers.",
         parameters={"profile": profile, "params_path": str(params_path),

@@ -53,7 +53,7 @@ def scheduler(engine: str, workers: int | None = None) -> Iterator[str | None]:
 
     n = workers or os.cpu_count() or 1
     # processes, one thread each: warp's CPU kernels and the GIL would serialise threads
-    with shared_api(), LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    with shared_api(), LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                                     silence_logs=logging.WARNING) as cluster:
         yield cluster.scheduler_address
 

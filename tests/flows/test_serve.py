@@ -13,7 +13,9 @@ def test_the_deployment_runs_the_batch_flow_with_settable_parameters(tmp_path):
     assert dep.parameters == {"profile": "ci", "params_path": str(params), "root": str(commands.prefect_env.ROOT),
                               "dask": "local", "workers": 2}
     # every flow parameter can be set for a run from the dashboard (its form is this schema)
-    assert set(dep.parameter_openapi_schema["properties"]) == set(inspect.signature(batch_flow.fn).parameters)
+    schema = dep._parameter_openapi_schema.model_dump()["properties"]
+    assert set(schema) == set(inspect.signature(batch_flow.fn).parameters)
+    assert dep.entrypoint == "flows.batch.batch_flow"
 
 
 def test_serve_without_a_server_names_the_dashboard(monkeypatch, capsys):
