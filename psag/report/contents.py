@@ -45,6 +45,7 @@ class Contents:
     scenes: tuple[Section, ...]
     table1: str | None             # reports/evaluate/table1.md
     stages: tuple[StageSummary, ...]
+    evaluation: tuple[Picture, ...] = ()   # the evaluate stage's pictures (success bars), beside Table I
 
 
 def _section(ws: Workspace, name: str) -> dict:
@@ -79,8 +80,11 @@ def video_pictures(ws: Workspace, video: str) -> tuple[Picture, ...]:
 
 
 def scene_section(ws: Workspace, scene: str) -> Section:
-    pics = (_picture(ws, "fused cloud with the fitted objects", "transfer", f"{scene}_scene.png"),
-            _picture(ws, "the transferred tool path over the scene", "transfer", f"{scene}_path.png"))
+    pics = [_picture(ws, "fused cloud with the fitted objects", "transfer", f"{scene}_scene.png"),
+            _picture(ws, "the transferred tool path over the scene", "transfer", f"{scene}_path.png")]
+    # the execute stage's pictures of its trials: reports/execute/<scene>-s<seed>_<method>.png
+    pics += [_picture(ws, f"robot execution {p.stem}", "execute", p.name)
+             for p in sorted(ws.reports("execute").glob(f"{scene}-s*_*.png"))]
     links = []
     execute = ws.data("execute")
     if execute.is_dir():   # trials are <scene>-s<seed>/<method>/meshcat.html (the execute stage)
@@ -88,7 +92,7 @@ def scene_section(ws: Workspace, scene: str) -> Section:
             trial, method = replay.parent.parent.name, replay.parent.name
             links.append((f"robot replay {trial} ({method})",
                           pathlib.Path(os.path.relpath(replay, ws.root / "reports")).as_posix()))
-    return Section(scene, pics, tuple(links))
+    return Section(scene, tuple(pics), tuple(links))
 
 
 def read_metrics(path: pathlib.Path) -> dict | None:
@@ -109,4 +113,6 @@ def collect(ws: Workspace, stages: tuple[str, ...], code_root: pathlib.Path) -> 
                       for s in stages)
     return Contents(videos=tuple(Section(v, video_pictures(ws, v)) for v in videos),
                     scenes=tuple(scene_section(ws, s) for s in scenes),
-                    table1=table1.read_text() if table1.is_file() else None, stages=summaries)
+                    table1=table1.read_text() if table1.is_file() else None, stages=summaries,
+                    evaluation=tuple(_picture(ws, p.stem.replace("_", " "), "evaluate", p.name)
+                                     for p in sorted(ws.reports("evaluate").glob("*.png"))))

@@ -103,7 +103,7 @@ def render(c: Contents, title: str, overview: list[Picture], screenshot: tuple[s
             '<section id="overview"><h2>Across videos</h2>', *[_figure(p, ran) for p in overview], "</section>",
             '<section id="videos"><h2>Videos</h2>', *[_section("video", s, ran) for s in c.videos], "</section>",
             '<section id="scenes"><h2>Test scenes</h2>', *[_section("scene", s, ran) for s in c.scenes], "</section>",
-            f'<section id="table1"><h2>Table I</h2>{table1}</section>',
+            f'<section id="table1"><h2>Table I</h2>{table1}', *[_figure(p, ran) for p in c.evaluation], "</section>",
             '<section id="stages"><h2>Stages: metrics and the parameter version they came from</h2>',
             _stage_rows(c.stages), *[_stage_metrics(s) for s in c.stages], "</section>"]
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"

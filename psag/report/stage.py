@@ -44,6 +44,7 @@ def _contents(catalogue: dict, inputs) -> Contents:
     return Contents(
         videos=tuple(section(d) for d in catalogue["videos"]), scenes=tuple(section(d) for d in catalogue["scenes"]),
         table1=pathlib.Path(table1).read_text() if table1 else None,
+        evaluation=tuple(Picture(**p) for p in catalogue["evaluation"]),
         stages=tuple(StageSummary(s["name"], read_metrics(pathlib.Path(inputs[f"{s['name']}_metrics"]))
                                   if f"{s['name']}_metrics" in inputs else None, StageVersion(**s["version"]))
                      for s in catalogue["stages"]))

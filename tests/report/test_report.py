@@ -150,3 +150,20 @@ def test_a_picture_gone_before_the_page_opens_fails_the_report(ws):
     (ws.root / "reports/corpus/pouring_liquid.png").unlink()   # listed, then gone: a broken image
     with pytest.raises(ValueError, match="corpus/pouring_liquid.png"):
         STAGE.run_item(cfg, item, item.inputs, ws.data("report"))
+
+
+def test_robot_replays_and_evaluation_pictures_are_linked(ws):
+    pic = REPO / "reports/corpus/pouring_liquid.png"   # any real PNG stands for the stages' pictures
+    (ws.root / "reports/execute").mkdir(parents=True)
+    shutil.copy(pic, ws.root / "reports/execute" / f"{SCENE}-s0_psag.png")
+    (ws.root / "reports/evaluate").mkdir(parents=True)
+    shutil.copy(pic, ws.root / "reports/evaluate/success.png")
+    replay = ws.root / "data/execute" / f"{SCENE}-s0" / "psag" / "meshcat.html"
+    replay.parent.mkdir(parents=True)
+    replay.write_text("<html></html>")
+    _run(ws)
+    tags = _Tags()
+    tags.feed((ws.root / "reports/index.html").read_text())
+    assert f"execute/{SCENE}-s0_psag.png" in tags.imgs and "evaluate/success.png" in tags.imgs
+    assert f"../data/execute/{SCENE}-s0/psag/meshcat.html" in tags.links
+    assert (ws.root / "reports" / f"../data/execute/{SCENE}-s0/psag/meshcat.html").resolve() == replay.resolve()
