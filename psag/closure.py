@@ -25,6 +25,18 @@ def module_file(name: str, root: pathlib.Path) -> pathlib.Path | None:
     return None
 
 
+def _parse(path: pathlib.Path, tries: int = 5) -> ast.AST:
+    """ast.parse, again when CPython 3.11's AST builder trips over another thread compiling at the same
+    time (its recursion counter is shared: "AST constructor recursion depth mismatch", cpython
+    gh-106905); the Dask client's threads import modules while a flow computes its code key."""
+    for attempt in range(tries):
+        try:
+            return ast.parse(path.read_bytes(), filename=str(path))
+        except SystemError as exc:
+            if "recursion depth mismatch" not in str(exc) or attempt == tries - 1:
+                raise
+
+
 def _package_of(name: str, path: pathlib.Path) -> str:
     return name if path.name == "__init__.py" else name.rpartition(".")[0]
 
@@ -74,6 +86,6 @@ def import_closure(entry_module: str, repo_root: str | os.PathLike = ROOT) -> li
             if path is None:
                 continue  # outside the repository, or an attribute of a module (from m import func)
             seen[name] = path
-            tree = ast.parse(path.read_bytes(), filename=str(path))
+            tree = _parse(path)
             todo.extend(_imported(tree, name, path))
     return sorted(p.relative_to(root).as_posix() for p in set(seen.values()))
