@@ -12,6 +12,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -91,6 +92,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -152,6 +154,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -245,6 +248,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -294,6 +298,9 @@ stages:
       - profiles.default.vision
       - profiles.paper.vision
     outs:
+      - reports/bench/timings/vision.json:   # each item's seconds, out of the metrics
+          cache: false
+          persist: true
       - data/vision:
           persist: true
     metrics:
@@ -308,6 +315,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -388,6 +396,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -483,6 +492,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -596,6 +606,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -742,6 +753,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -888,6 +900,9 @@ stages:
       - profiles.default.transfer
       - profiles.paper.transfer
     outs:
+      - reports/bench/timings/execute.json:   # each item's seconds, out of the metrics
+          cache: false
+          persist: true
       - data/execute:
           persist: true
     metrics:
@@ -907,6 +922,7 @@ stages:
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
+      - flows/engine.py
       - flows/hashing.py
       - flows/prefect_env.py
       - flows/records.py
@@ -951,6 +967,9 @@ stages:
       - profiles.default.evaluate
       - profiles.paper.evaluate
     outs:
+      - reports/bench/timings/evaluate.json:   # each item's seconds, out of the metrics
+          cache: false
+          persist: true
       - data/evaluate:
           persist: true
       - reports/evaluate/table1.md:
@@ -970,6 +989,89 @@ stages:
       - reports/evaluate/failures.png:
           cache: false
           persist: true
+  report:
+    # reports/index.html over what the stages above wrote; pictures beside it under reports/ (relative links)
+    cmd: .venv/bin/psag run report --profile ${profile}
+    deps:
+      - reports/metrics/corpus.json
+      - reports/metrics/shapes.json
+      - reports/metrics/perceive.json
+      - reports/metrics/depth.json
+      - reports/metrics/graph.json
+      - reports/metrics/ground.json
+      - reports/metrics/transfer.json
+      - reports/metrics/execute.json
+      - reports/metrics/evaluate.json
+      - reports/corpus
+      - reports/perceive
+      - reports/depth
+      - reports/graph
+      - reports/ground
+      - reports/transfer
+      - reports/execute
+      - reports/evaluate/table1.md
+      - reports/evaluate/success.png
+      - reports/evaluate/failures.png
+      - data/ground          # losses.parquet of every grounded video: the loss curves' plot data
+      # code: the import closure of the stage (scripts/dvc_deps.py)
+      - flows/__init__.py
+      - flows/cached.py
+      - flows/engine.py
+      - flows/hashing.py
+      - flows/prefect_env.py
+      - flows/records.py
+      - flows/server.py
+      - flows/stage_flow.py
+      - psag/__init__.py
+      - psag/closure.py
+      - psag/config.py
+      - psag/contracts/__init__.py
+      - psag/contracts/atomic.py
+      - psag/contracts/errors.py
+      - psag/contracts/frames.py
+      - psag/contracts/psag_tables.py
+      - psag/contracts/tables.py
+      - psag/ground/__init__.py
+      - psag/ground/tables.py
+      - psag/report/__init__.py
+      - psag/report/browser.py
+      - psag/report/config.py
+      - psag/report/contents.py
+      - psag/report/figures.py
+      - psag/report/page.py
+      - psag/report/plots.py
+      - psag/report/stage.py
+      - psag/report/version.py
+      - psag/stage.py
+    params:
+      - profile
+      - report
+      - corpus.videos        # the page's videos
+      - transfer.scenes      # and test scenes
+      - graph.source         # which graph pictures it shows
+      - graph.compare_source
+      - profiles.default.report
+    outs:
+      - reports/bench/timings/report.json:   # each item's seconds, out of the metrics
+          cache: false
+          persist: true
+      - reports/index.html:
+          cache: false
+          persist: true
+      - reports/plots:       # the data of dvc.yaml's top-level plots (loss curves, depth metrics)
+          cache: false
+          persist: true
+      - data/report:         # contents.json: what the page shows
+          persist: true
+    metrics:
+      - reports/metrics/report.json:
+          cache: false
+          persist: true     # a failed run must not delete the last good metrics
+    plots:
+      - reports/report:
+          cache: false
+          persist: true
+# `dvc plots show` / `dvc plots diff <rev>`: the pictures that compare parameter versions
 
 plots:
   - success per task and method (evaluate):
@@ -978,3 +1080,21 @@ plots:
       y:
         reports/evaluate/success.csv: label   # label = "<task> / <method>" (the evaluate stage writes it)
       title: success rate per task and method (Table I)
+  - reports/plots/losses:
+      x: step
+      y: total
+      title: Eq. 1 total loss over the Adam steps (ground)
+      x_label: step (subtasks one after another)
+      y_label: total loss
+  - depth AbsRel per video (depth stage):
+      template: bar_horizontal
+      x: abs_rel_after
+      y:
+        reports/plots/depth.csv: video
+      title: AbsRel after the depth stage
+  - depth temporal inconsistency per video (depth stage):
+      template: bar_horizontal
+      x: temporal_consistency_after
+      y:
+        reports/plots/depth.csv: video
+      title: temporal inconsistency after the depth stage

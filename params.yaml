@@ -381,6 +381,23 @@ evaluate:
       max_crumbs: 0.04
       max_tool_force_N: 20.0         # peak force on the slicer (the demonstration peaks at ~1 N)
   z: 1.959964                # normal quantile of the 95 % Wilson intervals
+report:
+  # reports/index.html: one static page over whatever the stages wrote (pictures beside it under reports/)
+  title: PSAG report
+  stages:  # whose metrics, pictures and parameter version the page shows, in this order
+  - corpus
+  - shapes
+  - vision
+  - perceive
+  - depth
+  - graph
+  - ground
+  - transfer
+  - execute
+  - evaluate
+  browser_check: true        # open the page in headless Chromium: no console error, every image loads; screenshot
+  chromium: /usr/bin/chromium
+  screenshot_width: 1280
 
 profiles:
   ci:
@@ -505,6 +522,7 @@ profiles:
     transfer: {}
     execute: {}
     evaluate: {}
+    report: {}
   paper:
     perceive:
       learned:

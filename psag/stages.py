@@ -20,9 +20,10 @@ PIPELINE: dict[str, str] = {
     "transfer": "psag.transfer.stage",   # PSAG-to-real transfer on the test scenes: the robot program
     "execute": "psag.execute.stage",     # every method's program on the robot (Drake + MPM), per trial
     "evaluate": "psag.evaluate.stage",   # the success checks on the robot trials: Table I
+    "report": "psag.report.stage",       # reports/index.html over whatever the stages above wrote
 }
 # stages of the design still to be built (`psag stages` lists them as such)
-PLANNED = ("report",)
+PLANNED: tuple[str, ...] = ()
 
 
 def available() -> list[str]:
