@@ -192,7 +192,7 @@ def near_copy(layout: Layout, spec: SceneSpec, layout_m: float, camera_m: float)
     spec_kinds = sorted(o.kind for o in spec.objects)
     if spec_kinds != layout.kinds():
         return False
-    eye, target = np.asarray(spec.camera["eye"], float), np.asarray(spec.camera["target"], float)
+    eye, target = np.asarray(spec.camera.eye, float), np.asarray(spec.camera.target, float)
     if not any(np.linalg.norm(v.eye - eye) <= camera_m and np.linalg.norm(v.target - target) <= camera_m
                for v in layout.views):
         return False

@@ -19,7 +19,7 @@ def copy_of(spec, shift_m: float) -> Layout:
         pose = np.array(o.pose)
         pose[0, 3] += shift_m
         things.append(Thing(o.name, o.kind, pose))
-    eye, target = np.asarray(spec.camera["eye"], float), np.asarray(spec.camera["target"], float)
+    eye, target = np.asarray(spec.camera.eye, float), np.asarray(spec.camera.target, float)
     return Layout(0, things, [View(eye + [shift_m, 0, 0], target + [shift_m, 0, 0], 55.0, 0.0)],
                   np.array([0.0, 0.0, -1.0]), 0.004, 90)
 

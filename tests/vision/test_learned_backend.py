@@ -32,10 +32,9 @@ def video_without_ground_truth(tmp_path_factory):
     corpus.run_video(cfg, "rolling_dough", root / "rendered" / "rolling_dough", progress=False)
     d = root / "user" / "rolling_dough"
     shutil.copytree(root / "rendered" / "rolling_dough", d)
-    # the camera's calibration, as a user gives it beside the video; then every ground-truth file goes
-    meta = json.loads((d / "meta.json").read_text())
-    meta["intrinsics"] = CorpusVideo(d).calibration().tolist()
-    (d / "meta.json").write_text(json.dumps(meta))
+    # the camera's calibration stays beside the video (calibration.yaml, as a user gives it); every
+    # ground-truth file goes
+    assert CorpusVideo(d).calibration().K.shape == (3, 3)
     for name in GROUND_TRUTH:
         p = d / name
         shutil.rmtree(p) if p.is_dir() else p.unlink(missing_ok=True)
