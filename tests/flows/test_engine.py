@@ -44,6 +44,8 @@ def _records(root: pathlib.Path) -> dict[str, dict]:
     return out
 
 
+@pytest.mark.slow   # two Dask clusters and their Prefect server: minutes; and its server, gone afterwards,
+# leaves Prefect's process-wide clients pointing at it, so later tests of the session lose their API
 def test_two_workers_write_the_bytes_and_records_of_one(tmp_path):
     """Two ci corpus videos (shortened to 0.6 s) rendered on a local cluster of 1, then of 2 workers."""
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
