@@ -41,8 +41,11 @@ def items(cfg: ExecuteConfig, ws: Workspace) -> list[Item]:
     out = []
     for trial in trials_of(cfg):
         video = transfer.videos[trial.task]
-        inputs = {"scene": resolve_spec_path(f"test/{trial.scene}"), "demo_psag": ws.data(cfg.psag_source) / video,
-                  "demo_graph": ws.data("graph") / video, "shapes": _shapes_dir(ws)}
+        inputs = {"scene": resolve_spec_path(f"test/{trial.scene}"), "demo_graph": ws.data("graph") / video,
+                  "shapes": _shapes_dir(ws)}
+        # a video the ground stage could not ground fails the PSAG methods of its trials, not the baselines
+        if (ws.data(cfg.psag_source) / video).is_dir():
+            inputs["demo_psag"] = ws.data(cfg.psag_source) / video
         params = {"trial": dataclasses.asdict(trial), "execute": plain, "transfer": to_plain(transfer)}
         out.append(Item(id=trial.id, params=params, inputs=inputs, out_dir=ws.data("execute") / trial.id,
                         reports=ws.reports("execute")))
@@ -60,6 +63,12 @@ def trial_of(params: dict) -> Trial:
     v = dict(t.pop("variation"))
     v["shift_m"] = tuple(v["shift_m"])
     return Trial(**t, variation=Variation(**v))
+
+
+def _demo_psag(cfg: ExecuteConfig, inputs) -> pathlib.Path:
+    """The grounded PSAG, or where it would be (data/<psag_source>/<video>, beside data/graph/<video>)."""
+    graph = pathlib.Path(inputs["demo_graph"])
+    return pathlib.Path(inputs["demo_psag"]) if "demo_psag" in inputs else graph.parent.parent / cfg.psag_source / graph.name
 
 
 def run_item(cfg: ExecuteConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
@@ -94,7 +103,7 @@ def run_item(cfg: ExecuteConfig, item: Item, inputs, out_dir: pathlib.Path) -> I
             facts["methods"][name] = {"status": _status(mdir, name, trial.id, "no_program", cause)["status"]}
             continue
         ctx = MethodContext(task=trial.task, scene=trial.scene, trial_id=trial.id, view=seen.view, poses=seen.poses,
-                            model=seen.model, retriever=retriever, demo_psag=pathlib.Path(inputs["demo_psag"]),
+                            model=seen.model, retriever=retriever, demo_psag=_demo_psag(cfg, inputs),
                             demo_graph=pathlib.Path(inputs["demo_graph"]), shapes=pathlib.Path(inputs["shapes"]),
                             transfer=transfer, params=dict(cfg.methods_params.get(name, {})), work_dir=mdir / "work")
         status, f = run_method(name, METHODS[name], ctx, trial, spec, cfg, transfer, mdir, item.reports)

@@ -12,6 +12,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 def test_registered_and_items_are_the_ci_trials(tmp_path):
     st = stages.get("execute")
     assert "execute" not in stages.PLANNED
+    (tmp_path / "data" / "ground" / "cutting_vegetable").mkdir(parents=True)   # grounded: only this video
     ws = Workspace(tmp_path, ROOT / "params.yaml", "ci")
     cfg = ws.config("execute", st.config)
     items = st.items(cfg, ws)
@@ -21,6 +22,7 @@ def test_registered_and_items_are_the_ci_trials(tmp_path):
     it = items[1]
     assert it.out_dir == tmp_path / "data" / "execute" / it.id and it.reports == tmp_path / "reports" / "execute"
     assert it.inputs["demo_psag"] == tmp_path / "data" / "ground" / "cutting_vegetable"
+    assert "demo_psag" not in items[0].inputs    # not grounded: its PSAG methods fail, its baselines still run
     assert it.inputs["demo_graph"] == tmp_path / "data" / "graph" / "cutting_vegetable"
     assert it.inputs["scene"].name == "cutting_vegetable_banana.yaml"
     assert it.params["execute"]["methods"] == ["psag", "yodo"] and it.params["trial"]["seed"] == 200

@@ -32,6 +32,8 @@ def _psag(ctx: MethodContext, name: str, reoptimise: bool, fixed: dict, from_dem
     from psag.execute.methods.irl import optimised_from_plunge
     from psag.transfer.run import reoptimise_in_cell
 
+    if not ctx.demo_psag.is_dir():
+        raise MethodError(f"{name}: no grounded PSAG at {ctx.demo_psag} (the ground stage did not ground this video)")
     with as_method_error(name):
         rt = retargeted(ctx, ctx.demo_psag)
         folder = transferred_psag(ctx, rt, ctx.demo_psag)

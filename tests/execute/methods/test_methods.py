@@ -138,3 +138,14 @@ def test_unreachable_poses_are_a_method_error(setup):
 def test_registry_names_every_method():
     assert sorted(METHODS) == sorted(["psag", "psag_no_contact", "psag_no_ref", "psag_no_force", "yodo", "tf", "irl",
                                       "iw"])
+
+
+def test_an_ungrounded_video_fails_the_psag_methods_and_not_the_baselines(setup):
+    import dataclasses
+    tmp, lib, cfg, _, demo = setup
+    ctx = dataclasses.replace(C.context(tmp, "ungrounded", C.scene_model(lib, HOME), demo, lib, tmp / "shapes", cfg),
+                              demo_psag=tmp / "ground" / "not_grounded")
+    for method in ("psag", "psag_no_force"):
+        with pytest.raises(MethodError, match=f"{method}: no grounded PSAG at"):
+            METHODS[method](ctx)
+    assert METHODS["yodo"](ctx).control == "position"   # the graph PSAG alone: the baseline still has its program
