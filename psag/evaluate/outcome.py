@@ -1,4 +1,4 @@
-"""Reading one method's outcome folder of a trial (data/execute/<trial>/<method>/, /work/coord/EXECUTE.md):
+"""Reading one method's outcome folder of a trial (data/execute/<trial>/<method>/, written by psag/execute/runner.py):
 status.json, observables.parquet, final_state.npz and world.json, each checked for what the success
 checks use. Any problem is an OutcomeError naming the file and what is wrong with it.
 """

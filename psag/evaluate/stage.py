@@ -1,8 +1,8 @@
 """Stage `evaluate`: the success checks on every execute trial, and Table I.
 
 Items are the trials in data/execute/ (one folder each, with trial.json); an item judges every
-method folder of its trial (psag.evaluate.checks.judge on the outcome files of the execute contract,
-/work/coord/EXECUTE.md) into data/evaluate/<trial>/verdicts.json. An outcome file that is missing or
+method folder of its trial (psag.evaluate.checks.judge on the outcome files of the execute runner,
+psag/execute/runner.py) into data/evaluate/<trial>/verdicts.json. An outcome file that is missing or
 malformed makes that method's verdict a failure with cause `invalid_outcome` and the reader's message,
 so one bad method neither stops its trial nor the batch. The summary is Table I over all trials:
 reports/metrics/evaluate.json, reports/evaluate/table1.md (with the paper's Table I beside it),

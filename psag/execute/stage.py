@@ -22,15 +22,12 @@ from psag.corpus.scene import load_spec, resolve_spec_path
 from psag.execute.config import ExecuteConfig
 from psag.execute.metrics import read_statuses, summarize_trials
 from psag.execute.trials import Trial, Variation, trial_json, trials_of, varied_spec
+from psag.shapes.config import library_dir
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 from psag.transfer.config import TransferConfig
 
 log = logging.getLogger(__name__)
 
-
-def _shapes_dir(ws: Workspace) -> pathlib.Path:
-    from psag.shapes.config import ShapesConfig
-    return ws.root / ws.config("shapes", ShapesConfig).dir
 
 
 def items(cfg: ExecuteConfig, ws: Workspace) -> list[Item]:
@@ -42,7 +39,7 @@ def items(cfg: ExecuteConfig, ws: Workspace) -> list[Item]:
     for trial in trials_of(cfg):
         video = transfer.videos[trial.task]
         inputs = {"scene": resolve_spec_path(f"test/{trial.scene}"), "demo_graph": ws.data("graph") / video,
-                  "shapes": _shapes_dir(ws)}
+                  "shapes": library_dir(ws)}
         # a video the ground stage could not ground fails the PSAG methods of its trials, not the baselines
         if (ws.data(cfg.psag_source) / video).is_dir():
             inputs["demo_psag"] = ws.data(cfg.psag_source) / video
@@ -53,7 +50,7 @@ def items(cfg: ExecuteConfig, ws: Workspace) -> list[Item]:
 
 
 def check(cfg: ExecuteConfig, ws: Workspace) -> None:
-    require({"shape library": _shapes_dir(ws) / "library.npz"}, "execute", "(all)", "run the shapes stage of this profile")
+    require({"shape library": library_dir(ws) / "library.npz"}, "execute", "(all)", "run the shapes stage of this profile")
     require({f"{cfg.psag_source} PSAGs": ws.data(cfg.psag_source), "graph PSAGs": ws.data("graph")}, "execute", "(all)",
             f"run the {cfg.psag_source} and graph stages")
 

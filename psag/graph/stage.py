@@ -17,7 +17,7 @@ from psag.config import to_plain
 from psag.contracts import EDGES, NODES, SUBTASKS, write_json
 from psag.determinism import pin
 from psag.graph.config import GraphConfig
-from psag.shapes.config import ShapesConfig
+from psag.shapes.config import library_dir
 from psag.stage import Item, ItemResult, Stage, StageError, Workspace
 
 
@@ -26,10 +26,6 @@ def video_params(cfg: GraphConfig, video: str) -> dict:
     p.pop("compare_source")  # what else the stage builds does not change this build
     p["video"] = video
     return p
-
-
-def _shapes_dir(ws: Workspace) -> pathlib.Path:
-    return ws.root / ws.config("shapes", ShapesConfig).dir
 
 
 def items(cfg: GraphConfig, ws: Workspace) -> list[Item]:
@@ -47,7 +43,7 @@ def items(cfg: GraphConfig, ws: Workspace) -> list[Item]:
             video = CorpusVideo(ws.data("corpus") / v)
             if c.source == "gt" and (v in users or (video.meta_path.is_file() and not video.has_ground_truth)):
                 continue
-            inputs = {"corpus": ws.data("corpus") / v, "shapes": _shapes_dir(ws)}
+            inputs = {"corpus": ws.data("corpus") / v, "shapes": library_dir(ws)}
             if c.source == "depth":
                 inputs.update(depth=ws.data("depth") / v, perceive=ws.data("perceive") / v)
             out.append(Item(id=v, params=video_params(c, v), inputs=inputs, out_dir=data / v,
@@ -58,7 +54,7 @@ def items(cfg: GraphConfig, ws: Workspace) -> list[Item]:
 def check(cfg: GraphConfig, ws: Workspace) -> None:
     """The shape library is the shapes stage's output; graph never builds it itself."""
     from psag.shapes.train import LIBRARY_FILES
-    shapes = _shapes_dir(ws)
+    shapes = library_dir(ws)
     missing = [f for f in LIBRARY_FILES if not (shapes / f).is_file()]
     if missing:
         raise StageError(f"graph: no shape library at {shapes} ({', '.join(missing)} missing); "

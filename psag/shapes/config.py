@@ -5,6 +5,7 @@ from every corpus object) and the PointNet++-style encoder trained on partial, n
 """
 from __future__ import annotations
 
+import pathlib
 from dataclasses import dataclass
 
 from psag.config import output_path
@@ -49,3 +50,8 @@ class ShapesConfig:
     dir: str = output_path("data/shapes/default")   # the stage's output folder (one per profile), read by graph
     library: LibraryConfig = LibraryConfig()
     encoder: EncoderConfig = EncoderConfig()
+
+
+def library_dir(ws) -> pathlib.Path:
+    """The shapes stage's output of ws's profile (shapes.dir): the library the later stages retrieve from."""
+    return ws.root / ws.config("shapes", ShapesConfig).dir

@@ -16,15 +16,11 @@ import pathlib
 import time
 
 from psag.corpus.scene import resolve_spec_path
+from psag.shapes.config import library_dir
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 from psag.transfer.config import TransferConfig
 from psag.transfer.metrics import summarize_scenes
 
-
-def _shapes_dir(ws: Workspace) -> pathlib.Path:
-    """The shapes stage's output of this profile (shapes.dir): the library the graph stage retrieved from."""
-    from psag.shapes.config import ShapesConfig
-    return ws.root / ws.config("shapes", ShapesConfig).dir
 
 
 def _psag_dir(cfg: TransferConfig, ws: Workspace, task: str) -> pathlib.Path:
@@ -39,14 +35,14 @@ def items(cfg: TransferConfig, ws: Workspace) -> list[Item]:
     for scene in cfg.scenes:
         spec = load_spec(f"test/{scene}", scene)
         inputs = {"scene": resolve_spec_path(f"test/{scene}"), "psag": _psag_dir(cfg, ws, spec.task),
-                  "shapes": _shapes_dir(ws)}
+                  "shapes": library_dir(ws)}
         out.append(Item(id=scene, params=params_of(cfg, scene), inputs=inputs, out_dir=ws.data("transfer") / scene,
                         reports=ws.reports("transfer")))
     return out
 
 
 def check(cfg: TransferConfig, ws: Workspace) -> None:
-    require({"shape library": _shapes_dir(ws) / "library.npz"}, "transfer", "(all)",
+    require({"shape library": library_dir(ws) / "library.npz"}, "transfer", "(all)",
             "run the shapes stage of this profile")
     require({f"{cfg.psag_source} PSAGs": ws.data(cfg.psag_source)}, "transfer", "(all)",
             f"run the {cfg.psag_source} stage")

@@ -1,4 +1,4 @@
-"""Hand-built outcome folders of the execute contract (/work/coord/EXECUTE.md), written from numpy:
+"""Hand-built outcome folders of the execute contract (written by psag/execute/runner.py), written from numpy:
 status.json, observables.parquet, final_state.npz, world.json."""
 from __future__ import annotations
 
