@@ -27,6 +27,7 @@ sys.path.insert(0, str(ROOT))
 import yaml  # noqa: E402
 
 from flows import engine  # noqa: E402
+from flows.cached import StageFailed  # noqa: E402
 from flows.stage_flow import stage_flow  # noqa: E402
 from psag import stages  # noqa: E402
 
@@ -46,26 +47,32 @@ def bench_params(tmp: pathlib.Path, videos) -> pathlib.Path:
 
 def run(stage: str, workers: int, root: pathlib.Path, params: pathlib.Path) -> dict:
     t0 = time.perf_counter()
+    failed: list[str] = []
     with engine.scheduler("local", workers) as address:
-        outcome = stage_flow(stages.get(stage), address)(profile="ci", params_path=str(params), root=str(root))
+        try:
+            stage_flow(stages.get(stage), address)(profile="ci", params_path=str(params), root=str(root))
+        except StageFailed as e:    # a video the stage refuses is part of a batch: time the rest
+            failed = sorted(e.failed)
     wall = time.perf_counter() - t0
-    return {"wall_s": round(wall, 1), "items": len(outcome.results), "failed": sorted(outcome.failed),
-            "item_s": round(sum(r.facts.get("seconds", 0.0) for r in outcome.results.values()), 1)}
+    facts = json.loads((root / "reports/bench/timings" / f"{stage}.json").read_text())
+    return {"wall_s": round(wall, 1), "items": len(facts) + len(failed), "failed": failed,
+            "item_s": round(sum(f.get("seconds", 0.0) for f in facts.values()), 1)}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--videos", nargs="+", default=list(VIDEOS))
     ap.add_argument("--psag-data", default="/work/final/data", help="holds graph/<video>/ and shapes/default/")
+    ap.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES)
     ap.add_argument("--out", default=str(ROOT / "reports/bench/pipeline.md"))
     args = ap.parse_args(argv)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="psag-bench-"))
     params = bench_params(tmp, args.videos)
     src = pathlib.Path(args.psag_data)
-    results = {s: {} for s in STAGES}
+    results = {s: {} for s in args.stages}
     load = [os.getloadavg()[0]]
     with engine.shared_api():
-        for stage in STAGES:
+        for stage in args.stages:
             for n in (1, 2):
                 root = tmp / f"workers{n}"
                 if stage == "ground":
@@ -102,12 +109,11 @@ then 2 worker processes (flows/engine.py: Prefect's DaskTaskRunner), ci profile,
 ({', '.join(videos)}), a fresh workspace per worker count (nothing cached). The wall includes the
 cluster's start. ground grounds the default run's PSAGs (data/graph of /work/final) at ci size, evaluation off.
 
-**The machine was loaded by other sessions throughout** (load average {min(load):.1f} to {max(load):.1f}
-on {os.cpu_count()} cores, sampled before and after each run). With that many runnable processes the
-kernel shares the CPU per process, so a second worker gains a further share whatever the core count:
-the ratios below show that the items split evenly over the workers and that nothing serialises them
-(the flow, the cache, Prefect's API), not what two idle cores give; the walls are several times an
-idle machine's.
+Load average {min(load):.1f} to {max(load):.1f} on {os.cpu_count()} cores (sampled before and after each run). On a
+machine shared with other work the kernel shares the CPU per process, so a second worker gains a
+further share whatever the core count, and each item slows down when two run at once (see the item
+seconds); a load well above the core count makes the ratios say more about that sharing than about
+two idle cores.
 
 | stage | items | 1 worker: wall s | 2 workers: wall s | speedup | sum of item seconds (1 / 2 workers) |
 |---|---|---|---|---|---|
