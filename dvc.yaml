@@ -108,21 +108,19 @@ stages:
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
       - psag/corpus/__init__.py
-      - psag/corpus/calibration.py
       - psag/corpus/config.py
       - psag/corpus/errors.py
       - psag/corpus/meshes.py
       - psag/corpus/objects.py
       - psag/corpus/prompt.py
-      - psag/corpus/reader.py
       - psag/corpus/scene.py
-      - psag/corpus/videofile.py
       - psag/determinism.py
       - psag/geometry.py
       - psag/shapes/__init__.py
       - psag/shapes/config.py
       - psag/shapes/encoder.py
       - psag/shapes/library.py
+      - psag/shapes/novelty.py
       - psag/shapes/stage.py
       - psag/shapes/train.py
       - psag/shapes/views.py
@@ -130,7 +128,6 @@ stages:
     params:
       - profile
       - shapes
-      - corpus.videos
       - profiles.ci.shapes
       - profiles.default.shapes
       - profiles.paper.shapes
@@ -151,6 +148,7 @@ stages:
       - data/shapes
       - data/perceive   # read when graph.source is depth (the per-video cache keys only the source in force)
       - data/depth
+      - psag/corpus/scenes   # evaluation and the library's near-copy check: the video's scene
       # code: the import closure of the stage (scripts/dvc_deps.py)
       - flows/__init__.py
       - flows/cached.py
@@ -210,6 +208,7 @@ stages:
       - psag/shapes/config.py
       - psag/shapes/encoder.py
       - psag/shapes/library.py
+      - psag/shapes/novelty.py
       - psag/shapes/train.py
       - psag/shapes/views.py
       - psag/stage.py
@@ -690,6 +689,7 @@ stages:
       - psag/shapes/config.py
       - psag/shapes/encoder.py
       - psag/shapes/library.py
+      - psag/shapes/novelty.py
       - psag/shapes/train.py
       - psag/shapes/views.py
       - psag/sim/__init__.py
@@ -860,6 +860,7 @@ stages:
       - psag/shapes/config.py
       - psag/shapes/encoder.py
       - psag/shapes/library.py
+      - psag/shapes/novelty.py
       - psag/shapes/train.py
       - psag/shapes/views.py
       - psag/sim/__init__.py

@@ -70,11 +70,11 @@ def test_subtask_choice_does_not_follow_the_hash_seed():
 SHAPES = """
 import pathlib, sys
 from psag.config import load_config
-from psag.corpus.config import CorpusConfig
 from psag.shapes.config import ShapesConfig
+from psag.shapes.novelty import reference_specs
 from psag.shapes.train import train
 cfg = load_config("shapes", ShapesConfig, "params.yaml", "ci")
-train(cfg, load_config("corpus", CorpusConfig, "params.yaml", "ci").videos, pathlib.Path(OUT), progress=False)
+train(cfg, reference_specs(), pathlib.Path(OUT), progress=False)
 """
 
 

@@ -23,6 +23,7 @@ from psag.execute.config import ExecuteConfig
 from psag.execute.metrics import read_statuses, summarize_trials
 from psag.execute.trials import Trial, Variation, trial_json, trials_of, varied_spec
 from psag.shapes.config import library_dir
+from psag.shapes.novelty import check_test_scene
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 from psag.transfer.config import TransferConfig
 
@@ -80,6 +81,8 @@ def run_item(cfg: ExecuteConfig, item: Item, inputs, out_dir: pathlib.Path) -> I
     out_dir.mkdir(parents=True, exist_ok=True)
     transfer = from_mapping(TransferConfig, item.params["transfer"], "transfer")
     trial = trial_of(item.params["trial"])
+    # the library must not hold the scene's objects (a trial moves them, their shapes stay): psag.shapes.novelty
+    check_test_scene(inputs["shapes"], trial.scene, transfer.seed)
     spec = varied_spec(load_spec(f"test/{trial.scene}", trial.scene), trial.variation)
     write_json(out_dir / "trial.json", trial_json(trial, spec))
     retriever = Retriever.load(pathlib.Path(inputs["shapes"]))

@@ -18,6 +18,7 @@ from psag.contracts import EDGES, NODES, SUBTASKS, write_json
 from psag.determinism import pin
 from psag.graph.config import GraphConfig
 from psag.shapes.config import library_dir
+from psag.shapes.novelty import check_corpus_video
 from psag.stage import Item, ItemResult, Stage, StageError, Workspace
 
 
@@ -63,6 +64,8 @@ def check(cfg: GraphConfig, ws: Workspace) -> None:
 
 def run_item(cfg: GraphConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
     build = next(c for c in cfg.builds() if c.source == item.params["source"])
+    # the library must not hold this video's objects: checked here, where it is used (psag.shapes.novelty)
+    check_corpus_video(inputs["shapes"], inputs["corpus"], item.id)
     return run_video(build, item.id, inputs, out_dir, item.reports)
 
 

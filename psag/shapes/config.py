@@ -1,7 +1,8 @@
 """ShapesConfig: the `shapes` section of params.yaml (the helper stage of graph) after the profile.
 
 The procedural shape library (how many instances per category, their seeds, how far they must stay
-from every corpus object) and the PointNet++-style encoder trained on partial, noisy views of it.
+from every object of the scene specs) and the PointNet++-style encoder trained on partial, noisy
+views of it.
 """
 from __future__ import annotations
 
@@ -14,9 +15,9 @@ from psag.config import output_path
 @dataclass(frozen=True)
 class LibraryConfig:
     per_category: int = 16        # procedural instances of every category
-    seed: int = 7919              # library seeds start here; the corpus uses small seeds (checked by Chamfer)
+    seed: int = 7919              # library seeds start here; a draw copying a scene spec's object is skipped
     surface_points: int = 1024    # points sampled on every library mesh
-    min_corpus_chamfer_m: float = 0.001   # a library shape closer than this to a corpus object is refused
+    min_corpus_chamfer_m: float = 0.001   # closer to a scene object than this (or 1.25 sampling floors): a near-copy
 
     def __post_init__(self) -> None:
         if self.per_category < 1 or self.surface_points < 64:

@@ -3,14 +3,16 @@
 Each instance is built by the corpus's kind builders (psag.corpus.objects) from size parameters
 drawn around the builder's defaults (each size factor in [0.7, 1.4]) with library seeds, so a
 library shape has the category's canonical frame (the knife's edge centre, the cup's axis, ...)
-but never the geometry of a corpus object: every instance is checked by Chamfer distance against
-every corpus object of its category and refused when closer than `min_corpus_chamfer_m`.
+but never the geometry of an object of the repository's scene specs: a draw that is a near-copy of
+one (psag.shapes.novelty) is refused. Which videos the corpus renders, and their seeds, are no input:
+the stages that use the library check the objects they see against it.
 Deformable categories (material in the corpus) are marked: their pose follows the points.
 """
 from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import open3d as o3d
@@ -80,47 +82,22 @@ def make_shape(category: str, seed: int, n_points: int) -> Shape:
     return Shape(category, seed, size, pts, nrm)
 
 
-def generate(per_category: int, seed: int, n_points: int, corpus: dict[str, list[np.ndarray]],
-             min_chamfer: float, progress=None) -> tuple[list[Shape], dict[str, float]]:
-    """The library, and per category the smallest Chamfer distance of an instance to a corpus object.
-
-    `corpus`: category -> (surface points, noise floor) of the corpus objects of that category
-    (category frame). The floor is the Chamfer distance between two samplings of the same corpus
-    mesh: an instance within 1.25 times that of a corpus object could be that object, and is refused.
-    """
-    shapes, closest = [], {}
+def generate(per_category: int, seed: int, n_points: int, refused: Callable[[Shape], bool] = lambda s: False,
+             progress=None) -> list[Shape]:
+    """The library: `per_category` instances of every category, from seeds `seed`, `seed` + 1, ..., skipping
+    every draw `refused` refuses (a near-copy of a scene object, psag.shapes.novelty)."""
+    shapes = []
     for c in CATEGORIES:
         made, s = 0, seed
-        closest[c] = float("inf")
         while made < per_category:
             if s - seed > 20 * per_category:
-                raise RuntimeError(f"shape library: category {c!r}: {s - seed} draws, all too close to corpus objects")
+                raise RuntimeError(f"shape library: category {c!r}: {s - seed} draws, all refused as near-copies")
             shape = make_shape(c, s, n_points)
             s += 1
-            refs = corpus.get(c, [])
-            margins = [chamfer(shape.points, ref) - max(min_chamfer, 1.25 * floor) for ref, floor in refs]
-            d = min((chamfer(shape.points, ref) for ref, _ in refs), default=float("inf"))
-            if margins and min(margins) < 0:
-                continue                          # too close to a corpus object: not a library member
-            closest[c] = min(closest[c], d)
+            if refused(shape):
+                continue
             shapes.append(shape)
             made += 1
             if progress is not None:
                 progress()
-    return shapes, closest
-
-
-def corpus_surfaces(videos: dict, n_points: int) -> dict[str, list[tuple[np.ndarray, float]]]:
-    """Surface samples and sampling noise floor of every corpus object per category (scene specs and seeds)."""
-    from psag.corpus.scene import build_objects, load_spec
-
-    out: dict[str, list[tuple[np.ndarray, float]]] = {}
-    for vid, v in videos.items():
-        spec = load_spec(v.scene, vid)
-        geometry = build_objects(spec, v.seed)
-        for o in spec.objects:
-            if o.name in geometry and o.kind in CATEGORIES:
-                a = sample_surface(geometry[o.name].mesh, n_points, 0)[0]
-                b = sample_surface(geometry[o.name].mesh, n_points, 1)[0]
-                out.setdefault(o.kind, []).append((a, chamfer(a, b)))
-    return out
+    return shapes

@@ -2,8 +2,10 @@
 
 Writes <out>/library.npz (points, categories, seeds), <out>/encoder.pt (weights and settings),
 <out>/embeddings.npy (one mean embedding per library shape, from fresh views) and
-<out>/summary.json (loss per epoch, held-out category accuracy, closest corpus Chamfer; the
-timings are facts of the cached record, returned in the ItemResult).
+<out>/summary.json (first and last loss, held-out category accuracy, per category the closest
+Chamfer distance to a scene spec's object; the timings are facts of the cached record, returned in
+the ItemResult). library.npz records the near-copy threshold, which the stages that use the library
+check their objects against (psag.shapes.novelty).
 Held-out accuracy is measured on views drawn with another seed than any training view.
 """
 from __future__ import annotations
@@ -21,7 +23,8 @@ from psag.determinism import pin
 from psag.shapes.config import ShapesConfig
 from psag.stage import ItemResult
 from psag.shapes.encoder import PointNet2Encoder
-from psag.shapes.library import CATEGORIES, Shape, corpus_surfaces, generate
+from psag.shapes.library import CATEGORIES, Shape, generate
+from psag.shapes.novelty import closest, near_copies, spec_objects
 from psag.shapes.views import canonical, partial_view, perceived_noise
 
 
@@ -64,12 +67,15 @@ def embed_clouds(model: PointNet2Encoder, clouds: list[np.ndarray], n: int, seed
         return model.embed(torch.from_numpy(np.stack(xyz)), torch.from_numpy(np.stack(ext))).numpy()
 
 
-def train(cfg: ShapesConfig, corpus_videos: dict, out_dir: pathlib.Path, progress: bool = True) -> ItemResult:
+def train(cfg: ShapesConfig, spec_paths: dict, out_dir: pathlib.Path, progress: bool = True) -> ItemResult:
+    """The library (no near-copy of an object of the scene specs `spec_paths`, name -> file) and its encoder."""
     e, lib = cfg.encoder, cfg.library
     pin(e.seed, e.threads)
     t0 = time.perf_counter()
-    refs = corpus_surfaces(corpus_videos, lib.surface_points)
-    shapes, closest = generate(lib.per_category, lib.seed, lib.surface_points, refs, lib.min_corpus_chamfer_m)
+    refs = spec_objects(spec_paths, lib.surface_points)
+    near = lambda s: bool(near_copies(s.points[None], [s.category], [s.seed], refs, lib.min_corpus_chamfer_m))  # noqa: E731
+    shapes = generate(lib.per_category, lib.seed, lib.surface_points, near)
+    gap = closest(np.stack([s.points for s in shapes]), [s.category for s in shapes], refs)
     t_lib = time.perf_counter() - t0
     cats = np.array([CATEGORIES.index(s.category) for s in shapes])
     model = PointNet2Encoder(e.embed_dim, len(CATEGORIES))
@@ -114,7 +120,8 @@ def train(cfg: ShapesConfig, corpus_videos: dict, out_dir: pathlib.Path, progres
     with atomic_path(paths["library"]) as tmp, open(tmp, "wb") as f:
         np.savez_compressed(f, points=np.stack([s.points for s in shapes]).astype(np.float32),
                             categories=np.array([s.category for s in shapes]), seeds=np.array([s.seed for s in shapes]),
-                            sizes=np.array([json.dumps(s.size) for s in shapes]))
+                            sizes=np.array([json.dumps(s.size) for s in shapes]),
+                            min_corpus_chamfer_m=np.float64(lib.min_corpus_chamfer_m))
     with atomic_path(paths["encoder"]) as tmp:
         torch.save({"state": model.state_dict(), "embed_dim": e.embed_dim, "points": e.points,
                     "categories": list(CATEGORIES)}, tmp)
@@ -123,7 +130,7 @@ def train(cfg: ShapesConfig, corpus_videos: dict, out_dir: pathlib.Path, progres
     # the seconds go into the cached record (facts), not summary.json: a retrain writes the same bytes
     summary = {"shapes": len(shapes), "categories": len(CATEGORIES), "epochs": e.epochs, "loss_first": round(losses[0], 4),
                "loss_last": round(losses[-1], 4), "held_out_view_category_accuracy": round(held_out, 4),
-               "closest_corpus_chamfer_m": {k: (round(v, 5) if np.isfinite(v) else None) for k, v in closest.items()}}
+               "closest_scene_chamfer_m": {c: round(gap[c], 5) if c in gap else None for c in CATEGORIES}}
     write_json(paths["summary"], summary)
     return ItemResult(paths, {"library_seconds": round(t_lib, 2), "train_seconds": round(t_train, 2)})
 

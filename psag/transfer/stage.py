@@ -17,6 +17,7 @@ import time
 
 from psag.corpus.scene import resolve_spec_path
 from psag.shapes.config import library_dir
+from psag.shapes.novelty import check_test_scene
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 from psag.transfer.config import TransferConfig
 from psag.transfer.metrics import summarize_scenes
@@ -52,6 +53,8 @@ def run_item(cfg: TransferConfig, item: Item, inputs, out_dir: pathlib.Path) -> 
     from psag.transfer.run import run_scene
 
     t0 = time.perf_counter()
+    # the library must not hold this scene's objects: checked here, where it is used (psag.shapes.novelty)
+    check_test_scene(inputs["shapes"], item.id, cfg.seed)
     reports = pathlib.Path(item.reports) if item.reports else pathlib.Path(out_dir)
     _, facts = run_scene(cfg, item.id, pathlib.Path(inputs["psag"]), pathlib.Path(inputs["shapes"]),
                          pathlib.Path(out_dir), reports)

@@ -1,11 +1,14 @@
 """The README's "Compare parameter versions" workflow, end to end with the real dvc and psag.
 
-In a temporary clone of this working tree on the ci profile, for the corpus stage (the clone's
-pipeline is that stage alone, with two of its videos, shortened, so that it runs in minutes): a baseline `dvc repro` is committed; `dvc exp run -S`
-changes one video's seed and only that video is rendered again; `dvc metrics diff` names only that
-video; going back (`git checkout` of the versioned files, `dvc checkout`) restores the earlier
-video from DVC's cache, after which neither `dvc repro` nor `psag run` recomputes anything;
-`dvc exp apply` brings the experiment's outputs back; and `dvc status` is clean after every step.
+In a temporary clone of this working tree on the ci profile, for the corpus stage and the shape
+library (the clone's pipeline is the corpus and shapes stages, the corpus with two of its videos,
+shortened, so that it runs in minutes): a baseline `dvc repro` is committed; `dvc exp run -S`
+changes one video's seed and only that video is rendered again, while `shapes` is not run (DVC
+skips it, its outputs and record stay, and `psag run shapes` finds it cached: the library's key
+holds no corpus entry); `dvc metrics diff` names only that video; going back (`git checkout` of
+the versioned files, `dvc checkout`) restores the earlier video from DVC's cache, after which
+neither `dvc repro` nor `psag run` recomputes anything; `dvc exp apply` brings the experiment's
+outputs back; and `dvc status` is clean after every step.
 """
 from __future__ import annotations
 
@@ -25,6 +28,8 @@ DVC = pathlib.Path(sys.executable).with_name("dvc")
 VIDEOS = ("rolling_dough", "pouring_liquid")   # CHANGED is the one the experiment changes
 CHANGED, KEPT = VIDEOS
 SECONDS = 0.5                                   # 5 frames at the ci profile's 10 fps
+STAGES = ("corpus", "shapes")
+SHAPES = "data/shapes/ci"
 
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(not DVC.exists(), reason="dvc is not installed beside this Python")]
@@ -57,7 +62,7 @@ def _clone(dest: pathlib.Path) -> None:
     (dest / ".venv").symlink_to((ROOT / ".venv").resolve())
     (dest / "dvc.lock").unlink(missing_ok=True)   # a fresh project: no stage has run here yet
     pipeline = yaml.safe_load((dest / "dvc.yaml").read_text())
-    pipeline["stages"] = {"corpus": pipeline["stages"]["corpus"]}   # the one stage run here
+    pipeline["stages"] = {k: pipeline["stages"][k] for k in STAGES}   # the stages run here
     (dest / "dvc.yaml").write_text(yaml.safe_dump(pipeline, sort_keys=False))
 
 
@@ -107,28 +112,35 @@ def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
         git("commit", "-q", "-m", "the project, ci profile, two short videos")
 
         # the committed version
-        dvc("repro", "corpus")
+        dvc("repro")
         _clean(repo, env)
         git("add", "-A")
         git("commit", "-q", "-m", "baseline outputs")
         before = {v: _digest(repo / "data/corpus" / v) for v in VIDEOS}
-        timings = json.loads((repo / "reports/bench/timings/corpus.json").read_text())
+        library = _digest(repo / SHAPES)
+        timings = {s: json.loads((repo / f"reports/bench/timings/{s}.json").read_text()) for s in STAGES}
 
-        # an experiment: one video's seed; only that video is rendered again
-        out = dvc("exp", "run", "-S", f"+profiles.ci.corpus.videos.{CHANGED}.seed=1", "corpus")
+        # an experiment: one video's seed; only that video is rendered again, the shape library is not retrained
+        out = dvc("exp", "run", "-S", f"+profiles.ci.corpus.videos.{CHANGED}.seed=1")
         assert f"corpus:{CHANGED}: computed" in out and f"corpus:{KEPT}: cached" in out, out[-3000:]
+        assert "Stage 'shapes' didn't change, skipping" in out and "shapes:library" not in out, out[-3000:]
         _clean(repo, env)
         assert _digest(repo / "data/corpus" / KEPT) == before[KEPT]
         tried = _digest(repo / "data/corpus" / CHANGED)
         assert tried != before[CHANGED]
-        after = json.loads((repo / "reports/bench/timings/corpus.json").read_text())
-        assert after[KEPT] == timings[KEPT]   # the kept video's record, not a new run
+        after = {s: json.loads((repo / f"reports/bench/timings/{s}.json").read_text()) for s in STAGES}
+        assert after["corpus"][KEPT] == timings["corpus"][KEPT]   # the kept video's record, not a new run
+        assert after["shapes"] == timings["shapes"] and _digest(repo / SHAPES) == library
+        # and run by hand, the library's key (no corpus entry in it) finds the baseline's record
+        rerun = _run(repo, env, str(repo / ".venv/bin/psag"), "run", "shapes", "--profile", "ci")
+        assert "(1 cached, 0 computed)" in rerun, rerun[-3000:]
+        _clean(repo, env)
 
         # the comparison names only what changed: that video's results, no timings
         diff = _json(repo, env, str(DVC), "metrics", "diff", "--json")
         changed = diff.get("reports/metrics/corpus.json", {})
         assert changed and all(k.startswith(f"{CHANGED}.") for k in changed), changed
-        assert set(diff) == {"reports/metrics/corpus.json"}, diff
+        assert set(diff) == {"reports/metrics/corpus.json"}, diff   # shapes.json unchanged: not listed
         params = _json(repo, env, str(DVC), "params", "diff", "--json")
         assert list(params["params.yaml"]) == [f"profiles.ci.corpus.videos.{CHANGED}.seed"], params
 
@@ -136,10 +148,13 @@ def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
         git("checkout", "HEAD", "--", "params.yaml", "dvc.lock", "reports")
         dvc("checkout")
         _clean(repo, env)
-        assert {v: _digest(repo / "data/corpus" / v) for v in VIDEOS} == before
-        assert "didn't change" in dvc("repro", "corpus")
+        assert {v: _digest(repo / "data/corpus" / v) for v in VIDEOS} == before and _digest(repo / SHAPES) == library
+        back = dvc("repro")
+        assert all(f"Stage '{s}' didn't change, skipping" in back for s in STAGES), back[-3000:]
         rerun = _run(repo, env, str(repo / ".venv/bin/psag"), "run", "corpus", "--profile", "ci")
         assert "(2 cached, 0 computed)" in rerun, rerun[-3000:]
+        rerun = _run(repo, env, str(repo / ".venv/bin/psag"), "run", "shapes", "--profile", "ci")
+        assert "(1 cached, 0 computed)" in rerun, rerun[-3000:]
         _clean(repo, env)
         assert git("status", "--porcelain").strip() == ""
 
@@ -149,3 +164,4 @@ def test_compare_parameter_versions_and_go_back_from_the_cache(tmp_path):
         _clean(repo, env)
         assert _digest(repo / "data/corpus" / CHANGED) == tried
         assert _digest(repo / "data/corpus" / KEPT) == before[KEPT]
+        assert _digest(repo / SHAPES) == library

@@ -1,22 +1,25 @@
-"""Shape library and encoder: corpus objects are never library members; encoder parts against references."""
+"""Shape library and encoder: a near-copy draw is skipped; encoder parts against references."""
 import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
 from psag.shapes.encoder import PointNet2Encoder, farthest_point_sample
 from psag.shapes.library import CATEGORIES, chamfer, generate, make_shape
+from psag.shapes.novelty import SceneObject, near_copies
 from psag.shapes.train import embed_clouds
 
 
-def test_a_corpus_copy_is_refused_and_every_member_is_far_from_the_corpus():
-    copy = make_shape("knife", 7919, 512)                       # what the library's first knife draw would be
-    other = make_shape("knife", 7919, 512).points
-    floor = chamfer(copy.points, make_shape("knife", 7919, 400).points)
-    shapes, closest = generate(2, 7919, 512, {"knife": [(other, floor)]}, 0.001)
+def test_a_near_copy_draw_is_skipped_and_every_member_is_far_from_the_object():
+    other = make_shape("knife", 7919, 512).points                # what the library's first knife draw would be
+    floor = chamfer(other, make_shape("knife", 7919, 400).points)
+    ref = [SceneObject("a test scene", "knife", "knife", other, floor)]
+    refused = lambda s: bool(near_copies(s.points[None], [s.category], [s.seed], ref, 0.001))  # noqa: E731
+    shapes = generate(2, 7919, 512, refused)
     knives = [s for s in shapes if s.category == "knife"]
-    assert len(knives) == 2 and all(s.seed != 7919 for s in knives)
-    assert closest["knife"] > 1.25 * floor
+    assert [s.seed for s in knives] == [7920, 7921]
+    assert all(chamfer(s.points, other) > 1.25 * floor for s in knives)
     assert len(shapes) == 2 * len(CATEGORIES)
+    assert [s.seed for s in generate(2, 7919, 512) if s.category == "knife"] == [7919, 7920]   # nothing refused
 
 
 def test_farthest_point_sampling_matches_a_numpy_reference():
