@@ -83,6 +83,11 @@ def near_copies(points: np.ndarray, categories, seeds, objects: list[SceneObject
     return out
 
 
+def is_near_copy(shape, objects: list[SceneObject], min_chamfer: float) -> bool:
+    """Whether a library draw (psag.shapes.library.Shape) is a near-copy of one of `objects`."""
+    return bool(near_copies(shape.points[None], [shape.category], [shape.seed], objects, min_chamfer))
+
+
 def closest(points: np.ndarray, categories, objects: list[SceneObject]) -> dict[str, float]:
     """Per category of `objects`, the smallest Chamfer distance of a library shape to one of them, m."""
     out: dict[str, float] = {}

@@ -24,7 +24,7 @@ from psag.shapes.config import ShapesConfig
 from psag.stage import ItemResult
 from psag.shapes.encoder import PointNet2Encoder
 from psag.shapes.library import CATEGORIES, Shape, generate
-from psag.shapes.novelty import closest, near_copies, spec_objects
+from psag.shapes.novelty import closest, is_near_copy, spec_objects
 from psag.shapes.views import canonical, partial_view, perceived_noise
 
 
@@ -73,8 +73,8 @@ def train(cfg: ShapesConfig, spec_paths: dict, out_dir: pathlib.Path, progress: 
     pin(e.seed, e.threads)
     t0 = time.perf_counter()
     refs = spec_objects(spec_paths, lib.surface_points)
-    near = lambda s: bool(near_copies(s.points[None], [s.category], [s.seed], refs, lib.min_corpus_chamfer_m))  # noqa: E731
-    shapes = generate(lib.per_category, lib.seed, lib.surface_points, near)
+    shapes = generate(lib.per_category, lib.seed, lib.surface_points,
+                      lambda s: is_near_copy(s, refs, lib.min_corpus_chamfer_m))
     gap = closest(np.stack([s.points for s in shapes]), [s.category for s in shapes], refs)
     t_lib = time.perf_counter() - t0
     cats = np.array([CATEGORIES.index(s.category) for s in shapes])

@@ -5,7 +5,7 @@ from scipy.spatial.transform import Rotation
 
 from psag.shapes.encoder import PointNet2Encoder, farthest_point_sample
 from psag.shapes.library import CATEGORIES, chamfer, generate, make_shape
-from psag.shapes.novelty import SceneObject, near_copies
+from psag.shapes.novelty import SceneObject, is_near_copy
 from psag.shapes.train import embed_clouds
 
 
@@ -13,8 +13,7 @@ def test_a_near_copy_draw_is_skipped_and_every_member_is_far_from_the_object():
     other = make_shape("knife", 7919, 512).points                # what the library's first knife draw would be
     floor = chamfer(other, make_shape("knife", 7919, 400).points)
     ref = [SceneObject("a test scene", "knife", "knife", other, floor)]
-    refused = lambda s: bool(near_copies(s.points[None], [s.category], [s.seed], ref, 0.001))  # noqa: E731
-    shapes = generate(2, 7919, 512, refused)
+    shapes = generate(2, 7919, 512, lambda s: is_near_copy(s, ref, 0.001))
     knives = [s for s in shapes if s.category == "knife"]
     assert [s.seed for s in knives] == [7920, 7921]
     assert all(chamfer(s.points, other) > 1.25 * floor for s in knives)

@@ -13,8 +13,8 @@ from psag.corpus.config import CorpusConfig
 from psag.corpus.scene import build_objects, load_spec
 from psag.shapes.config import ShapesConfig
 from psag.shapes.library import CATEGORIES, generate, make_shape, sample_surface
-from psag.shapes.novelty import (NearCopyError, check_corpus_video, check_test_scene, near_copies, reference_specs,
-                                 scene_objects, spec_objects)
+from psag.shapes.novelty import (NearCopyError, check_corpus_video, check_test_scene, is_near_copy, near_copies,
+                                 reference_specs, scene_objects, spec_objects)
 from psag.stage import StageError, Workspace
 from psag.transfer.config import TEST_SCENES, TransferConfig
 
@@ -103,16 +103,20 @@ def _seen_objects(profile: str, n_points: int):
     test scene's with transfer.seed."""
     videos = load_config("corpus", CorpusConfig, PARAMS, profile).videos
     seed = load_config("transfer", TransferConfig, PARAMS, profile).seed
-    objs = [o for v, c in videos.items() for o in scene_objects(load_spec(c.scene, v), c.seed, n_points, f"corpus video {v}")]
-    return objs + [o for s in TEST_SCENES for o in scene_objects(load_spec(f"test/{s}", s), seed, n_points, f"test scene {s}")]
+    objs = []
+    for v, c in videos.items():
+        objs += scene_objects(load_spec(c.scene, v), c.seed, n_points, f"corpus video {v}")
+    for s in TEST_SCENES:
+        objs += scene_objects(load_spec(f"test/{s}", s), seed, n_points, f"test scene {s}")
+    return objs
 
 
 @pytest.mark.parametrize("profile", ["ci", "default"])
 def test_the_shipped_library_holds_no_near_copy_of_a_corpus_video_or_test_scene(profile):
     lib = load_config("shapes", ShapesConfig, PARAMS, profile).library
     refs = spec_objects(reference_specs(), lib.surface_points)
-    near = lambda s: bool(near_copies(s.points[None], [s.category], [s.seed], refs, lib.min_corpus_chamfer_m))  # noqa: E731
-    shapes = generate(lib.per_category, lib.seed, lib.surface_points, near)
+    shapes = generate(lib.per_category, lib.seed, lib.surface_points,
+                      lambda s: is_near_copy(s, refs, lib.min_corpus_chamfer_m))
     assert len(shapes) == lib.per_category * len(CATEGORIES)
     found = near_copies(np.stack([s.points for s in shapes]), [s.category for s in shapes], [s.seed for s in shapes],
                         _seen_objects(profile, lib.surface_points), lib.min_corpus_chamfer_m)
@@ -132,8 +136,8 @@ def test_the_library_key_holds_no_corpus_entry(tmp_path):
         ws = Workspace(tmp_path, path, "ci")
         keys.append([(i.params, dict(i.inputs)) for i in stage.items(ws.config("shapes", ShapesConfig), ws)])
     assert keys[0] == keys[1]
-    assert set(keys[0][0][1]) == {f"scene:{t}" for t in ("cutting_avocado", "cutting_vegetable", "pouring_liquid",
-                                                         "rolling_dough", "slicing_pizza")} | {f"test:{s}" for s in TEST_SCENES}
+    tasks = ("cutting_avocado", "cutting_vegetable", "pouring_liquid", "rolling_dough", "slicing_pizza")
+    assert set(keys[0][0][1]) == {f"scene:{t}" for t in tasks} | {f"test:{s}" for s in TEST_SCENES}
 
 
 def test_dvc_lists_what_the_shapes_stage_reads(tmp_path):
