@@ -66,21 +66,24 @@ def _edge(frame, src, dst, points, normal, force=None):
 
 
 def write_psag(folder: pathlib.Path, X_knife: np.ndarray, force: bool = False,
-               X_contact: np.ndarray | None = None) -> pathlib.Path:
+               X_contact: np.ndarray | None = None, offset=(0.0, 0.0, 0.0)) -> pathlib.Path:
     """The demonstration PSAG: the board (receptacle), the cucumber on it (object), the knife (tool) along
-    X_knife; the contact regions on the cucumber under X_contact (default: the knife's own path)."""
+    X_knife; the contact regions on the cucumber under X_contact (default: the knife's own path).
+    `offset`: the whole scene shifted in the PSAG's table frame (its origin elsewhere than under the board)."""
     X_contact = X_knife if X_contact is None else X_contact
+    o = np.asarray(offset, float)
+    board, cucumber = BOARD_POS + o, CUCUMBER_POS + o
     nodes, edges = [], []
     I = np.eye(3)
     for f in range(FRAMES):
-        nodes.append(_node(f, "board", "board", "receptacle", BOARD_POS, I, BOARD, 0))
-        nodes.append(_node(f, "cucumber", "cucumber", "object", CUCUMBER_POS, I, CUCUMBER, 1, "board"))
-        nodes.append(_node(f, "knife", "knife", "tool", X_knife[f, :3, 3], X_knife[f, :3, :3], [0.2, 0.03, 0.002], 2,
-                           "board"))
-        edges.append(_edge(f, "board", "cucumber", [CUCUMBER_POS - [0, 0, 0.02], CUCUMBER_POS - [0.05, 0, 0.02],
-                                                    CUCUMBER_POS + [0.05, 0, -0.02]], [0, 0, -1]))
+        nodes.append(_node(f, "board", "board", "receptacle", board, I, BOARD, 0))
+        nodes.append(_node(f, "cucumber", "cucumber", "object", cucumber, I, CUCUMBER, 1, "board"))
+        nodes.append(_node(f, "knife", "knife", "tool", X_knife[f, :3, 3] + o, X_knife[f, :3, :3], [0.2, 0.03, 0.002],
+                           2, "board"))
+        edges.append(_edge(f, "board", "cucumber", [cucumber - [0, 0, 0.02], cucumber - [0.05, 0, 0.02],
+                                                    cucumber + [0.05, 0, -0.02]], [0, 0, -1]))
     for f in CONTACT:        # the contact region on the cucumber: a short line under the knife's origin, across it
-        p = X_contact[f, :3, 3]
+        p = X_contact[f, :3, 3] + o
         region = [p + [dx, dy, 0.0] for dx in (-0.01, 0.0, 0.01) for dy in (-0.01, 0.01)]
         edges.append(_edge(f, "knife", "cucumber", region, [0, 0, 1], [1.0, 0.0, -4.0] if force else None))
     subtasks = [{"subtask": 0, "start_frame": 0, "end_frame": CONTACT[0], "t_start": 0.0, "t_end": CONTACT[0] * DT,

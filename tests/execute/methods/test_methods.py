@@ -88,6 +88,20 @@ def test_tf_replays_the_demo_world_path_at_the_scene_origin(setup):
     assert a.control == "position" and np.abs(C.tool_arm(a).force).max() == 0.0
 
 
+def test_tf_anchors_the_demo_workspace_not_the_table_frame_origin(setup):
+    """A PSAG whose table frame origin lies half a metre from the work (under the demo camera): the
+    replay still starts over the scene origin's board, the path relative to the demo board kept."""
+    tmp, lib, cfg, R, demo = setup
+    far = C.write_psag(tmp / "demo_far", C.knife_path(R), force=True, offset=(0.45, -0.3, 0.0))
+    a, near = run(setup, "tf", demo=far, name="tf_far"), run(setup, "tf", name="tf_near")
+    centre = np.asarray(near.notes["workspace_centre"])           # the demo board's centre on the table
+    assert np.abs(centre).max() < 1e-3                            # (its library shape's CoM, within a mm of the box's)
+    np.testing.assert_allclose(a.notes["workspace_centre"], centre + [0.45, -0.3, 0.0], atol=1e-9)
+    np.testing.assert_allclose(C.tool_arm(a).tool_pose, C.tool_arm(near).tool_pose, atol=1e-9)
+    expected = C.knife_path(R)[:, :3, 3] - centre + np.asarray(cfg.cell.scene_origin)
+    np.testing.assert_allclose(key_origins(a, cfg), expected, atol=step_travel(cfg))
+
+
 def test_iw_warp_maps_contacts_onto_a_scaled_object_and_the_path_follows(setup):
     from psag.execute.methods.common import retargeted
     from psag.execute.methods.iw import com_frame, contact_points, warped_tool_path
