@@ -937,6 +937,23 @@ stages:
       - psag/contracts/frames.py
       - psag/contracts/psag_tables.py
       - psag/contracts/tables.py
+      - psag/corpus/__init__.py
+      - psag/corpus/calibration.py
+      - psag/corpus/camera.py
+      - psag/corpus/cell.py
+      - psag/corpus/config.py
+      - psag/corpus/errors.py
+      - psag/corpus/hand.py
+      - psag/corpus/meshes.py
+      - psag/corpus/objects.py
+      - psag/corpus/prompt.py
+      - psag/corpus/reader.py
+      - psag/corpus/render.py
+      - psag/corpus/scene.py
+      - psag/corpus/videofile.py
+      - psag/corpus/world.py
+      - psag/depth/__init__.py
+      - psag/depth/reader.py
       - psag/evaluate/__init__.py
       - psag/evaluate/checks.py
       - psag/evaluate/config.py
@@ -945,7 +962,25 @@ stages:
       - psag/evaluate/outcome.py
       - psag/evaluate/stage.py
       - psag/evaluate/table.py
+      - psag/execute/__init__.py
+      - psag/execute/config.py
+      - psag/execute/trials.py
       - psag/geometry.py
+      - psag/graph/__init__.py
+      - psag/graph/anchor.py
+      - psag/graph/clean.py
+      - psag/graph/errors.py
+      - psag/graph/fit.py
+      - psag/graph/points.py
+      - psag/graph/symmetry.py
+      - psag/ground/__init__.py
+      - psag/ground/config.py
+      - psag/perception/__init__.py
+      - psag/perception/contracts.py
+      - psag/perception/errors.py
+      - psag/perception/reader.py
+      - psag/robot/__init__.py
+      - psag/robot/config.py
       - psag/sim/__init__.py
       - psag/sim/adjoints.py
       - psag/sim/diagnostics.py
@@ -960,12 +995,20 @@ stages:
       - psag/sim/sizing.py
       - psag/sim/state.py
       - psag/stage.py
+      - psag/transfer/__init__.py
+      - psag/transfer/config.py
+      - psag/transfer/errors.py
+      - psag/transfer/scene_model.py
     params:
       - profile
       - evaluate
+      - execute             # its trials and methods are the items (psag.execute.trials.trials_of)
       - profiles.ci.evaluate
       - profiles.default.evaluate
       - profiles.paper.evaluate
+      - profiles.ci.execute
+      - profiles.default.execute
+      - profiles.paper.execute
     outs:
       - reports/bench/timings/evaluate.json:   # each item's seconds, out of the metrics
           cache: false

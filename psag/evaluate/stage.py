@@ -1,10 +1,13 @@
 """Stage `evaluate`: the success checks on every execute trial, and Table I.
 
-Items are the trials in data/execute/ (one folder each, with trial.json); an item judges every
-method folder of its trial (psag.evaluate.checks.judge on the outcome files of the execute runner,
-psag/execute/runner.py) into data/evaluate/<trial>/verdicts.json. An outcome file that is missing or
-malformed makes that method's verdict a failure with cause `invalid_outcome` and the reader's message,
-so one bad method neither stops its trial nor the batch. The summary is Table I over all trials:
+Items are the trials the profile defines (psag.execute.trials.trials_of on the `execute` section:
+its scenes, trials per scene and methods), not whatever folders data/execute/ holds, so trials left
+there by a larger profile's run are not counted. An item judges every method of execute.methods on
+its trial's folder data/execute/<trial>/ (psag.evaluate.checks.judge on the outcome files of the
+execute runner, psag/execute/runner.py) into data/evaluate/<trial>/verdicts.json. A trial or method
+of the profile without its folder (or status.json) fails with cause `missing`; an outcome file that
+is missing or malformed makes that method's verdict a failure with cause `invalid_outcome` and the
+reader's message, so one bad method neither stops its trial nor the batch. The summary is Table I over all trials:
 reports/metrics/evaluate.json, reports/evaluate/table1.md (with the paper's Table I beside it),
 reports/evaluate/success.csv (the bars of `dvc plots`), success.png and failures.png.
 """
@@ -18,14 +21,12 @@ import pathlib
 
 from psag.contracts import read_json, write_json, write_text
 from psag.evaluate.config import TASKS, EvaluateConfig
-from psag.stage import Item, ItemResult, Stage, StageError, Workspace, check_id
+from psag.execute.config import ExecuteConfig
+from psag.execute.trials import trials_of
+from psag.stage import Item, ItemResult, Stage, StageError, Workspace
 
 OUTCOME_FILES = ("status.json", "observables.parquet", "final_state.npz", "world.json")
-
-
-def _trial_dirs(ws: Workspace) -> list[pathlib.Path]:
-    root = ws.data("execute")
-    return sorted(p.parent for p in root.glob("*/trial.json")) if root.is_dir() else []
+MISSING = "missing"
 
 
 def _trial_info(trial_json: pathlib.Path) -> dict:
@@ -39,32 +40,40 @@ def _trial_info(trial_json: pathlib.Path) -> dict:
     return {**d["trial"], **{k: v for k, v in d.items() if k != "trial"}} if isinstance(d.get("trial"), dict) else d
 
 
-def _task(trial_json: pathlib.Path) -> str | None:
-    return _trial_info(trial_json).get("task")
-
-
 def _methods(trial_dir: pathlib.Path) -> list[str]:
     return sorted(p.parent.name for p in trial_dir.glob("*/status.json"))
 
 
 def items(cfg: EvaluateConfig, ws: Workspace) -> list[Item]:
-    if not _trial_dirs(ws):   # here, not in `check`: the flow refuses an empty item list before the check runs
-        raise StageError(f"evaluate: no trials in {ws.data('execute')} (no */trial.json); run the execute stage")
+    execute = ws.config("execute", ExecuteConfig)
+    trials, root = trials_of(execute), ws.data("execute")
+    if not any((root / t.id / "trial.json").is_file() for t in trials):
+        # here, not in `check`: the flow refuses an empty item list before the check runs
+        raise StageError(f"evaluate: no trials in {root} of the {len(trials)} this profile defines "
+                         f"({trials[0].id}, ...: no <trial>/trial.json); run the execute stage")
+    bounds = dataclasses.asdict(cfg.bounds)
     out = []
-    for d in _trial_dirs(ws):
-        task = _task(d / "trial.json")
-        inputs = {"trial": d / "trial.json"}
-        for m in _methods(d):
+    for t in trials:
+        d = root / t.id
+        present = (d / "trial.json").is_file()
+        inputs = {"trial": d / "trial.json"} if present else {}
+        for m in execute.methods:
             inputs.update({f"{m}/{f}": d / m / f for f in OUTCOME_FILES if (d / m / f).exists()})
-        bounds = dataclasses.asdict(cfg.bounds)
-        params = {"task": task, "bounds": {k: v for k, v in bounds.items() if k not in TASKS or k == task}}
-        out.append(Item(id=check_id(d.name, "trial id"), params=params, inputs=inputs,
-                        out_dir=ws.data("evaluate") / d.name, reports=ws.reports("evaluate")))
+        params = {"trial": {"id": t.id, "scene": t.scene, "task": t.task, "seed": t.seed}, "present": present,
+                  "methods": list(execute.methods),
+                  "bounds": {k: v for k, v in bounds.items() if k not in TASKS or k == t.task}}
+        out.append(Item(id=t.id, params=params, inputs=inputs, out_dir=ws.data("evaluate") / t.id,
+                        reports=ws.reports("evaluate")))
     return out
 
 
-def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
-    """Every method's verdict on one trial folder of the execute stage."""
+def missing(detail: str) -> dict:
+    return {"success": False, "cause": MISSING, "numbers": {}, "detail": detail}
+
+
+def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path, methods=None) -> dict:
+    """Every method's verdict on one trial folder of the execute stage: of `methods` (those without a
+    status.json fail as `missing`), or of every method folder it holds."""
     from psag.evaluate.checks import judge
     from psag.evaluate.outcome import OutcomeError
 
@@ -74,11 +83,14 @@ def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
     task = info.get("task")
     if task not in TASKS:
         raise StageError(f"{trial_dir / 'trial.json'}: task {task!r} is not one of {list(TASKS)}")
-    methods = _methods(trial_dir)
+    methods = _methods(trial_dir) if methods is None else list(methods)
     if not methods:
         raise StageError(f"{trial_dir}: no method folder with a status.json")
     verdicts = {}
     for m in methods:
+        if not (trial_dir / m / "status.json").is_file():
+            verdicts[m] = missing(f"{trial_dir / m}: no status.json (the execute stage did not run {m!r} on this trial)")
+            continue
         try:
             v = judge(task, trial_dir / m, cfg.bounds).to_json()
         except OutcomeError as exc:
@@ -88,9 +100,22 @@ def judge_trial(cfg: EvaluateConfig, trial_dir: pathlib.Path) -> dict:
             "methods": verdicts}
 
 
+def missing_trial(trial: dict, methods) -> dict:
+    """The verdicts of a trial the profile defines but the execute stage did not write: each method `missing`."""
+    why = f"data/execute/{trial['id']}: no trial.json (the execute stage did not write this trial)"
+    return {"trial": trial["id"], "task": trial["task"], "scene": trial["scene"], "seed": trial["seed"],
+            "methods": {m: missing(why) for m in methods}}
+
+
 def run_item(cfg: EvaluateConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
-    trial_dir = pathlib.Path(inputs["trial"]).parent
-    result = judge_trial(cfg, trial_dir)
+    p = item.params
+    if not p["present"]:
+        result = missing_trial(p["trial"], p["methods"])
+    else:
+        result = judge_trial(cfg, pathlib.Path(inputs["trial"]).parent, p["methods"])
+        if result["task"] != p["trial"]["task"]:
+            raise StageError(f"{inputs['trial']}: task {result['task']!r}, but the profile's trial "
+                             f"{p['trial']['id']!r} is of {p['trial']['task']!r}")
     path = write_json(pathlib.Path(out_dir) / "verdicts.json", result)
     ok = sum(v["success"] for v in result["methods"].values())
     return ItemResult({"verdicts": path}, {"methods": len(result["methods"]), "successes": ok})
