@@ -7,9 +7,10 @@ robot does not hold is rendered: the table, the food, the supports and fixtures,
 hands, tools and the liquid in a held carton belong to the arms.
 The depth sensor: noise growing with the square of the range (stereo), 1 mm quantisation, and
 holes at depth edges, on dark surfaces and on surfaces seen at grazing angles.
-`write_cell` keeps what a user's cell gives (images, intrinsics, the board's layout) in cell.zarr
-and the ground truth (extrinsics, object poses and sizes) apart in cell_gt.json; `CellView`
-reads them, and only evaluation calls its `ground_truth()`.
+`write_cell` keeps what a user's cell gives (images, intrinsics, the board's layout) in cell.zarr,
+the prompt the user types for it (the categories to look for, as for a demonstration video) in
+prompt.txt, and the ground truth (extrinsics, object poses and sizes) apart in cell_gt.json;
+`CellView` reads them, and only evaluation calls its `ground_truth()`.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from scipy.ndimage import maximum_filter, minimum_filter
 from psag.corpus import meshes as M
 from psag.corpus.camera import Camera, intrinsics
 from psag.corpus.errors import CorpusError
+from psag.corpus.prompt import PROMPT_FILE, SUPPORT, check_prompt, format_prompt, read_prompt, write_prompt
 from psag.corpus.render import AMBIENT, DIFFUSE, Frame, render, rigid_instance
 from psag.corpus.scene import SceneSpec, build_objects
 from psag.geometry import look_at, pose_matrix, quat_euler_deg
@@ -104,6 +106,7 @@ class CellRender:
     depth: np.ndarray                # (C,H,W) float32 m, 0 = no depth
     board: BoardLayout
     truth: dict = field(default_factory=dict)   # extrinsics and objects: evaluation only
+    prompt: str = ""                 # what the user types for the cell: the categories to look for
 
 
 def ring_cameras(cfg: CellConfig) -> list[Camera]:
@@ -155,6 +158,20 @@ def _visible(spec: SceneSpec) -> list:
     return [o for o in spec.objects if o.kind != "hand" and o.name not in held and o.fills not in held]
 
 
+def cell_prompt(spec: SceneSpec) -> str:
+    """The categories a person would type for the cell (the spec's `prompt` if set), by the rule of a
+    demonstration's prompt (SceneSpec.detection_prompt) over what the cell's cameras see: the objects
+    the task involves and the work surface; not what the arms hold, no distractor."""
+    if spec.prompt:
+        return spec.prompt
+    labels = []
+    for o in _visible(spec):
+        label = o.label or o.kind
+        if (o.role != "other" or label == SUPPORT) and label not in labels:
+            labels.append(label)
+    return format_prompt(labels)
+
+
 def render_cell(spec: SceneSpec, cfg: CellConfig, seed: int = 0) -> CellRender:
     geometry = build_objects(spec, seed)
     X = np.eye(4)
@@ -191,7 +208,8 @@ def render_cell(spec: SceneSpec, cfg: CellConfig, seed: int = 0) -> CellRender:
         depth.append(sensor_depth(f, cam, img, cfg.noise, rng))
     truth = dict(world_from_camera=[c.world_from_camera.tolist() for c in cams], world_from_board=Tb.tolist(),
                  scene_origin=list(cfg.scene_origin), objects=truth_objects)
-    return CellRender(spec.name, spec.task, cams[0].K, Tb, np.stack(rgb), np.stack(depth).astype(np.float32), cfg.board, truth)
+    return CellRender(spec.name, spec.task, cams[0].K, Tb, np.stack(rgb), np.stack(depth).astype(np.float32), cfg.board, truth,
+                      cell_prompt(spec))
 
 
 def _print_board(f: Frame, cam: Camera, Tb: np.ndarray, tex: np.ndarray, cfg: CellConfig, board_id: int,
@@ -273,7 +291,12 @@ def write_cell(r: CellRender, folder: pathlib.Path) -> dict[str, pathlib.Path]:
     tmp = gt.with_suffix(".tmp")
     tmp.write_text(json.dumps(r.truth, indent=1, sort_keys=True))
     tmp.replace(gt)
-    return {"cell": path, "cell_gt": gt}
+    out = {"cell": path, "cell_gt": gt}
+    if r.prompt:
+        out["prompt"] = write_prompt(folder / PROMPT_FILE, check_prompt(r.prompt, f"cell {r.scene}", need_hand=False))
+    else:
+        (folder / PROMPT_FILE).unlink(missing_ok=True)
+    return out
 
 
 @dataclass(frozen=True)
@@ -304,6 +327,12 @@ class CellView:
         self.size = (int(a["width"]), int(a["height"]))
         self.board = BoardLayout(**a["board"])
         self.world_from_board = np.asarray(a["world_from_board"], float)
+
+    @property
+    def prompt(self) -> str:
+        """The user's prompt for the cell (prompt.txt), e.g. 'table. board. dough.'; '' where none was given."""
+        path = self.folder / PROMPT_FILE
+        return read_prompt(path) if path.is_file() else ""
 
     def rgb(self, i: int) -> np.ndarray:
         return self._g["rgb"][i]

@@ -1,5 +1,8 @@
-"""Shape retrieval: the library shape whose learned embedding is nearest to an object's observed clouds."""
+"""Shape retrieval: the library shape whose learned embedding is nearest to an object's observed clouds,
+among the whole library or among the shapes of the categories a prompt names."""
 from __future__ import annotations
+
+from collections.abc import Iterable
 
 from dataclasses import dataclass
 
@@ -32,9 +35,17 @@ class Retriever:
         from psag.shapes.train import load
         return cls(*load(shapes_dir))
 
-    def retrieve(self, clouds: list[np.ndarray]) -> Retrieved:
+    def retrieve(self, clouds: list[np.ndarray], categories: Iterable[str] | None = None) -> Retrieved:
+        """The nearest library shape; `categories`: only among the shapes of these categories."""
         from psag.shapes.train import embed_clouds
         z = embed_clouds(self.model, clouds, self.n_points).mean(0)
         sims = self.embeddings @ (z / np.linalg.norm(z))
+        if categories is not None:
+            allowed = set(categories)
+            keep = np.array([c in allowed for c in self.categories])
+            if not keep.any():
+                raise ValueError(f"retrieval: none of the categories {sorted(allowed)} is in the shape library "
+                                 f"({sorted(set(self.categories))})")
+            sims = np.where(keep, sims, -np.inf)
         i = int(np.argmax(sims))
         return Retrieved(i, self.categories[i], self.points[i], float(sims[i]))

@@ -24,7 +24,7 @@ from psag.transfer.errors import TransferError
 from psag.transfer.nunocs import CanonicalFrame, retarget_poses
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
 from psag.transfer.retarget import DemoTrajectory, read_demo
-from psag.transfer.scene_model import SceneModel, build_scene_model
+from psag.transfer.scene_model import SceneModel, build_scene_model, prompted_categories
 
 CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
 
@@ -40,8 +40,9 @@ def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
     rgbs = [view.rgb(i) for i in range(view.n_cameras)]
     depths = [view.depth(i) for i in range(view.n_cameras)]
     poses, problems = calibrate(rgbs, view.K, view.board, view.world_from_board, cfg.min_tags)
+    categories = prompted_categories(view.prompt, retriever.categories)
     model = build_scene_model(depths, rgbs, view.K, {c: p.world_from_camera for c, p in poses.items()}, retriever,
-                              cfg.segment)
+                              cfg.segment, categories)
     return poses, problems, model
 
 
@@ -270,6 +271,7 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
 
 def model_json(model: SceneModel) -> dict:
     return {"table_plane": model.table_plane.round(6).tolist(),
+            "categories": None if model.categories is None else list(model.categories),
             "objects": [{"id": o.id, "category": o.category, "deformable": o.deformable,
                          "similarity": round(o.similarity, 4), "points": int(len(o.points)),
                          "pos": o.T[:3, 3].round(5).tolist(), "quat": quat(o.T[:3, :3]).round(6).tolist(),

@@ -5,8 +5,9 @@ The eight depth images are deprojected with the calibrated extrinsics and fused 
 anywhere: the table is the dominant plane (open3d RANSAC), what lies within `table_clearance_m`
 of it goes (the calibration board too); the rest is clustered (open3d DBSCAN); a cluster holding
 a large horizontal plane is a support with things on it (the cutting board) and is split at that
-plane. Each cluster gets its category from the graph stage's shape retrieval and is fitted as
-the graph stage fits a node (psag.graph.fit): a rigid category as its retrieved shape scaled to
+plane. Each cluster gets its category from the graph stage's shape retrieval, among the categories
+the cell's prompt names where it names any (the user's words for the cell, as for a video: without
+them a dough may come out a pizza), and is fitted as the graph stage fits a node (psag.graph.fit): a rigid category as its retrieved shape scaled to
 the cluster's extents, oriented box candidates refined by ICP, in the category's frame; a
 deformable one by its centroid and principal axes. Everything is at real size, in the cell frame.
 """
@@ -73,6 +74,7 @@ class SceneModel:
     colors: np.ndarray            # (N,3) in [0, 1]
     table_plane: np.ndarray       # (4,) a x + b y + c z + d = 0, normal up
     objects: list[FittedObject] = field(default_factory=list)
+    categories: tuple[str, ...] | None = None    # those the objects could take (the prompt's); None: the library's
 
     def find(self, category: str) -> list[FittedObject]:
         return sorted((o for o in self.objects if o.category == category), key=lambda o: -o.similarity)
@@ -215,10 +217,11 @@ def trimmed(points: np.ndarray, q: float) -> np.ndarray:
     return points[np.all((local >= lo) & (local <= hi), axis=1)]
 
 
-def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig, rest: np.ndarray | None = None) -> FittedObject:
-    """The cluster's category (shape retrieval) and its pose and real size, as the graph stage fits a node;
-    its extents from the trimmed cluster with its base on the plane it rests on."""
-    r = retriever.retrieve([points])
+def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig, rest: np.ndarray | None = None,
+               categories=None) -> FittedObject:
+    """The cluster's category (shape retrieval, among `categories` if given) and its pose and real size,
+    as the graph stage fits a node; its extents from the trimmed cluster with its base on the plane it rests on."""
+    r = retriever.retrieve([points], categories)
     full = trimmed(with_base(points, rest, cfg.base_ring_m), cfg.trim_quantile)
     if r.deformable:
         c, axes, ext, lo = principal_pose(full)
@@ -231,13 +234,31 @@ def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig, rest: np.ndarr
     return FittedObject("", r.category, False, r.similarity, points, fit.T, model, fit.residual)
 
 
-def build_scene_model(depths, rgbs, K, world_from_camera, retriever, cfg: SegmentConfig) -> SceneModel:
+def prompted_categories(prompt: str, library_categories) -> tuple[str, ...] | None:
+    """The library's categories the prompt names (in its order); None for no prompt (the whole library).
+    A prompt naming none of them is an error: no cluster could be given a category."""
+    if not prompt:
+        return None
+    from psag.corpus.prompt import parse_prompt
+
+    known = set(library_categories)
+    cats = tuple(c for c in parse_prompt(prompt) if c in known)
+    if not cats:
+        raise TransferError(f"scene model: the cell's prompt {prompt!r} names no category of the shape library "
+                            f"({', '.join(sorted(known))})")
+    return cats
+
+
+def build_scene_model(depths, rgbs, K, world_from_camera, retriever, cfg: SegmentConfig,
+                      categories=None) -> SceneModel:
+    """`categories`: those the clusters may take (prompted_categories); None: any of the library's."""
     cloud, colors = fuse(depths, rgbs, K, world_from_camera, cfg)
     supports: list[np.ndarray] = []
     plane, clusters = segment(cloud, cfg, supports)
-    objs = [fit_object(c, retriever, cfg, resting_plane(c, [plane] + supports, cfg.rest_gap_m)) for c in clusters]
+    objs = [fit_object(c, retriever, cfg, resting_plane(c, [plane] + supports, cfg.rest_gap_m), categories)
+            for c in clusters]
     count: dict[str, int] = {}
     for o in objs:                       # clusters come largest first
         count[o.category] = count.get(o.category, 0) + 1
         o.id = f"{o.category}_{count[o.category]}"
-    return SceneModel(cloud, colors, plane, objs)
+    return SceneModel(cloud, colors, plane, objs, None if categories is None else tuple(categories))

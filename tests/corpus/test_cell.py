@@ -2,6 +2,7 @@
 import dataclasses
 
 import numpy as np
+import pytest
 
 from psag.corpus.cell import CellConfig, CellView, DepthNoise, render_cell, ring_cameras, write_cell
 from psag.corpus.scene import load_spec
@@ -40,4 +41,15 @@ def test_cell_render_depth_matches_truth_within_the_noise_model(tmp_path):
     np.testing.assert_array_equal(v.rgb(0), r.rgb[0])
     gt = v.ground_truth()
     assert "tomato" in gt.objects and "knife" not in gt.objects      # the arm holds the knife
+    assert v.prompt == "table. board. tomato." and paths["prompt"].name == "prompt.txt"
     assert paths["cell_gt"].name == "cell_gt.json"
+
+
+@pytest.mark.parametrize("scene, prompt", [
+    ("rolling_dough_large", "table. board. dough."),       # no pin, no hand (the arm's), no cup or bottle (clutter)
+    ("cutting_avocado_firm", "table. avocado."),           # the board it lies on is no part of the task's roles
+    ("pouring_liquid_tall_cup", "table. cup."),            # the liquid is in the carton the arm holds
+])
+def test_the_cells_prompt_names_what_the_task_involves_and_the_cameras_see(scene, prompt):
+    from psag.corpus.cell import cell_prompt
+    assert cell_prompt(load_spec(f"test/{scene}")) == prompt

@@ -1,5 +1,6 @@
 """Segmentation of a fused cloud: table plane out, objects clustered, a support split from what stands on it."""
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from psag.transfer.evaluate import orientation_error_deg
@@ -57,3 +58,38 @@ def test_orientation_error_honours_box_symmetries():
     assert abs(orientation_error_deg(R @ A, A, np.array([0.3, 0.2, 0.02]), 0.12) - 30) < 1e-6
     # round in all three: no orientation
     assert orientation_error_deg(R, A, np.array([0.07, 0.07, 0.068]), 0.12) is None
+
+
+def test_retrieval_among_prompted_categories_is_retrieval_from_their_shapes_alone():
+    from psag.graph.retrieval import Retriever
+    from tests.graph.retriever import exact_retriever
+
+    r = exact_retriever()                                   # board, cucumber, knife
+    cucumber = r.points[r.categories.index("cucumber")]
+    assert r.retrieve([cucumber]).category == "cucumber"
+    keep = [i for i, c in enumerate(r.categories) if c in ("board", "knife")]
+    alone = Retriever(r.model, r.points[keep], [r.categories[i] for i in keep], r.embeddings[keep], r.n_points)
+    got, want = r.retrieve([cucumber], ["board", "knife", "table"]), alone.retrieve([cucumber])
+    assert got.category == want.category and got.category != "cucumber"
+    np.testing.assert_array_equal(got.points, want.points)
+    assert got.similarity == pytest.approx(want.similarity, abs=1e-6)
+    with pytest.raises(ValueError, match=r"none of the categories \['table'\] is in the shape library"):
+        r.retrieve([cucumber], ["table"])
+
+
+def test_a_cluster_takes_a_prompted_category_only():
+    from psag.transfer.errors import TransferError
+    from psag.transfer.scene_model import fit_object, prompted_categories
+    from tests.graph.retriever import exact_retriever
+
+    r = exact_retriever()
+    assert prompted_categories("table. board. dough. cucumber.", r.categories) == ("board", "cucumber")
+    assert prompted_categories("", r.categories) is None
+    with pytest.raises(TransferError, match=r"prompt 'table\. dough\.' names no category of the shape library"):
+        prompted_categories("table. dough.", r.categories)
+    cluster = r.points[r.categories.index("cucumber")] + [0.5, 0.0, 0.03]
+    cfg = SegmentConfig()
+    assert fit_object(cluster, r, cfg).category == "cucumber"
+    other = fit_object(cluster, r, cfg, categories=("board", "knife"))
+    # the nearest of the prompted shapes, fitted as a rigid body (not the deformable cucumber's principal axes)
+    assert other.category == r.retrieve([cluster], ("board", "knife")).category and not other.deformable
