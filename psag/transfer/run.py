@@ -78,16 +78,22 @@ SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of
 
 
 def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
-    """The test object of the anchor's category (the closest in size first); failing that, of its size
-    (sorted extents all within SIZE_MATCH, the closest in log size): (object, how it matched)."""
+    """The test object standing in for the demonstration's anchor, (object, how it matched): of its
+    category and its size (sorted extents all within SIZE_MATCH; the closest in log size first);
+    failing that, of its size alone (retrieval among the prompt's few categories names the clutter
+    too, and may name a flat dough a board while a cup takes the dough's name); failing that, of its
+    category at any size."""
     want = np.log(np.sort(extents))
     size = lambda o: float(np.abs(np.log(np.sort(o.extents)) - want).max())
+    fits = lambda o: size(o) <= np.log(SIZE_MATCH)
     found = sorted(model.find(label), key=size)
-    if found:
+    if found and fits(found[0]):
         return found[0], "category"
-    near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if size(o) <= np.log(SIZE_MATCH))
+    near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if fits(o))
     if near:
         return near[0][2], "size"
+    if found:
+        return found[0], "category, not its size"
     raise TransferError(f"no {label!r} (nor an object of its size, extents "
                         f"{np.round(extents, 3).tolist()} m) among the fitted objects "
                         f"({', '.join(o.id for o in model.objects) or 'none'})")
