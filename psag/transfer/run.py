@@ -24,7 +24,7 @@ from psag.transfer.errors import TransferError
 from psag.transfer.nunocs import CanonicalFrame, retarget_poses
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
 from psag.transfer.retarget import DemoTrajectory, read_demo
-from psag.transfer.scene_model import SceneModel, build_scene_model
+from psag.transfer.scene_model import SceneModel, build_scene_model, prompted_categories
 
 CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
 
@@ -40,8 +40,9 @@ def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
     rgbs = [view.rgb(i) for i in range(view.n_cameras)]
     depths = [view.depth(i) for i in range(view.n_cameras)]
     poses, problems = calibrate(rgbs, view.K, view.board, view.world_from_board, cfg.min_tags)
+    categories = prompted_categories(view.prompt, retriever.categories)
     model = build_scene_model(depths, rgbs, view.K, {c: p.world_from_camera for c, p in poses.items()}, retriever,
-                              cfg.segment)
+                              cfg.segment, categories)
     return poses, problems, model
 
 
@@ -77,16 +78,22 @@ SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of
 
 
 def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
-    """The test object of the anchor's category (the closest in size first); failing that, of its size
-    (sorted extents all within SIZE_MATCH, the closest in log size): (object, how it matched)."""
+    """The test object standing in for the demonstration's anchor, (object, how it matched): of its
+    category and its size (sorted extents all within SIZE_MATCH; the closest in log size first);
+    failing that, of its size alone (retrieval among the prompt's few categories names the clutter
+    too, and may name a flat dough a board while a cup takes the dough's name); failing that, of its
+    category at any size."""
     want = np.log(np.sort(extents))
     size = lambda o: float(np.abs(np.log(np.sort(o.extents)) - want).max())
+    fits = lambda o: size(o) <= np.log(SIZE_MATCH)
     found = sorted(model.find(label), key=size)
-    if found:
+    if found and fits(found[0]):
         return found[0], "category"
-    near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if size(o) <= np.log(SIZE_MATCH))
+    near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if fits(o))
     if near:
         return near[0][2], "size"
+    if found:
+        return found[0], "category, not its size"
     raise TransferError(f"no {label!r} (nor an object of its size, extents "
                         f"{np.round(extents, 3).tolist()} m) among the fitted objects "
                         f"({', '.join(o.id for o in model.objects) or 'none'})")
@@ -270,6 +277,7 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
 
 def model_json(model: SceneModel) -> dict:
     return {"table_plane": model.table_plane.round(6).tolist(),
+            "categories": None if model.categories is None else list(model.categories),
             "objects": [{"id": o.id, "category": o.category, "deformable": o.deformable,
                          "similarity": round(o.similarity, 4), "points": int(len(o.points)),
                          "pos": o.T[:3, 3].round(5).tolist(), "quat": quat(o.T[:3, :3]).round(6).tolist(),
