@@ -246,7 +246,8 @@ ground:
   contact_sigma_m: 0.008
   separation_gap_cells: 1.0
   rotation_length_m: 0.05
-  iterations: 4              # Adam steps per subtask with contact
+  iterations: 4              # Adam steps per subtask with contact ...
+  plateau: 0.01              # ... ended at an iterate that lowers the best loss by less than this fraction (0: never)
   lr: 0.01
   segment: 64
   seed: 0

@@ -4,10 +4,10 @@ A node is actuated when it is a hand or a rigid node of role `tool` (the role th
 what the hand wields), touches material in the PSAG (a contact edge with a deformable node or one
 of its pieces), and moves over the video: its smoothed reference travels
 more than `moving_m` or turns more than 10 degrees (the tool; the container in a pour; the holding
-hand where it moves). Its reference pose at the action-step boundaries is its pose in its
-receptacle's frame (the PSAG's `receptacle`) carried by the receptacle's pose in the twin (its pose at
-the twin's first frame when the receptacle is still, its own reference when it moves). A twist
-(v of the node origin, omega; world) per action step carries one boundary pose onto the next.
+hand where it moves). Its reference pose at the action-step boundaries is its smoothed world
+pose, which is its pose in its receptacle's frame (the PSAG's `receptacle`) as the twin places that
+receptacle (reference_poses says why). A twist (v of the node origin, omega; world) per action step
+carries one boundary pose onto the next.
 """
 from __future__ import annotations
 
@@ -84,15 +84,16 @@ def actuated_nodes(psag: Psag, moving_m: float, sigma_frames: float) -> list[str
     return out
 
 
-def reference_poses(psag: Psag, node: str, times: np.ndarray, sigma_frames: float, actuated: list[str]) -> np.ndarray:
-    """(len(times), 4, 4) world poses of `node` from its pose in its receptacle's frame."""
+def reference_poses(psag: Psag, node: str, times: np.ndarray, sigma_frames: float) -> np.ndarray:
+    """(len(times), 4, 4) reference world poses of `node` (its smoothed track).
+
+    Its pose in its receptacle's frame is its world pose: a receptacle the twin moves is placed by
+    its own world track, and one the twin holds still has a single frame over the video, a fixed
+    placement of the world's. Re-expressing the node frame by frame through a still receptacle's
+    per-frame fits would only add their errors to the node's motion (a near-square board's fit
+    turns by quarter turns from frame to frame, and would spin the knife with it)."""
     t = psag.tracks[node].smoothed(sigma_frames)
-    rec = psag.tracks.get(t.receptacle) if t.receptacle and t.receptacle != node else None
-    if rec is None:
-        return np.stack([t.pose_at(x) for x in times])
-    rec = rec.smoothed(sigma_frames)
-    rec_twin = (lambda x: rec.pose_at(x)) if rec.node in actuated else (lambda x: rec.pose_at(times[0]))
-    return np.stack([rec_twin(x) @ np.linalg.inv(rec.pose_at(x)) @ t.pose_at(x) for x in times])
+    return np.stack([t.pose_at(x) for x in times])
 
 
 def twists_from_poses(P: np.ndarray, dt: float) -> np.ndarray:

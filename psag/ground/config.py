@@ -44,7 +44,8 @@ class GroundConfig:
     contact_sigma_m: float = 0.008  # Gaussian smoothing of the PSAG's contact points into a distribution
     separation_gap_cells: float = 1.0   # a cut's parts must end this far apart
     rotation_length_m: float = 0.05     # D: a rotation of 1 rad counts as this displacement
-    iterations: int = 4             # Adam iterations per subtask with contact
+    iterations: int = 4             # Adam iterations per subtask with contact ...
+    plateau: float = 0.01           # ... ended at an iterate lowering the best loss by less than this fraction (0: never)
     lr: float = 0.01                # Adam step on twist components (m/s, rad/s)
     segment: int = 64               # substeps between the backward's checkpoints
     seed: int = 0
@@ -70,5 +71,7 @@ class GroundConfig:
         bad = [x for x in self.sources if x not in SOURCES]
         if bad or not self.sources:
             raise ValueError(f"ground: sources must be some of {sorted(SOURCES)}, got {list(self.sources)}")
+        if not 0 <= self.plateau < 1:
+            raise ValueError(f"ground: plateau must lie in [0, 1), got {self.plateau}")
         if self.iterations < 0 or self.segment < 1:
             raise ValueError(f"ground: iterations must be >= 0 and segment >= 1")

@@ -39,20 +39,24 @@ def _base(name: str) -> str:
 
 
 def match_tools(psag: Psag, g: Grounding, corpus_dir: pathlib.Path) -> dict[str, str]:
-    """Corpus collider -> actuated node: same kind (a hand for a hand), nearest at frame 0."""
+    """Corpus collider -> actuated node: a hand for a hand; for a tool, an actuated rigid node of its
+    category, else of any category (retrieval may name a knife a slicer); the nearest at frame 0
+    (the PSAG's world aligned onto the corpus's)."""
     meta = json.loads((corpus_dir / "meta.json").read_text())
     from psag.corpus.scene import load_spec
 
     spec = load_spec(meta["params"]["video"]["scene"], meta["video"])
     first = {r["node"]: np.asarray(r["pos_world"]) for r in _gt_nodes(corpus_dir) if r["frame"] == 0}
+    A = alignment(psag, corpus_dir)             # the PSAG's world onto the corpus's
     out = {}
     for o in spec.objects:
         if o.physics != "tool":
             continue
-        cands = [n for n in g.twin.actuated
-                 if (psag.tracks[n].is_hand if o.kind == "hand" else psag.tracks[n].category == o.kind)]
+        same_kind = [n for n in g.twin.actuated if psag.tracks[n].is_hand == (o.kind == "hand")]
+        cands = same_kind if o.kind == "hand" else \
+            ([n for n in same_kind if psag.tracks[n].category == o.kind] or same_kind)
         if cands and o.name in first:
-            d = [np.linalg.norm(psag.tracks[n].pose_at(g.schedule.t0)[:3, 3] - first[o.name]) for n in cands]
+            d = [np.linalg.norm((A @ psag.tracks[n].pose_at(g.schedule.t0))[:3, 3] - first[o.name]) for n in cands]
             out[o.name] = cands[int(np.argmin(d))]
     return out
 

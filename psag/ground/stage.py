@@ -97,11 +97,12 @@ def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
     twin_force = {n: np.linalg.norm(g.wrench[:, names.index(n), :3], axis=1) for n in twin.actuated}
     truth = {}
     corpus_dir = pathlib.Path(inputs["corpus_meta"]).parent if "corpus_meta" in inputs else None
-    t_eval = 0.0
+    t_eval, replay_seconds = 0.0, {}
     if cfg.evaluate and corpus_dir is not None and evaluate.has_ground_truth(corpus_dir):
         t = time.perf_counter()
         m["evaluation"] = evaluation(psag, g, corpus_dir)
         truth = m["evaluation"].pop("_truth")
+        replay_seconds = m["evaluation"].pop("_seconds")
         t_eval = time.perf_counter() - t
     elif cfg.evaluate:
         from psag.evaluation import SKIPPED
@@ -112,7 +113,8 @@ def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
     write_json(paths["metrics"], m)
     facts = {"seconds": round(time.perf_counter() - t_start, 2), "seconds_twin": round(t_twin, 2),
              "seconds_grounding": round(t_ground, 2), "seconds_evaluation": round(t_eval, 2),
-             "seconds_forward": g.seconds["forward"], "seconds_backward": g.seconds["backward"]}
+             "seconds_forward": g.seconds["forward"], "seconds_backward": g.seconds["backward"],
+             **{f"seconds_replay_{k}": round(v, 2) for k, v in replay_seconds.items()}}
     return ItemResult({k: pathlib.Path(v) for k, v in paths.items()}, facts)
 
 
@@ -143,15 +145,18 @@ def evaluation(psag, g, corpus_dir: pathlib.Path) -> dict:
     t0 = g.schedule.t0
     opt = ev.targets_from(lambda n, t: pose_at_time(g, names.index(n), t), tools, t0, A, start)
     times = g.schedule.times()
-    refs = {n: reference_poses(psag, n, times, g.twin.smoothing, g.twin.actuated) for n in tools.values()}
+    refs = {n: reference_poses(psag, n, times, g.twin.smoothing) for n in tools.values()}
     ref_at = lambda n, t: interp_pose(times, refs[n], t)
     ref = ev.targets_from(ref_at, tools, t0, A, start)
     rows = WRENCH.read(corpus_dir / "wrench.parquet").to_pylist()
     truth = {c: (np.array([r["time"] for r in rows if r["collider"] == c]),
                  np.array([np.linalg.norm(r["force"]) for r in rows if r["collider"] == c])) for c in tools}
-    return {"tools": tools, "alignment": A.round(5).tolist(), "force": forces,
-            "replay_optimized": ev.replay(corpus_dir, opt), "replay_reference": ev.replay(corpus_dir, ref),
-            "_truth": truth}
+    out, seconds = {"tools": tools, "alignment": A.round(5).tolist(), "force": forces}, {}
+    for name, targets in (("optimized", opt), ("reference", ref)):
+        t = time.perf_counter()
+        out[f"replay_{name}"] = ev.replay(corpus_dir, targets)
+        seconds[name] = time.perf_counter() - t
+    return {**out, "_truth": truth, "_seconds": seconds}
 
 
 def _twist_rows(g, names) -> list[dict]:

@@ -1,5 +1,6 @@
 """The Eq. 1 terms' own gradients against central differences, and the simulator's restore."""
 import numpy as np
+import pytest
 
 import psag.sim as sim
 from psag.ground import losses as L
@@ -91,3 +92,28 @@ def test_restore_replays_identically():
     b = s.rollout(tw)
     np.testing.assert_array_equal(a.states[2].x, b.states[2].x)
     np.testing.assert_array_equal(a.poses, b.poses)
+
+
+def test_end_snapshot_is_where_the_rollout_left_the_simulator():
+    """Restoring a rollout's end snapshot (optimize.end_snapshot) and going on gives what going on
+    straight after that rollout gives."""
+    from psag.ground.optimize import end_snapshot
+
+    cfg = sim.SimConfig(box_lo=(0, 0, 0), box_hi=(0.2, 0.2, 0.2), res=16, dt=5e-4, substeps=10)
+    body = sim.ParticleBody.fill("b", sim.material("jelly"), [sim.Shape.box((0.02, 0.02, 0.02))], pos=(0.1, 0.1, 0.06),
+                                 spacing=cfg.dx / 2)
+    col = sim.Collider("p", [sim.Shape.box((0.01, 0.03, 0.03))], pos=(0.06, 0.1, 0.06))
+    s = sim.Simulator(sim.Scene(cfg, [body], [col]))
+    tw = np.zeros((3, 1, 6))
+    tw[:, 0, 0] = 0.2
+    tw[:, 0, 5] = 0.5
+    snap = s.snapshot()
+    r = s.rollout(tw[:2], grad=True, record=[0, 1])
+    straight = s.rollout(tw[2:])
+    s.restore(snap)
+    s.rollout(-tw[:2])                        # elsewhere
+    s.restore(end_snapshot(snap, r, cfg.step_duration))
+    assert s.time == pytest.approx(2 * cfg.step_duration) and s.steps_done == 2
+    again = s.rollout(tw[2:])
+    np.testing.assert_array_equal(again.states[0].x, straight.states[0].x)
+    np.testing.assert_array_equal(again.poses, straight.poses)

@@ -87,11 +87,28 @@ def test_twin_from_the_psag_alone():
 def test_reference_twists_follow_the_reference():
     psag, _ = _psag()
     sched = schedule(psag, 0.2)
-    P = reference_poses(psag, "rolling_pin", sched.times(), 0.0, ["rolling_pin"])
+    P = reference_poses(psag, "rolling_pin", sched.times(), 0.0)
     tw = twists_from_poses(P, sched.dt)
     # the pin descends 3 cm over 1 s
     np.testing.assert_allclose(tw[:, 2], -0.03, atol=1e-9)
     assert list(sched.subtask_of_step) == [0, 0, 1, 1, 1]
+
+
+def test_a_still_receptacles_fit_errors_do_not_move_the_tool():
+    """The board's per-frame fit turns by quarter turns (a near-square box fits either way); the
+    twin holds the board still, so the pin's reference is its own track, unturned."""
+    from scipy.spatial.transform import Rotation
+
+    psag, _ = _psag()
+    board = psag.tracks["board"]
+    T = board.T.copy()
+    T[2::4, :3, :3] = Rotation.from_euler("z", 90, degrees=True).as_matrix()
+    psag.tracks["board"] = Track(**{**board.__dict__, "T": T})
+    times = schedule(psag, 0.2).times()
+    P = reference_poses(psag, "rolling_pin", times, 0.0)
+    tw = twists_from_poses(P, 0.2)
+    np.testing.assert_allclose(tw[:, 3:], 0.0, atol=1e-9)
+    np.testing.assert_allclose(tw[:, 2], -0.03, atol=1e-9)
 
 
 def test_half_turn_fits_are_made_continuous():
