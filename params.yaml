@@ -231,7 +231,7 @@ ground:
   particles: 2000            # material points over all deformable nodes
   margin_m: 0.02
   cfl: 0.45
-  dt_max: 0.002
+  dt_max: 0.004              # s; mostly the CFL limit (cfl) sets the step at the default twin
   mass_scale: 16.0           # solids: density x16, gravity /16 (weights and stresses kept, dt x4); off with fluid
   fluid_sound_speed: 5.0     # m/s, a fluid's numerical bulk modulus lowered to it
   damping: 0.0
@@ -246,6 +246,7 @@ ground:
   contact_sigma_m: 0.008
   separation_gap_cells: 1.0
   rotation_length_m: 0.05
+  physical_forces: true      # the wrench (edges, wrench.parquet) from one more rollout without mass scaling
   iterations: 4              # Adam steps per subtask with contact ...
   plateau: 0.01              # ... ended at an iterate that lowers the best loss by less than this fraction (0: never)
   lr: 0.01

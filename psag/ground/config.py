@@ -27,7 +27,7 @@ class GroundConfig:
     particles: int = 2000           # material points over all deformable nodes (lattice spacing <= dx / 2)
     margin_m: float = 0.02          # room around the material's extent over the video
     cfl: float = 0.45               # dt = cfl * dx / fastest wave speed ...
-    dt_max: float = 2.0e-3          # ... at most this
+    dt_max: float = 4.0e-3          # ... at most this
     mass_scale: float = 16.0        # solids only, and only in a twin without fluid (1 = off)
     fluid_sound_speed: float = 5.0  # m/s, bulk modulus of fluids lowered to reach it (0 = preset)
     damping: float = 0.0            # grid damping (1/s)
@@ -44,6 +44,7 @@ class GroundConfig:
     contact_sigma_m: float = 0.008  # Gaussian smoothing of the PSAG's contact points into a distribution
     separation_gap_cells: float = 1.0   # a cut's parts must end this far apart
     rotation_length_m: float = 0.05     # D: a rotation of 1 rad counts as this displacement
+    physical_forces: bool = True    # the wrench from one more rollout without mass scaling (twin.force_scene)
     iterations: int = 4             # Adam iterations per subtask with contact ...
     plateau: float = 0.01           # ... ended at an iterate lowering the best loss by less than this fraction (0: never)
     lr: float = 0.01                # Adam step on twist components (m/s, rad/s)

@@ -48,6 +48,7 @@ class Grounding:
     twists: np.ndarray                                  # (K, n_tools, 6) optimized
     poses: np.ndarray                                   # (K + 1, n_colliders, 7) at step boundaries
     wrench: np.ndarray                                  # (K, n_colliders, 6) by the material on each collider
+                                                        # (physical_forces: measured without mass scaling)
     work: np.ndarray                                    # (K, n_colliders)
     history: list[dict] = field(default_factory=list)   # per subtask and iteration: the loss terms
     limited: int = 0                                    # reference twists slowed to the engine's stable speed
@@ -229,8 +230,30 @@ def ground(psag: Psag, twin: Twin, sched: Schedule, cfg: GroundConfig, sigma_fra
         twists[steps] = tw_best
         poses[steps + 1] = r_best.poses[1:]
         wrench[steps], work[steps] = r_best.wrench, r_best.work
+    measured = _physical_forces(twin, cfg, twists, video, clock) if cfg.physical_forces else None
+    if measured is not None:
+        wrench, work = measured
     return Grounding(twin, sched, ref_tw, twists, poses, wrench, work, history, limited,
                      {k: round(v, 2) for k, v in clock.items()})
+
+
+def _physical_forces(twin: Twin, cfg: GroundConfig, twists: np.ndarray, video: str, clock: dict):
+    """The wrench and work of the optimized twists in the twin without mass scaling (twin.force_scene),
+    or those of the optimization's rollouts where it has none."""
+    from psag.ground.twin import force_scene
+
+    scene = force_scene(twin, cfg)
+    if scene is None:
+        return None
+    t = time.perf_counter()
+    try:
+        r = sim.Simulator(scene, device=cfg.device).rollout(twists, record=[])
+    except sim.SimulationDiverged as exc:
+        raise GroundError(f"video {video!r}: the rollout that measures the forces (no mass scaling): {exc}") from None
+    clock["forces"] = time.perf_counter() - t
+    twin.notes.append(f"forces from the optimized twists rolled out at the presets' density and gravity "
+                      f"({scene.config.substeps} substeps per action step), not from the mass-scaled optimization")
+    return r.wrench, r.work
 
 
 def _seen_centroids(track, times: np.ndarray) -> np.ndarray:

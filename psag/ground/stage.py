@@ -114,6 +114,7 @@ def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
     facts = {"seconds": round(time.perf_counter() - t_start, 2), "seconds_twin": round(t_twin, 2),
              "seconds_grounding": round(t_ground, 2), "seconds_evaluation": round(t_eval, 2),
              "seconds_forward": g.seconds["forward"], "seconds_backward": g.seconds["backward"],
+             "seconds_forces": g.seconds.get("forces", 0.0),
              **{f"seconds_replay_{k}": round(v, 2) for k, v in replay_seconds.items()}}
     return ItemResult({k: pathlib.Path(v) for k, v in paths.items()}, facts)
 

@@ -312,9 +312,7 @@ def build_twin(psag: Psag, cfg: GroundConfig, lib: Library | None, actuated: lis
             raise GroundError(f"video {video!r}: node {b.node!r}: its shape holds no particle at spacing {spacing:.4f} m")
         sim_bodies.append(sim.ParticleBody(b.node, mats[b.node], pts, particle_volume=spacing ** 3))
         pts_all.append(pts)
-    waves = [m.wave_speed for m in mats.values()]
-    dt = min(cfg.dt_max, cfg.cfl * dx / max(waves))
-    substeps = max(1, math.ceil(cfg.action_dt / dt - 1e-9))
+    substeps = _substeps(mats.values(), dx, cfg)
     pad = WALL_CELLS * dx
     config = sim.SimConfig(box_lo=tuple(lo - pad), box_hi=tuple(lo - pad + _box_len(hi - lo, dx)),
                            res=cfg.res, dt=cfg.action_dt / substeps, substeps=substeps,
@@ -325,6 +323,30 @@ def build_twin(psag: Psag, cfg: GroundConfig, lib: Library | None, actuated: lis
         raise GroundError(f"video {video!r}: the twin's scene: {exc}") from None
     order = [c.name for c in scene.colliders if c.kinematic]
     return Twin(video, scene, t0, {b.node: PRESETS[b.category] for b in bodies}, colliders, order, k, sigma_frames, notes)
+
+
+def _substeps(materials, dx: float, cfg: GroundConfig) -> int:
+    """Substeps per action step: the CFL limit of the fastest wave, at most dt_max."""
+    dt = min(cfg.dt_max, cfg.cfl * dx / max(m.wave_speed for m in materials))
+    return max(1, math.ceil(cfg.action_dt / dt - 1e-9))
+
+
+def force_scene(twin: Twin, cfg: GroundConfig) -> sim.Scene | None:
+    """The twin's scene at the presets' own density and gravity, at its CFL step, or None where the
+    twin has no mass scaling. Mass scaling keeps weights and stresses but multiplies the inertia of
+    the material a tool drags along by mass_scale, and with it the inertial part of the tool's force
+    (about a third of the knife's peak force in the cutting_vegetable twin); this scene measures
+    the forces."""
+    k = twin.mass_scale
+    if k == 1.0:
+        return None
+    bodies = tuple(replace(b, material=replace(b.material, density=b.material.density / k))
+                   for b in twin.scene.bodies)
+    c = twin.scene.config
+    substeps = _substeps([b.material for b in bodies], c.dx, cfg)
+    config = replace(c, dt=c.step_duration / substeps, substeps=substeps,
+                     gravity=tuple(g * k for g in c.gravity))
+    return sim.Scene(config, bodies, twin.scene.colliders)
 
 
 def _box_len(ext: np.ndarray, dx: float) -> np.ndarray:

@@ -125,3 +125,41 @@ def test_half_turn_fits_are_made_continuous():
     flipped[4] = flipped[4] @ F
     u = without_flips(Track(**{**t.__dict__, "T": flipped}), centre)
     np.testing.assert_allclose(u.T, t.T, atol=1e-12)
+
+
+def test_force_scene_measures_the_true_mass():
+    """A pusher sets a free block moving (no gravity, no walls near): the impulse on the pusher is
+    minus the block's momentum, exactly, in the twin's mass-scaled scene and in its force scene;
+    only the force scene's is one the block's true mass can give."""
+    import dataclasses
+
+    from psag.ground.twin import Twin, TwinCollider, force_scene
+
+    k = 16.0
+    cfg = dataclasses.replace(GroundConfig(), action_dt=0.05)
+    jelly = sim.material("jelly")
+    sc = sim.SimConfig(box_lo=(0, 0, 0), box_hi=(0.2, 0.2, 0.2), res=20, dt=0.05 / 25, substeps=25, gravity=(0, 0, 0))
+    block = sim.ParticleBody.fill("block", dataclasses.replace(jelly, density=jelly.density * k),
+                                  [sim.Shape.box((0.02, 0.02, 0.02))], pos=(0.1, 0.1, 0.1), spacing=sc.dx / 2, seed=0)
+    pusher = sim.Collider("pusher", [sim.Shape.box((0.008, 0.03, 0.03))], pos=(0.072, 0.1, 0.1), push_out=False)
+    scene = sim.Scene(sc, [block], [pusher])
+    twin = Twin("push", scene, 0.0, {"block": "jelly"}, {"pusher": TwinCollider("pusher", True, pusher)}, ["pusher"], k)
+    tw = np.zeros((1, 1, 6))
+    tw[0, 0, 0] = 0.1
+    true_mass = None
+    impulses = {}
+    for name, s in (("scaled", scene), ("force", force_scene(twin, cfg))):
+        sm = sim.Simulator(s)
+        r = sm.rollout(tw)
+        momentum = (sm.particle_mass[:, None] * r.states[0].v).sum(0)
+        impulse = r.wrench[0, 0, :3] * s.config.step_duration
+        np.testing.assert_allclose(impulse, -momentum, rtol=1e-3, atol=1e-9)
+        impulses[name] = impulse[0]
+        if name == "force":
+            true_mass = sm.particle_mass.sum()
+            assert s.config.gravity == (0, 0, 0) and s.bodies[0].material.density == jelly.density
+            assert s.config.dt <= cfg.cfl * s.config.dx / jelly.wave_speed + 1e-12
+    # a collision gives a free body at most twice the pusher's speed: a bound for the true mass that
+    # the scaled scene's impulse exceeds and the force scene's keeps
+    bound = 2 * true_mass * 0.1
+    assert -impulses["scaled"] > bound >= -impulses["force"] > 0
