@@ -4,7 +4,9 @@ Runs the stage's own items (psag.ground.stage: STAGE.items, STAGE.run_item) in t
 video after another, on the PSAGs and corpus of this checkout's data/ at the profile given, with
 optional overrides of the `ground` section (--set key=value, e.g. --set iterations=2). Outputs
 go to a scratch folder (data/ground_bench/), never to data/ground or the stage's metrics. Prints,
-per video: wall seconds and their split (twin, forward, backward, the two evaluation replays),
+per video: wall seconds and their split (twin, forward, backward, the two evaluation replays), the
+process's CPU seconds (what a shared machine's load does not inflate: warp's CPU kernels run in
+this one thread; run with OMP_NUM_THREADS=1),
 the twin's size, the loss before and after, and the force against the corpus's recorded wrench
 (peak error, correlation) and the replays' success; --json writes the same.
 
@@ -53,7 +55,7 @@ def main() -> int:
     for item in select(STAGE.items(cfg, ws), args.videos, "ground"):
         folder = scratch / item.name
         item = dataclasses.replace(item, out_dir=folder, reports=folder)
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         prof = None
         if args.cprofile:
             import cProfile
@@ -71,7 +73,8 @@ def main() -> int:
                 prof.dump_stats(args.cprofile)
         m = json.loads(pathlib.Path(res.artifacts["metrics"]).read_text())
         ev = m.get("evaluation") if isinstance(m.get("evaluation"), dict) else {}
-        row = {"facts": dict(res.facts), "twin": {k: m["twin"][k] for k in ("particles", "grid", "dx_m", "dt_s",
+        row = {"wall_seconds": round(time.perf_counter() - t, 1), "cpu_seconds": round(time.process_time() - cpu, 1),
+               "facts": dict(res.facts), "twin": {k: m["twin"][k] for k in ("particles", "grid", "dx_m", "dt_s",
                                                                            "substeps_per_action_step")},
                "action_steps": m["action_steps"],
                "loss_before": round(sum(s["before"]["total"] for s in m["subtasks"]), 4),
