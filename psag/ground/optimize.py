@@ -7,8 +7,9 @@ at the reference up to the engine's integration. Otherwise the twists of its act
 variables: `iterations` Adam steps on loss = lambda1 (C + separation) + lambda2 D + lambda3 E, each
 from one rollout with gradients and the engine's backward pass, then one last rollout of the
 updated twists. An iterate that lowers the best loss by less than the fraction `plateau` ends the
-subtask's steps there: a backward pass costs about three rollouts, and in the default runs of three
-videos the steps after such a stall lowered a subtask's loss by at most about 2 %. The best of all
+subtask's steps there: a backward pass costs about four rollouts (cutting_vegetable's twin), and in
+the default runs of three videos the steps after such a stall lowered a subtask's loss by at most
+about 2 %. The best of all
 evaluated twists is kept, and the simulator is put where its rollout ended (from that rollout's
 last state, not by running it again). A diverged rollout or a non-finite gradient is a GroundError
 naming the video, the subtask and the iteration.
