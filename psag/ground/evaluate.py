@@ -39,9 +39,9 @@ def _base(name: str) -> str:
 
 
 def match_tools(psag: Psag, g: Grounding, corpus_dir: pathlib.Path) -> dict[str, str]:
-    """Corpus collider -> actuated node: a hand for a hand; for a tool, an actuated rigid node of its
-    category, else of any category (retrieval may name a knife a slicer); the nearest at frame 0
-    (the PSAG's world aligned onto the corpus's)."""
+    """Corpus collider -> actuated node: a hand for a hand; for a tool, an actuated rigid node whose
+    name, label or retrieved category is its kind (retrieval may call the knife node a slicer); the
+    nearest at frame 0 (the PSAG's world aligned onto the corpus's). No match: not compared."""
     meta = json.loads((corpus_dir / "meta.json").read_text())
     from psag.corpus.scene import load_spec
 
@@ -52,9 +52,9 @@ def match_tools(psag: Psag, g: Grounding, corpus_dir: pathlib.Path) -> dict[str,
     for o in spec.objects:
         if o.physics != "tool":
             continue
-        same_kind = [n for n in g.twin.actuated if psag.tracks[n].is_hand == (o.kind == "hand")]
-        cands = same_kind if o.kind == "hand" else \
-            ([n for n in same_kind if psag.tracks[n].category == o.kind] or same_kind)
+        cands = [n for n in g.twin.actuated if psag.tracks[n].is_hand] if o.kind == "hand" else \
+            [n for n in g.twin.actuated if not psag.tracks[n].is_hand
+             and o.kind in (_base(n), psag.tracks[n].label, psag.tracks[n].category)]
         if cands and o.name in first:
             d = [np.linalg.norm((A @ psag.tracks[n].pose_at(g.schedule.t0))[:3, 3] - first[o.name]) for n in cands]
             out[o.name] = cands[int(np.argmin(d))]
