@@ -6,8 +6,13 @@ or at its goal) is replayed with its reference twists: its C and E are zero, and
 at the reference up to the engine's integration. Otherwise the twists of its action steps are the
 variables: `iterations` Adam steps on loss = lambda1 (C + separation) + lambda2 D + lambda3 E, each
 from one rollout with gradients and the engine's backward pass, then one last rollout of the
-updated twists; the best of all evaluated twists is kept. A diverged rollout or a non-finite gradient
-is a GroundError naming the video, the subtask and the iteration.
+updated twists. An iterate that lowers the best loss by less than the fraction `plateau` ends the
+subtask's steps there: a backward pass costs about four rollouts (cutting_vegetable's twin), and in
+the default runs of three videos the steps after such a stall lowered a subtask's loss by at most
+about 2 %. The best of all
+evaluated twists is kept, and the simulator is put where its rollout ended (from that rollout's
+last state, not by running it again). A diverged rollout or a non-finite gradient is a GroundError
+naming the video, the subtask and the iteration.
 """
 from __future__ import annotations
 
@@ -44,6 +49,7 @@ class Grounding:
     twists: np.ndarray                                  # (K, n_tools, 6) optimized
     poses: np.ndarray                                   # (K + 1, n_colliders, 7) at step boundaries
     wrench: np.ndarray                                  # (K, n_colliders, 6) by the material on each collider
+                                                        # (physical_forces: measured without mass scaling)
     work: np.ndarray                                    # (K, n_colliders)
     history: list[dict] = field(default_factory=list)   # per subtask and iteration: the loss terms
     limited: int = 0                                    # reference twists slowed to the engine's stable speed
@@ -194,7 +200,7 @@ def ground(psag: Psag, twin: Twin, sched: Schedule, cfg: GroundConfig, sigma_fra
     video = psag.video
     s = sim.Simulator(twin.scene, device=cfg.device)
     times = sched.times()
-    refs = np.stack([reference_poses(psag, n, times, sigma_frames, twin.actuated) for n in twin.actuated])
+    refs = np.stack([reference_poses(psag, n, times, sigma_frames) for n in twin.actuated])
     ref_tw = np.stack([twists_from_poses(P, sched.dt) for P in refs], axis=1)        # (K, n_tools, 6)
     radius = [0.5 * float(np.linalg.norm(psag.tracks[n].scale[0])) for n in twin.actuated]
     limited = 0
@@ -225,8 +231,30 @@ def ground(psag: Psag, twin: Twin, sched: Schedule, cfg: GroundConfig, sigma_fra
         twists[steps] = tw_best
         poses[steps + 1] = r_best.poses[1:]
         wrench[steps], work[steps] = r_best.wrench, r_best.work
+    measured = _physical_forces(twin, cfg, twists, video, clock) if cfg.physical_forces else None
+    if measured is not None:
+        wrench, work = measured
     return Grounding(twin, sched, ref_tw, twists, poses, wrench, work, history, limited,
                      {k: round(v, 2) for k, v in clock.items()})
+
+
+def _physical_forces(twin: Twin, cfg: GroundConfig, twists: np.ndarray, video: str, clock: dict):
+    """The wrench and work of the optimized twists in the twin without mass scaling (twin.force_scene),
+    or those of the optimization's rollouts where it has none."""
+    from psag.ground.twin import force_scene
+
+    scene = force_scene(twin, cfg)
+    if scene is None:
+        return None
+    t = time.perf_counter()
+    try:
+        r = sim.Simulator(scene, device=cfg.device).rollout(twists, record=[])
+    except sim.SimulationDiverged as exc:
+        raise GroundError(f"video {video!r}: the rollout that measures the forces (no mass scaling): {exc}") from None
+    clock["forces"] = time.perf_counter() - t
+    twin.notes.append(f"forces from the optimized twists rolled out at the presets' density and gravity "
+                      f"({scene.config.substeps} substeps per action step), not from the mass-scaled optimization")
+    return r.wrench, r.work
 
 
 def _seen_centroids(track, times: np.ndarray) -> np.ndarray:
@@ -261,8 +289,12 @@ def optimize_subtask(problem: "Problem", tw0: np.ndarray, iters: int, radius: li
         clock["forward"] += time.perf_counter() - t
         terms, sg, direct = problem.terms(r, tw, with_grad=grad)
         row = {"subtask": goal.subtask, "iteration": it, **terms, "grad_norm": None}
+        stalled = best is not None and not terms["total"] < best[0] - cfg.plateau * abs(best[0])
         if best is None or terms["total"] < best[0]:
             best = (terms["total"], tw.copy(), r)
+        if stalled and cfg.plateau > 0:
+            rows.append(row)
+            break
         if grad:
             t = time.perf_counter()
             try:
@@ -279,7 +311,18 @@ def optimize_subtask(problem: "Problem", tw0: np.ndarray, iters: int, radius: li
                 tw[:, j] = limit_speed(tw[:, j], radius[j], twin.dx, s.cfg.dt)[0]
         rows.append(row)
     _, tw_best, r_best = best
-    if r_best is not r:                 # the simulator stands where the last rollout ended: go back
-        s.restore(snap)
-        s.rollout(tw_best, record=record, segment=cfg.segment)
+    if r_best is not r:                 # the simulator stands where the last rollout ended: where the best ended
+        s.restore(end_snapshot(snap, r_best, s.cfg.step_duration))
     return tw_best, r_best, rows
+
+
+def end_snapshot(start: dict, r: sim.Rollout, step_duration: float) -> dict:
+    """The simulator's snapshot where rollout r (from snapshot `start`, its last step recorded)
+    ended: what re-running it would leave, without re-running it."""
+    n = len(r.wrench)
+    st = r.states[n - 1]
+    t = start["time"]
+    for _ in range(n):                  # as the simulator's clock adds it up
+        t += step_duration
+    return {"state": {"x": st.x.copy(), "v": st.v.copy(), "C": st.C.copy(), "F": st.F.copy()},
+            "poses": r.poses[-1].copy(), "time": t, "steps_done": start["steps_done"] + n}
