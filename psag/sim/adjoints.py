@@ -7,6 +7,9 @@ so nothing is replayed but the B-spline weights:
 
 - p2g: the adjoint grids are *gathered* at the particle's 27 nodes (no atomics);
 - g2p: the particle's adjoints are *scattered* to the 27 nodes' velocity adjoints (atomics).
+- the grid pass (``collide``) outside a collider's reach box: the node velocity from the momentum
+  and the walls reversed by hand, at nodes with mass only (an empty node's velocity is a constant
+  zero); inside the box, warp's adjoint of ``collide_contact`` (the contact) runs over the box only.
 
 The per-particle constitutive parts stay warp's autodiff, as two small kernels whose adjoints
 are launched here: the Kirchhoff stress of p2g, and g2p's trial F = (I + dt C_out) F and its
@@ -17,7 +20,8 @@ No ``from __future__ import annotations`` here: warp 1.0.2 reads the kernels' ty
 """
 import warp as wp
 
-from .kernels import base_node, bspline, bspline_grad, eye33, kirchhoff, plastic_return, zero33
+from .kernels import (ELASTIC, VON_MISES, base_node, bounds_node, bspline, bspline_grad, coulomb, eye33, in_bounds,
+                      in_box, kirchhoff, pass_input, plastic_return, zero33)
 
 
 
@@ -40,6 +44,28 @@ def plastic(C_out: wp.array(dtype=wp.mat33), F: wp.array(dtype=wp.mat33), model:
     F_out[p] = plastic_return(model[p], Ft, mu[p], lam[p], ys[p], alpha[p])
 
 
+@wp.func
+def neo_hookean_adjoint(p: int, F: wp.mat33, mu: float, lam: float, G: wp.mat33, adj_F: wp.array(dtype=wp.mat33),
+                        adj_mu: wp.array(dtype=float), adj_lam: wp.array(dtype=float)):
+    """Reverse of kernels.kirchhoff for elastic and von Mises, tau = mu (F F^T - I) + lam log(J) I
+    with J = max(det F, 1e-4): dL/dtau = G to particle p's F, mu and lambda."""
+    Jr = wp.determinant(F)
+    J = wp.max(Jr, 1.0e-4)
+    trG = G[0, 0] + G[1, 1] + G[2, 2]
+    gF = mu * ((G + wp.transpose(G)) * F)
+    if Jr > 1.0e-4:  # d det F / dF: the cofactor matrix
+        cof = wp.mat33(F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1], F[1, 2] * F[2, 0] - F[1, 0] * F[2, 2],
+                       F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0],
+                       F[0, 2] * F[2, 1] - F[0, 1] * F[2, 2], F[0, 0] * F[2, 2] - F[0, 2] * F[2, 0],
+                       F[0, 1] * F[2, 0] - F[0, 0] * F[2, 1],
+                       F[0, 1] * F[1, 2] - F[0, 2] * F[1, 1], F[0, 2] * F[1, 0] - F[0, 0] * F[1, 2],
+                       F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0])
+        gF = gF + (lam * trG / J) * cof
+    adj_F[p] = adj_F[p] + gF
+    adj_mu[p] = adj_mu[p] + wp.ddot(G, F * wp.transpose(F) - eye33())
+    adj_lam[p] = adj_lam[p] + trG * wp.log(J)
+
+
 @wp.kernel
 def p2g_adjoint(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.array(dtype=wp.mat33),
                 F: wp.array(dtype=wp.mat33), mass: wp.array(dtype=float), vol: wp.array(dtype=float),
@@ -49,8 +75,11 @@ def p2g_adjoint(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.ar
                 adj_grid_mv: wp.array3d(dtype=wp.vec3), adj_grid_m: wp.array3d(dtype=float),
                 adj_grid_mu: wp.array3d(dtype=float),
                 adj_x: wp.array(dtype=wp.vec3), adj_v: wp.array(dtype=wp.vec3), adj_C: wp.array(dtype=wp.mat33),
+                adj_F: wp.array(dtype=wp.mat33), adj_mu: wp.array(dtype=float), adj_lam: wp.array(dtype=float),
                 adj_tau: wp.array(dtype=wp.mat33)):
-    """Reverse of p2g (p2g.py): accumulates into adj_x, adj_v, adj_C; writes dL/dtau for ``stress``."""
+    """Reverse of p2g (p2g.py): accumulates into adj_x, adj_v, adj_C, and for the neo-Hookean
+    stress (elastic, von Mises) into adj_F, adj_mu, adj_lam; writes dL/dtau for ``stress`` for the
+    other models (zero for these)."""
     p = wp.tid()
     xg = (x[p] - lo) * inv_dx
     b = base_node(xg, adj_grid_m.shape[0], adj_grid_m.shape[1], adj_grid_m.shape[2])
@@ -85,7 +114,13 @@ def p2g_adjoint(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.ar
     adj_x[p] = adj_x[p] + g_fx * inv_dx
     adj_v[p] = adj_v[p] + m * g_mv
     adj_C[p] = adj_C[p] + m * g_affine
-    adj_tau[p] = s * g_affine
+    G = s * g_affine
+    if model[p] == ELASTIC or model[p] == VON_MISES:
+        adj_tau[p] = zero33()
+        neo_hookean_adjoint(p, F[p], mu[p], lam[p], G, adj_F, adj_mu, adj_lam)
+    else:
+        adj_tau[p] = G
+
 
 
 @wp.kernel
@@ -122,3 +157,94 @@ def g2p_adjoint(x: wp.array(dtype=wp.vec3), grid_v: wp.array3d(dtype=wp.vec3), l
     # dpos's own share, summed outside the loop: sum_n 4 inv_dx w_n a_nC^T gv_n = 4 inv_dx a_nC^T nv
     g_fx = g_fx - (4.0 * inv_dx) * (wp.transpose(a_nC) * nv)
     adj_x[p] = adj_x[p] + a_x + g_fx * inv_dx
+
+
+@wp.func
+def coulomb_adjoint(vrel: wp.vec3, n: wp.vec3, mu: float, adj_out: wp.vec3) -> wp.vec3:
+    """Reverse of kernels.coulomb at ``vrel`` (``n`` and ``mu`` constants: the walls')."""
+    vn = wp.dot(vrel, n)
+    adj = adj_out
+    if vn < 0.0:
+        vt = vrel - vn * n
+        vt_len = wp.length(vt)
+        d = vt_len + 1.0e-12
+        s = 1.0 + mu * vn / d
+        adj_vt = wp.max(0.0, s) * adj_out
+        adj_vn = float(0.0)
+        if s >= 0.0:  # where warp's max(0, s) passes its adjoint to s
+            adj_s = wp.dot(vt, adj_out)
+            adj_vn = mu / d * adj_s
+            if vt_len > 0.0:
+                adj_vt = adj_vt - (mu * vn / (d * d) * adj_s / vt_len) * vt
+        adj_vn = adj_vn - wp.dot(adj_vt, n)
+        adj = adj_vt + adj_vn * n
+    return adj
+
+
+@wp.func
+def wall_velocity_adjoint(v: wp.vec3, i: int, j: int, k: int, nx: int, ny: int, nz: int, bound: int, mu: float,
+                          adj_out: wp.vec3) -> wp.vec3:
+    """Reverse of kernels.wall_velocity at ``v``: its up to six Coulomb walls replayed, then reversed."""
+    ex = wp.vec3(1.0, 0.0, 0.0)
+    ey = wp.vec3(0.0, 1.0, 0.0)
+    ez = wp.vec3(0.0, 0.0, 1.0)
+    v1 = v
+    if i < bound:
+        v1 = coulomb(v, ex, mu)
+    v2 = v1
+    if i >= nx - bound:
+        v2 = coulomb(v1, -ex, mu)
+    v3 = v2
+    if j < bound:
+        v3 = coulomb(v2, ey, mu)
+    v4 = v3
+    if j >= ny - bound:
+        v4 = coulomb(v3, -ey, mu)
+    v5 = v4
+    if k < bound:
+        v5 = coulomb(v4, ez, mu)
+    adj = adj_out
+    if k >= nz - bound:
+        adj = coulomb_adjoint(v5, -ez, mu, adj)
+    if k < bound:
+        adj = coulomb_adjoint(v4, ez, mu, adj)
+    if j >= ny - bound:
+        adj = coulomb_adjoint(v3, -ey, mu, adj)
+    if j < bound:
+        adj = coulomb_adjoint(v2, ey, mu, adj)
+    if i >= nx - bound:
+        adj = coulomb_adjoint(v1, -ex, mu, adj)
+    if i < bound:
+        adj = coulomb_adjoint(v, ex, mu, adj)
+    return adj
+
+
+@wp.kernel
+def collide_free_adjoint(grid_m: wp.array3d(dtype=float), v_in: wp.array3d(dtype=wp.vec3), first: int,
+                         grid_mv: wp.array3d(dtype=wp.vec3), gravity: wp.vec3, dt: float, damp: float, last: int,
+                         bound: int, wall_mu: float, rows: wp.array2d(dtype=int), ri: int,
+                         boxes: wp.array3d(dtype=int), sk: int, bounds: wp.array2d(dtype=int),
+                         adj_v_out: wp.array3d(dtype=wp.vec3), adj_grid_mv: wp.array3d(dtype=wp.vec3),
+                         adj_grid_m: wp.array3d(dtype=float), adj_v_in: wp.array3d(dtype=wp.vec3)):
+    """Reverse of kernels.collide_free, over the same nodes. Nodes without mass are skipped: their
+    velocity is zero whatever the inputs (node_velocity), so nothing upstream of them gets a gradient."""
+    a0, a1, a2 = wp.tid()
+    n = bounds_node(a0, a1, a2, bounds, rows[ri, 0])
+    i = n[0]
+    j = n[1]
+    k = n[2]
+    if not in_bounds(n, bounds, rows[ri, 0], grid_m.shape[0], grid_m.shape[1], grid_m.shape[2]):
+        return
+    m = grid_m[i, j, k]
+    if m > 1.0e-15 and not in_box(i, j, k, boxes, rows[ri, 1], sk):
+        g = adj_v_out[i, j, k]
+        if last != 0:
+            v = pass_input(i, j, k, m, first, grid_mv, v_in, gravity, dt, damp)
+            g = wall_velocity_adjoint(v, i, j, k, adj_v_out.shape[0], adj_v_out.shape[1], adj_v_out.shape[2],
+                                      bound, wall_mu, g)
+        if first != 0:  # v = (mv / m + dt gravity) damp
+            a = damp * g
+            adj_grid_mv[i, j, k] = adj_grid_mv[i, j, k] + a / m
+            adj_grid_m[i, j, k] = adj_grid_m[i, j, k] - wp.dot(grid_mv[i, j, k], a) / (m * m)
+        else:
+            adj_v_in[i, j, k] = adj_v_in[i, j, k] + g

@@ -269,6 +269,67 @@ def grid_update(grid_mv: wp.array3d(dtype=wp.vec3), grid_m: wp.array3d(dtype=flo
     v_out[i, j, k] = wall_velocity(v, i, j, k, v_out.shape[0], v_out.shape[1], v_out.shape[2], bound, wall_mu)
 
 
+@wp.func
+def pass_input(i: int, j: int, k: int, m: float, first: int, grid_mv: wp.array3d(dtype=wp.vec3),
+               v_in: wp.array3d(dtype=wp.vec3), gravity: wp.vec3, dt: float, damp: float) -> wp.vec3:
+    """A collider pass's incoming node velocity: the first pass makes it from the momentum (one
+    grid pass fewer), later ones read the previous pass's."""
+    v = wp.vec3(0.0, 0.0, 0.0)
+    if first != 0:
+        v = node_velocity(grid_mv[i, j, k], m, gravity, dt, damp)
+    else:
+        v = v_in[i, j, k]
+    return v
+
+
+@wp.func
+def in_box(i: int, j: int, k: int, boxes: wp.array3d(dtype=int), step: int, sk: int) -> bool:
+    return (i >= boxes[step, sk, 0] and i <= boxes[step, sk, 3] and j >= boxes[step, sk, 1]
+            and j <= boxes[step, sk, 4] and k >= boxes[step, sk, 2] and k <= boxes[step, sk, 5])
+
+
+@wp.func
+def contact_velocity(v: wp.vec3, m: float, m_fric: float, xw: wp.vec3, X: wp.transform, tw: wp.spatial_vector,
+                     shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
+                     vinv: float, dx: float, friction: float, softness: float, stick_depth: float, c: int,
+                     impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3),
+                     work: wp.array(dtype=float)) -> wp.vec3:
+    """A node's velocity after one collider shape (pose X, twist tw) acted on it, the node at xw
+    with mass m and friction mass m_fric; the reaction and the work go to the accumulators."""
+    Xs = wp.transform_multiply(X, shape_xf)
+    pl = wp.transform_point(wp.transform_inverse(Xs), xw)
+    phi = shape_sdf(kind, pl, a, vol, vlo, vinv)
+    # full projection inside, fading as a half-Gaussian over a thin layer outside: its zero
+    # slope at the surface makes the response (and so the loss) C1 in the collider pose
+    influence = float(0.0)
+    if phi <= 0.0:
+        influence = 1.0
+    elif softness > 0.0:
+        if phi < 4.0 * softness:
+            influence = wp.exp(-(phi / softness) * (phi / softness))
+    out = v
+    if influence > 0.0:
+        nl = shape_normal(kind, pl, a, vol, vlo, vinv, 0.05 * dx)
+        n = wp.transform_vector(Xs, nl)
+        r = xw - wp.transform_get_translation(X)
+        vc = wp.spatial_top(tw) + wp.cross(wp.spatial_bottom(tw), r)
+        mu = wp.sqrt(friction * m_fric / m)
+        vrel = coulomb(v - vc, n, mu)
+        # deep inside the solid the nearest face is no guide (thin walls, concave corners):
+        # such nodes move with the collider, so material cannot creep through it
+        # (ramped in over one more stick_depth, so the response stays continuous in the pose)
+        if stick_depth > 0.0:
+            vrel = vrel * (1.0 - wp.clamp((-phi - stick_depth) / stick_depth, 0.0, 1.0))
+        vnew = v + influence * (vc + vrel - v)
+        dp = m * (vnew - v)
+        # reaction on the collider, and the work its contact does on the material
+        wp.atomic_add(impulse, c, -dp)
+        wp.atomic_add(ang_impulse, c, -wp.cross(r, dp))
+        wp.atomic_add(work, c, wp.dot(dp, vc))
+        out = vnew
+    return out
+
+
 @wp.kernel
 def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
             v_in: wp.array3d(dtype=wp.vec3), v_out: wp.array3d(dtype=wp.vec3),
@@ -282,56 +343,145 @@ def collide(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
     """One collider shape's pass over the grid. ``rows[ri]``: (pose row, twist row) of this
     substep; ``boxes[twist row, sk]``: the (lo, hi) node indices shape ``sk`` can reach during that
     action step. The first shape's pass also makes the node velocities from the momenta (instead
-    of reading ``v_in``), the last one applies the walls: one pass over the grid fewer each."""
+    of reading ``v_in``), the last one applies the walls: one pass over the grid fewer each.
+    Under the tape, ``collide_free`` and ``collide_contact`` do the same in two launches."""
     i, j, k = wp.tid()
     m = grid_m[i, j, k]
-    v = wp.vec3(0.0, 0.0, 0.0)
-    if first != 0:
-        v = node_velocity(grid_mv[i, j, k], m, gravity, dt, damp)
-    else:
-        v = v_in[i, j, k]
-    pose_row = rows[ri, 0]
+    v = pass_input(i, j, k, m, first, grid_mv, v_in, gravity, dt, damp)
     step = rows[ri, 1]
     # only nodes in the box the shape can reach during this action step need its distance
-    inside_box = (i >= boxes[step, sk, 0] and i <= boxes[step, sk, 3] and j >= boxes[step, sk, 1]
-                  and j <= boxes[step, sk, 4] and k >= boxes[step, sk, 2] and k <= boxes[step, sk, 5])
-    if m > 1.0e-15 and inside_box:
+    if m > 1.0e-15 and in_box(i, j, k, boxes, step, sk):
         xw = lo + wp.vec3(float(i), float(j), float(k)) * dx
-        X = poses[pose_row, c]
-        Xs = wp.transform_multiply(X, shape_xf)
-        pl = wp.transform_point(wp.transform_inverse(Xs), xw)
-        phi = shape_sdf(kind, pl, a, vol, vlo, vinv)
-        # full projection inside, fading as a half-Gaussian over a thin layer outside: its zero
-        # slope at the surface makes the response (and so the loss) C1 in the collider pose
-        influence = float(0.0)
-        if phi <= 0.0:
-            influence = 1.0
-        elif softness > 0.0:
-            if phi < 4.0 * softness:
-                influence = wp.exp(-(phi / softness) * (phi / softness))
-        if influence > 0.0:
-            nl = shape_normal(kind, pl, a, vol, vlo, vinv, 0.05 * dx)
-            n = wp.transform_vector(Xs, nl)
-            tw = twists[step, c]
-            r = xw - wp.transform_get_translation(X)
-            vc = wp.spatial_top(tw) + wp.cross(wp.spatial_bottom(tw), r)
-            mu = wp.sqrt(friction * grid_mu[i, j, k] / m)
-            vrel = coulomb(v - vc, n, mu)
-            # deep inside the solid the nearest face is no guide (thin walls, concave corners):
-            # such nodes move with the collider, so material cannot creep through it
-            # (ramped in over one more stick_depth, so the response stays continuous in the pose)
-            if stick_depth > 0.0:
-                vrel = vrel * (1.0 - wp.clamp((-phi - stick_depth) / stick_depth, 0.0, 1.0))
-            vnew = v + influence * (vc + vrel - v)
-            dp = m * (vnew - v)
-            # reaction on the collider, and the work its contact does on the material
-            wp.atomic_add(impulse, c, -dp)
-            wp.atomic_add(ang_impulse, c, -wp.cross(r, dp))
-            wp.atomic_add(work, c, wp.dot(dp, vc))
-            v = vnew
+        v = contact_velocity(v, m, grid_mu[i, j, k], xw, poses[rows[ri, 0], c], twists[step, c], shape_xf, kind, a,
+                             vol, vlo, vinv, dx, friction, softness, stick_depth, c, impulse, ang_impulse, work)
     if last != 0:
         v = wall_velocity(v, i, j, k, v_out.shape[0], v_out.shape[1], v_out.shape[2], bound, wall_mu)
     v_out[i, j, k] = v
+
+
+@wp.kernel
+def particle_nodes(x: wp.array(dtype=wp.vec3), lo: wp.vec3, inv_dx: float, nx: int, ny: int, nz: int,
+                   rows: wp.array2d(dtype=int), ri: int, bounds: wp.array2d(dtype=int)):
+    """bounds[the substep's pose row]: lo (i, j, k), hi (i, j, k) of the nodes the particles'
+    B-splines reach (min / max by atomics over rows that start at (nx, ny, nz, -1, -1, -1))."""
+    p = wp.tid()
+    b = base_node((x[p] - lo) * inv_dx, nx, ny, nz)
+    r = rows[ri, 0]
+    for a in range(3):
+        wp.atomic_min(bounds, r, a, b[a])
+        wp.atomic_max(bounds, r, a + 3, b[a] + 2)
+
+
+# nodes the free pass of the backward also visits on each side of the particles' node range: on
+# CUDA the re-simulation's atomics may round the positions otherwise than the rollout's did
+BOUNDS_MARGIN = wp.constant(1)
+
+
+@wp.func
+def bounds_node(a0: int, a1: int, a2: int, bounds: wp.array2d(dtype=int), r: int) -> wp.vec3i:
+    """Thread (a0, a1, a2) of a launch over the particles' node range of pose row r (with margin)."""
+    return wp.vec3i(wp.max(bounds[r, 0] - BOUNDS_MARGIN, 0) + a0, wp.max(bounds[r, 1] - BOUNDS_MARGIN, 0) + a1,
+                    wp.max(bounds[r, 2] - BOUNDS_MARGIN, 0) + a2)
+
+
+@wp.func
+def in_bounds(n: wp.vec3i, bounds: wp.array2d(dtype=int), r: int, nx: int, ny: int, nz: int) -> bool:
+    return (n[0] <= wp.min(bounds[r, 3] + BOUNDS_MARGIN, nx - 1) and n[1] <= wp.min(bounds[r, 4] + BOUNDS_MARGIN, ny - 1)
+            and n[2] <= wp.min(bounds[r, 5] + BOUNDS_MARGIN, nz - 1))
+
+
+@wp.kernel
+def collide_free(grid_m: wp.array3d(dtype=float), v_in: wp.array3d(dtype=wp.vec3), v_out: wp.array3d(dtype=wp.vec3),
+                 first: int, grid_mv: wp.array3d(dtype=wp.vec3), gravity: wp.vec3, dt: float, damp: float,
+                 last: int, bound: int, wall_mu: float, rows: wp.array2d(dtype=int), ri: int,
+                 boxes: wp.array3d(dtype=int), sk: int, bounds: wp.array2d(dtype=int)):
+    """``collide`` at the nodes the particles reach (``bounds``, from the rollout: launched over the
+    largest such range) outside shape ``sk``'s reach box. With ``collide_contact`` over the box, its
+    form under the tape: the adjoint of the contact (warp's, dozens of adjoint variables per node)
+    runs over the box only, the rest (adjoints.collide_free_adjoint) over the particles' nodes only.
+    Nodes outside both keep what they held: no particle reads them in this substep."""
+    a0, a1, a2 = wp.tid()
+    n = bounds_node(a0, a1, a2, bounds, rows[ri, 0])
+    i = n[0]
+    j = n[1]
+    k = n[2]
+    if in_bounds(n, bounds, rows[ri, 0], v_out.shape[0], v_out.shape[1], v_out.shape[2]) and not in_box(
+            i, j, k, boxes, rows[ri, 1], sk):
+        v = pass_input(i, j, k, grid_m[i, j, k], first, grid_mv, v_in, gravity, dt, damp)
+        if last != 0:
+            v = wall_velocity(v, i, j, k, v_out.shape[0], v_out.shape[1], v_out.shape[2], bound, wall_mu)
+        v_out[i, j, k] = v
+
+
+@wp.func
+def contact_node(a0: int, a1: int, a2: int, boxes: wp.array3d(dtype=int), step: int, sk: int,
+                 bounds: wp.array2d(dtype=int), r: int) -> wp.vec3i:
+    """Thread (a0, a1, a2) of a launch over shape sk's reach box cut by the particles' node range."""
+    n = bounds_node(a0, a1, a2, bounds, r)
+    return wp.vec3i(wp.max(boxes[step, sk, 0], n[0] - a0) + a0, wp.max(boxes[step, sk, 1], n[1] - a1) + a1,
+                    wp.max(boxes[step, sk, 2], n[2] - a2) + a2)
+
+
+@wp.func
+def in_contact_range(n: wp.vec3i, boxes: wp.array3d(dtype=int), step: int, sk: int, bounds: wp.array2d(dtype=int),
+                     r: int, nx: int, ny: int, nz: int) -> bool:
+    return (n[0] <= boxes[step, sk, 3] and n[1] <= boxes[step, sk, 4] and n[2] <= boxes[step, sk, 5]
+            and in_bounds(n, bounds, r, nx, ny, nz))
+
+
+@wp.kernel
+def contact_mask(grid_m: wp.array3d(dtype=float), lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
+                 rows: wp.array2d(dtype=int), ri: int, c: int, shape_xf: wp.transform, kind: int, a: wp.vec4,
+                 vol: wp.array3d(dtype=float), vlo: wp.vec3, vinv: float, softness: float,
+                 boxes: wp.array3d(dtype=int), sk: int, bounds: wp.array2d(dtype=int), near: wp.array3d(dtype=int)):
+    """near = 1 at the nodes of collide_contact's range where contact_velocity acts (a node with
+    mass inside the shape or in its contact layer), else 0: not on the tape, so that the adjoint of
+    collide_contact skips the contact (signed distance, normal) at every other node."""
+    a0, a1, a2 = wp.tid()
+    step = rows[ri, 1]
+    n = contact_node(a0, a1, a2, boxes, step, sk, bounds, rows[ri, 0])
+    if in_contact_range(n, boxes, step, sk, bounds, rows[ri, 0], near.shape[0], near.shape[1], near.shape[2]):
+        flag = int(0)
+        if grid_m[n[0], n[1], n[2]] > 1.0e-15:
+            xw = lo + wp.vec3(float(n[0]), float(n[1]), float(n[2])) * dx
+            # as in contact_velocity, whose influence is positive exactly here
+            Xs = wp.transform_multiply(poses[rows[ri, 0], c], shape_xf)
+            phi = shape_sdf(kind, wp.transform_point(wp.transform_inverse(Xs), xw), a, vol, vlo, vinv)
+            if phi <= 0.0 or (softness > 0.0 and phi < 4.0 * softness):
+                flag = 1
+        near[n[0], n[1], n[2]] = flag
+
+
+@wp.kernel
+def collide_contact(grid_m: wp.array3d(dtype=float), grid_mu: wp.array3d(dtype=float),
+                    v_in: wp.array3d(dtype=wp.vec3), v_out: wp.array3d(dtype=wp.vec3),
+                    first: int, grid_mv: wp.array3d(dtype=wp.vec3), gravity: wp.vec3, dt: float, damp: float,
+                    last: int, bound: int, wall_mu: float,
+                    lo: wp.vec3, dx: float, poses: wp.array2d(dtype=wp.transform),
+                    twists: wp.array2d(dtype=wp.spatial_vector), rows: wp.array2d(dtype=int), ri: int, c: int,
+                    shape_xf: wp.transform, kind: int, a: wp.vec4, vol: wp.array3d(dtype=float), vlo: wp.vec3,
+                    vinv: float, friction: float, softness: float, stick_depth: float, boxes: wp.array3d(dtype=int),
+                    sk: int, impulse: wp.array(dtype=wp.vec3), ang_impulse: wp.array(dtype=wp.vec3),
+                    work: wp.array(dtype=float), bounds: wp.array2d(dtype=int), near: wp.array3d(dtype=int)):
+    """``collide`` at the nodes of shape ``sk``'s reach box that the particles reach (``bounds``):
+    launched over the largest such range of a rollout, each thread offset by this substep's corner
+    (so one CUDA graph fits every segment). ``near``: contact_mask's output for this pass."""
+    a0, a1, a2 = wp.tid()
+    step = rows[ri, 1]
+    n = contact_node(a0, a1, a2, boxes, step, sk, bounds, rows[ri, 0])
+    i = n[0]
+    j = n[1]
+    k = n[2]
+    if in_contact_range(n, boxes, step, sk, bounds, rows[ri, 0], v_out.shape[0], v_out.shape[1], v_out.shape[2]):
+        m = grid_m[i, j, k]
+        v = pass_input(i, j, k, m, first, grid_mv, v_in, gravity, dt, damp)
+        if near[i, j, k] != 0:  # else contact_velocity would return v: its adjoint is skipped there
+            xw = lo + wp.vec3(float(i), float(j), float(k)) * dx
+            v = contact_velocity(v, m, grid_mu[i, j, k], xw, poses[rows[ri, 0], c], twists[step, c], shape_xf, kind,
+                                 a, vol, vlo, vinv, dx, friction, softness, stick_depth, c, impulse, ang_impulse, work)
+        if last != 0:
+            v = wall_velocity(v, i, j, k, v_out.shape[0], v_out.shape[1], v_out.shape[2], bound, wall_mu)
+        v_out[i, j, k] = v
 
 
 @wp.kernel

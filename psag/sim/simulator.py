@@ -54,6 +54,8 @@ class _Grid:
         self.mu = wp.zeros(shape, dtype=float, device=device, requires_grad=requires_grad)
         self.v = [wp.zeros(shape, dtype=wp.vec3, device=device, requires_grad=requires_grad)
                   for _ in range(n_stages)]
+        # the backward's: per collider pass, the nodes its contact acts on (kernels.contact_mask)
+        self.near = [wp.zeros(shape, dtype=int, device=device) for _ in range(n_stages if requires_grad else 0)]
 
     def arrays(self):
         return [self.mv, self.m, self.mu, *self.v]
@@ -165,6 +167,8 @@ class Simulator:
         self.p_mass = wp.array(rho * vol, dtype=float, device=d)
         self.p_vol = wp.array(vol, dtype=float, device=d)
         self.p_model = wp.array(table["model"][self.material_id], dtype=int, device=d)
+        # the stress of elastic and von Mises material is reversed by hand (adjoints.p2g_adjoint)
+        self._other_stress = bool(np.isin(table["model"], [K.MODEL_IDS["drucker_prager"], K.MODEL_IDS["fluid"]]).any())
         grad_fields = ("mu", "lam", "ys", "visc")
         self.p = {k: wp.array(table[k][self.material_id], dtype=float, device=d, requires_grad=k in grad_fields)
                   for k in ("mu", "lam", "ys", "alpha", "visc", "fric")}
@@ -204,14 +208,18 @@ class Simulator:
 
     # ------------------------------------------------------------------------- one substep
     def _substep(self, src: DeviceState, dst: DeviceState, grid: _Grid, poses, twists, rows, ri: int,
-                 acc: _Accum, boxes, tape: wp.Tape | None = None) -> None:
+                 acc: _Accum, boxes, tape: wp.Tape | None = None, bounds=None) -> None:
         """One substep. ``rows[ri]``: its (pose row, twist row); ``boxes[twist row]``: per shape, the
         grid-index box it can reach in this action step. ``tape``: the tape recording it, where
-        the transfers' hand-written reverses go in place of warp's adjoints."""
+        the hand-written reverses go in place of warp's adjoints. ``bounds[pose row]``: the node
+        range the particles reach, written here by a grad rollout, read by the backward."""
         cfg, d = self.cfg, self.device
         hand = tape is not None and self.adjoints == "hand"
         grid.clear()
         p = self.p
+        if bounds is not None and tape is None:
+            wp.launch(K.particle_nodes, dim=self.n, device=d,
+                      inputs=[src.x, self.lo, self.inv_dx, *self.grid_shape, rows, ri, bounds])
         wp.launch(p2g, dim=self.n, device=d,
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
                           p["visc"], p["fric"], self.lo, self.inv_dx, cfg.dt, grid.mv, grid.m, grid.mu],
@@ -227,12 +235,21 @@ class Simulator:
         for k, s in enumerate(self._shapes):
             # the first pass makes the node velocities itself (v_in unread), the last adds the walls
             v_in = grid.v[k - 1] if k else self._unread_v
-            wp.launch(K.collide, dim=self.grid_shape, device=d,
-                      inputs=[grid.m, grid.mu, v_in, grid.v[k], int(k == 0), grid.mv, gravity, cfg.dt, damp,
-                              int(k == last), cfg.bound, cfg.wall_friction, self.lo, self.dx, poses, twists, rows,
-                              ri, s["c"], s["xf"], s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"],
-                              s["friction"], self._softness, s["stick_depth"], boxes, k,
-                              acc.impulse, acc.ang, acc.work])
+            args = [grid.m, grid.mu, v_in, grid.v[k], int(k == 0), grid.mv, gravity, cfg.dt, damp, int(k == last),
+                    cfg.bound, cfg.wall_friction, self.lo, self.dx, poses, twists, rows, ri, s["c"], s["xf"],
+                    s["kind"], s["a"], s["vol"], s["vlo"], s["vinv"], s["friction"], self._softness,
+                    s["stick_depth"], boxes, k, acc.impulse, acc.ang, acc.work]
+            if hand:  # two launches: the contact's (warp's) adjoint runs over the reach box only
+                free = [grid.m, v_in, *args[4:12], rows, ri, boxes, k, bounds]
+                wp.launch(K.collide_free, dim=self._free_dims, device=d, record_tape=False,
+                          inputs=[*free[:2], grid.v[k], *free[2:]])
+                tape.record_func(lambda free=free, v_out=grid.v[k]: self._free_reverse(free, v_out), [])
+                wp.launch(K.contact_mask, dim=self._box_dims[k], device=d, record_tape=False,
+                          inputs=[grid.m, self.lo, self.dx, poses, rows, ri, s["c"], s["xf"], s["kind"], s["a"],
+                                  s["vol"], s["vlo"], s["vinv"], self._softness, boxes, k, bounds, grid.near[k]])
+                wp.launch(K.collide_contact, dim=self._box_dims[k], device=d, inputs=[*args, bounds, grid.near[k]])
+            else:
+                wp.launch(K.collide, dim=self.grid_shape, device=d, inputs=args)
         # g2p, then one push-out pass per shape; intermediate (x, v) pairs keep the tape exact
         n_sh = len(self._pushers)
         xv = dst.stage(0) if n_sh else (dst.x, dst.v)
@@ -254,16 +271,26 @@ class Simulator:
             wp.launch(K.integrate_poses, dim=self.n_col, device=d, inputs=[poses, twists, rows, ri, cfg.dt])
 
     def _p2g_reverse(self, src: DeviceState, grid: _Grid) -> None:
-        """p2g's adjoint: the 27-node gather of the grid adjoints, then the stress's adjoint."""
+        """p2g's adjoint: the 27-node gather of the grid adjoints, then (warp's) the stress's adjoint
+        where a material is neither elastic nor von Mises."""
         p, d = self.p, self.device
         wp.launch(A.p2g_adjoint, dim=self.n, device=d, record_tape=False,
                   inputs=[src.x, src.v, src.C, src.F, self.p_mass, self.p_vol, self.p_model, p["mu"], p["lam"],
                           p["visc"], p["fric"], self.lo, self.inv_dx, self.cfg.dt, grid.mv.grad, grid.m.grad,
-                          grid.mu.grad, src.x.grad, src.v.grad, src.C.grad, self._tau.grad])
+                          grid.mu.grad, src.x.grad, src.v.grad, src.C.grad, src.F.grad, p["mu"].grad,
+                          p["lam"].grad, self._tau.grad])
+        if not self._other_stress:  # p2g_adjoint did the neo-Hookean stress's reverse itself
+            return
         wp.launch(A.stress, dim=self.n, device=d, record_tape=False, adjoint=True,
                   inputs=[src.F, src.C, self.p_model, p["mu"], p["lam"], p["visc"]], outputs=[self._tau],
                   adj_inputs=[src.F.grad, src.C.grad, None, p["mu"].grad, p["lam"].grad, p["visc"].grad],
                   adj_outputs=[self._tau.grad])
+
+    def _free_reverse(self, free: list, v_out) -> None:
+        """collide_free's adjoint, by hand (adjoints.py); ``free``: its inputs but v_out."""
+        grid_m, v_in, first, grid_mv = free[:4]
+        wp.launch(A.collide_free_adjoint, dim=self._free_dims, device=self.device, record_tape=False,
+                  inputs=[*free, v_out.grad, grid_mv.grad, grid_m.grad, v_in.grad if not first else v_in])
 
     def _g2p_reverse(self, src: DeviceState, dst: DeviceState, grid_v, out) -> None:
         """g2p's adjoint: the plastic return's (warp's, through its SVD), then the 27-node scatter."""
@@ -278,14 +305,14 @@ class Simulator:
                   inputs=[src.x, grid_v, self.lo, self.inv_dx, dt, out[0].grad, out[1].grad, dst.C.grad,
                           src.x.grad, grid_v.grad])
 
-    def _run_substeps(self, n: int, poses, twists, acc: _Accum, boxes, graphs: dict) -> None:
+    def _run_substeps(self, n: int, poses, twists, acc: _Accum, boxes, graphs: dict, bounds=None) -> None:
         """``n`` substeps from ``self._states[0]``, the cursor ``self._rows`` moving on one pose row
         each; with CUDA graphs, as one graph captured on first use into the cache ``graphs``."""
 
         def body():
             st = list(self._states)
             for _ in range(n):
-                self._substep(st[0], st[1], self._grid, poses, twists, self._rows, 0, acc, boxes)
+                self._substep(st[0], st[1], self._grid, poses, twists, self._rows, 0, acc, boxes, bounds=bounds)
                 wp.launch(K.advance_rows, dim=1, inputs=[self._rows], device=self.device)
                 st.reverse()
 
@@ -481,16 +508,21 @@ class Simulator:
         checkpoints[0] = self._states[0].to_host()
         # reach boxes per action step, written as the steps come and kept for the backward
         boxes_wp = wp.zeros((max(T, 1), *self._boxes.shape[1:]), dtype=int, device=d)
+        boxes_host = np.zeros(boxes_wp.shape, np.int32)
+        # per substep, the node range the particles reach (the backward's free grid pass runs there)
+        bounds_wp = wp.array(np.tile(np.array([*self.grid_shape, -1, -1, -1], np.int32), (max(N, 1), 1)),
+                             dtype=int, device=d)
         graphs = {}  # this rollout's pose, twist and box arrays are captured
         for k in range(T):
             self._acc.zero()
-            self._boxes.assign(self._reach_boxes(self._pose_host, table[k])[None])
+            boxes_host[k] = self._reach_boxes(self._pose_host, table[k])
+            self._boxes.assign(boxes_host[k][None])
             wp.copy(boxes_wp, self._boxes, dest_offset=k * self._boxes.size, count=self._boxes.size)
             self._rows.assign(np.array([[k * S, k]], np.int32))
             s = 0
             while s < S:  # runs of substeps up to the next checkpoint or the end of the step
                 n = min(S - s, segment - (k * S + s) % segment)
-                self._run_substeps(n, poses_wp, twists_wp, self._acc, boxes_wp, graphs)
+                self._run_substeps(n, poses_wp, twists_wp, self._acc, boxes_wp, graphs, bounds_wp)
                 s += n
                 g = k * S + s
                 if g % segment == 0 and g < N:
@@ -506,7 +538,8 @@ class Simulator:
         bar.close()
         self._write_pose_row(self._poses, 0, self._pose_host)
         tape = dict(twists=twists_wp, poses=poses_wp, checkpoints=checkpoints, segment=segment, T=T,
-                    record=record, boxes=boxes_wp)
+                    record=record, boxes=boxes_wp, bounds=bounds_wp,
+                    dims=_launch_dims(bounds_wp.numpy()[:N], boxes_host, S, self.grid_shape))
         return Rollout(wrench, work, poses_out, states, grad=True, _tape=tape)
 
     def backward(self, rollout: Rollout, state_grads: dict[int, dict[str, np.ndarray]],
@@ -538,6 +571,7 @@ class Simulator:
         grids = [_Grid(self.grid_shape, self._n_stages, d, True) for _ in range(min(L, N))]
         discard = _Accum(self.n_col, d)
         boxes = t["boxes"]  # (T, shapes, 6), from the rollout
+        (self._free_dims, self._box_dims), bounds = t["dims"], t["bounds"]  # the grid passes' launches
         rows = wp.zeros((min(L, N), 2), dtype=int, device=d)  # segment substep i: (pose row, twist row)
         graphs = {}  # segment length -> (forward graph, backward graph, tape) on CUDA
         carry = None
@@ -557,7 +591,7 @@ class Simulator:
                     gr.zero_grad()
                 for i in range(n):
                     self._substep(states[i], states[i + 1], grids[i], poses_wp, twists_wp, rows, i, discard, boxes,
-                                  tape)
+                                  tape, bounds)
 
             # the tape is dropped after each segment, not reset: reset() would zero the accumulated
             # parameter gradients; on CUDA it stays with the graphs that replay it
@@ -626,6 +660,21 @@ def _particle_volume(points: np.ndarray, dx: float) -> float:
     dist, _ = cKDTree(points).query(sample, k=2)
     spacing = float(np.median(dist[:, 1]))
     return spacing ** 3
+
+
+def _launch_dims(bounds: np.ndarray, boxes: np.ndarray, substeps: int, grid_shape) -> tuple[tuple, list[tuple]]:
+    """Launch sizes of the backward's grid passes that fit every substep: collide_free's, over the
+    particles' node range (``bounds`` per substep, kernels.bounds_node's margin added), and per
+    shape collide_contact's, over that range cut by the shape's reach box (``boxes`` per step)."""
+    if len(bounds) == 0:
+        return (1, 1, 1), [(1, 1, 1)] * boxes.shape[1]
+    m = int(K.BOUNDS_MARGIN)
+    lo = np.maximum(bounds[:, :3] - m, 0)
+    hi = np.minimum(bounds[:, 3:] + m, np.asarray(grid_shape) - 1)
+    dims = lambda a, b: tuple(int(e) for e in np.maximum(b - a + 1, 1).max(0))
+    step = np.arange(len(bounds)) // substeps
+    return dims(lo, hi), [dims(np.maximum(lo, boxes[step, k, :3]), np.minimum(hi, boxes[step, k, 3:]))
+                          for k in range(boxes.shape[1])]
 
 
 def _to_wp_pose(host: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
-"""The hand-written reverses of p2g and g2p (psag/sim/adjoints.py) against warp's generated
-adjoints of the same kernels (Simulator(adjoints="warp")), on small CPU scenes.
+"""The hand-written reverses of p2g, g2p and the grid pass outside the colliders' reach
+(psag/sim/adjoints.py) against warp's generated adjoints of the same kernels
+(Simulator(adjoints="warp")), on small CPU scenes.
 
 The two paths sum the same terms in another order, so they differ by float32 rounding, which the
 backward then carries through the SVDs of the plastic returns. How much that is depends on the
@@ -15,24 +16,34 @@ import psag.sim as sim
 T, SUBSTEPS = 3, 10
 
 
-def _scene(material: str, reverse: bool, knife: bool):
+def _scene(material: str, reverse: bool, knife: bool, walls: bool = False):
     cfg = sim.SimConfig(box_lo=(0, 0, 0), box_hi=(0.2, 0.2, 0.2), res=20, dt=2e-4, substeps=SUBSTEPS)
-    block = sim.ParticleBody.fill("b", sim.material(material), [sim.Shape.box((0.03, 0.03, 0.02))],
-                                  pos=(0.1, 0.1, 0.05), spacing=cfg.dx / 2, seed=1)
+    # walls: the block thrown against the floor and the -x wall, under a small press whose reach box
+    # leaves those wall nodes out (where the grid pass's adjoint is the hand-written one)
+    pos, vel = ((0.062, 0.1, 0.062), (-0.3, 0.2, -0.3)) if walls else ((0.1, 0.1, 0.05), (0.0, 0.0, 0.0))
+    half = (0.03, 0.03, 0.03) if walls else (0.03, 0.03, 0.02)
+    block = sim.ParticleBody.fill("b", sim.material(material), [sim.Shape.box(half)],
+                                  pos=pos, spacing=cfg.dx / 2, seed=1)
     pts = block.points[::-1].copy() if reverse else block.points
-    body = sim.ParticleBody("b", block.material, pts, particle_volume=(cfg.dx / 2) ** 3)
-    tools = [sim.Collider("press", [sim.Shape.box((0.05, 0.05, 0.03))], pos=(0.1, 0.1, 0.095), friction=0.3,
-                          push_out=False)]
+    body = sim.ParticleBody("b", block.material, pts, velocity=vel, particle_volume=(cfg.dx / 2) ** 3)
+    press = ((0.02, 0.02, 0.01), (0.07, 0.1, 0.105)) if walls else ((0.05, 0.05, 0.03), (0.1, 0.1, 0.095))
+    tools = [sim.Collider("press", [sim.Shape.box(press[0])], pos=press[1], friction=0.3, push_out=False)]
     if knife:  # a blade with push-out: g2p's outputs are then the push-out's intermediate stages
-        tools.append(sim.Collider("knife", [sim.Shape.box((0.002, 0.05, 0.03))], pos=(0.08, 0.1, 0.09),
-                                  friction=0.3))
+        blade = ((0.002, 0.02, 0.01), (0.08, 0.1, 0.105)) if walls else ((0.002, 0.05, 0.03), (0.08, 0.1, 0.09))
+        tools.append(sim.Collider("knife", [sim.Shape.box(blade[0])], pos=blade[1], friction=0.3))
     return sim.Scene(cfg, [body], tools)
 
 
-def _gradients(material: str, adjoints: str, reverse: bool = False, knife: bool = False):
-    s = sim.Simulator(_scene(material, reverse, knife), adjoints=adjoints)
+def _gradients(material: str, adjoints: str, reverse: bool = False, knife: bool = False, walls: bool = False):
+    s = sim.Simulator(_scene(material, reverse, knife, walls), adjoints=adjoints)
     tw = np.zeros((T, len(s.tool_names), 6))
     tw[:, :, 0], tw[:, :, 2] = 0.05, -0.5  # down into the block while sliding: contact and yield
+    if walls:  # some particles' nodes lie in a wall layer and outside every reach box
+        boxes = s._reach_boxes(s._pose_host, s._twist_table(tw[0]))
+        node = ((s._initial["x"] - np.asarray(s.cfg.box_lo)) / s.dx - 0.5).astype(int)  # base nodes
+        in_wall = (node[:, 2] < s.cfg.bound) | (node[:, 0] < s.cfg.bound)
+        outside = np.all([np.any((node < b[:3]) | (node > b[3:]), axis=1) for b in boxes], axis=0)
+        assert np.sum(in_wall & outside) > 50
     r = s.rollout(tw, grad=True, segment=16, record=[1, T - 1])  # two segments, one cut through a step
     rng = np.random.default_rng(0)
     w = rng.normal(size=(s.n, 3)).astype(np.float32)
@@ -50,11 +61,13 @@ def _rel(a, b):
     return float(np.abs(np.asarray(a) - np.asarray(b)).max() / (np.abs(np.asarray(a)).max() or 1.0))
 
 
-@pytest.mark.parametrize("material, knife", [("jelly", True), ("dough", False), ("play_sand", False)])
-def test_hand_adjoints_match_warp_autodiff(material, knife):
-    warp = _gradients(material, "warp", knife=knife)
-    hand = _gradients(material, "hand", knife=knife)
-    noise = _gradients(material, "warp", reverse=True, knife=knife)
+@pytest.mark.parametrize("material, knife, walls", [("jelly", True, False), ("dough", False, False),
+                                                    ("play_sand", False, False), ("dough", False, True),
+                                                    ("jelly", True, True)])
+def test_hand_adjoints_match_warp_autodiff(material, knife, walls):
+    warp = _gradients(material, "warp", knife=knife, walls=walls)
+    hand = _gradients(material, "hand", knife=knife, walls=walls)
+    noise = _gradients(material, "warp", reverse=True, knife=knife, walls=walls)
     assert np.abs(warp["twists"]).max() > 0 and np.abs(warp["x"]).max() > 0
     for key in warp:
         assert np.all(np.isfinite(hand[key])), key
