@@ -239,11 +239,13 @@ def bandwidth_model(scene, n: int) -> dict:
 
 
 # ------------------------------------------------------------------------------------- profile
-def profile_kernels(size: str, device: str, T: int = 2) -> dict:
+def profile_kernels(size: str, device: str, T: int = 2, repeat: int = 1) -> dict:
     """Seconds per kernel (wp.launch wrapped) in a forward rollout and in rollout(grad=True) +
     backward(); 'adjoint' launches are those the tape replays. CPU time on the CPU (launches are
     synchronous there); on CUDA wall time with a synchronize after each launch, plain launches
-    (no graphs), so each kernel's time includes its launch."""
+    (no graphs), so each kernel's time includes its launch. ``repeat`` > 1: each mode runs that
+    often and a kernel's time is the median of its launches times their count (robust to the
+    spikes of a loaded machine); the total is the fastest run."""
     import warp as wp
 
     import psag.sim as sim
@@ -262,33 +264,36 @@ def profile_kernels(size: str, device: str, T: int = 2) -> dict:
         if device != "cpu":
             wp.synchronize_device(device)
         key = (kernel.key, "adjoint" if kw.get("adjoint") else "forward")
-        acc[key] = acc.get(key, 0.0) + clock() - c0
+        acc.setdefault(key, []).append(clock() - c0)
         return out
 
     _fwd_bwd(scene, device, 1, graphs=False, adjoints="warp")
     res = {}
     for mode in ("fwd", "fwd+bwd", "fwd+bwd warp adjoints"):
         acc.clear()
-        s = sim.Simulator(scene, device=device, cuda_graphs=False, adjoints="warp" if "warp" in mode else "hand")
-        wp.launch = timed
-        try:
-            c0 = clock()
-            if mode == "fwd":
-                s.rollout(twist_schedule(T))
-            else:
-                r = s.rollout(twist_schedule(T), grad=True, segment=SEGMENT)
-                s.backward(r, {T - 1: {"x": np.ones((s.n, 3), np.float32)}})
-            if device != "cpu":
-                wp.synchronize_device(device)
-            total = clock() - c0
-        finally:
-            wp.launch = real
+        totals = []
+        for _ in range(repeat):
+            s = sim.Simulator(scene, device=device, cuda_graphs=False, adjoints="warp" if "warp" in mode else "hand")
+            wp.launch = timed
+            try:
+                c0 = clock()
+                if mode == "fwd":
+                    s.rollout(twist_schedule(T))
+                else:
+                    r = s.rollout(twist_schedule(T), grad=True, segment=SEGMENT)
+                    s.backward(r, {T - 1: {"x": np.ones((s.n, 3), np.float32)}})
+                if device != "cpu":
+                    wp.synchronize_device(device)
+                totals.append(clock() - c0)
+            finally:
+                wp.launch = real
         N = T * SUBSTEPS
-        res[mode] = dict(total_ms_per_substep=1e3 * total / N,
+        per_run = {k: float(np.median(v)) * len(v) / repeat if repeat > 1 else sum(v) for k, v in acc.items()}
+        res[mode] = dict(total_ms_per_substep=1e3 * min(totals) / N,
                          kernels_ms_per_substep={f"{k}/{m}": round(1e3 * v / N, 3) for (k, m), v in
-                                                 sorted(acc.items(), key=lambda kv: -kv[1])},
-                         other_ms_per_substep=1e3 * (total - sum(acc.values())) / N)
-    return dict(size=size, device=device, particles=s.n, **res)
+                                                 sorted(per_run.items(), key=lambda kv: -kv[1])},
+                         other_ms_per_substep=1e3 * (min(totals) - sum(per_run.values())) / N)
+    return dict(size=size, device=device, particles=s.n, repeat=repeat, **res)
 
 
 # ------------------------------------------------------------------------------ rolled-loop check
@@ -597,6 +602,8 @@ def main() -> None:
     ap.add_argument("--profile", default=None, help="SIZE: seconds per kernel, forward and backward (CPU time on the CPU, wall time on CUDA)")
     ap.add_argument("--unroll-check", default=None, metavar="DEVICE",
                     help="gradients with p2g's node loops rolled (psag/sim) against unrolled, 1 and 3 substeps")
+    ap.add_argument("--profile-repeat", type=int, default=1,
+                    help="runs per mode of --profile; > 1: per-kernel medians of the launches (loaded machines)")
     ap.add_argument("--profile-device", default=None, help="device of --profile (default: --devices' first, else cpu)")
     ap.add_argument("--plain-launches", action="store_true",
                     help="on CUDA, also time the engine without CUDA graphs (kernel by kernel)")
@@ -720,7 +727,7 @@ def main() -> None:
                   f"warm-up {r['warmup_s']} s", flush=True)
 
     if a.profile:
-        r = profile_kernels(a.profile, a.profile_device or (devices[0] if devices else "cpu"))
+        r = profile_kernels(a.profile, a.profile_device or (devices[0] if devices else "cpu"), repeat=a.profile_repeat)
         results["profile"] = r
         save()
         for mode in ("fwd", "fwd+bwd", "fwd+bwd warp adjoints"):
