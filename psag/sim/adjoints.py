@@ -1,28 +1,29 @@
-"""Hand-written adjoints of the particle transfers (p2g, g2p), recorded on the tape in their place.
+"""Hand-written adjoints of the particle transfers (p2g, g2p) and of the grid pass, recorded on
+the tape in their place.
 
 warp's generated adjoint of a kernel replays its whole forward body, then reverses it: for the
 27-node transfers that cost 5-7x their forward. Here the reverse of each transfer is a kernel of
 its own that reads the forward's inputs and outputs (the substep's states are kept per segment),
 so nothing is replayed but the B-spline weights:
 
-- p2g: the adjoint grids are *gathered* at the particle's 27 nodes (no atomics);
-- g2p: the particle's adjoints are *scattered* to the 27 nodes' velocity adjoints (atomics).
+- p2g: the adjoint grids are *gathered* at the particle's 27 nodes (no atomics), and the
+  neo-Hookean stress (elastic, von Mises) is reversed in the same kernel;
+- g2p: the particle's adjoints are *scattered* to the 27 nodes' velocity adjoints (atomics);
 - the grid pass (``collide``) outside a collider's reach box: the node velocity from the momentum
   and the walls reversed by hand, at nodes with mass only (an empty node's velocity is a constant
   zero); inside the box, warp's adjoint of ``collide_contact`` (the contact) runs over the box only.
 
-The per-particle constitutive parts stay warp's autodiff, as two small kernels whose adjoints
-are launched here: the Kirchhoff stress of p2g, and g2p's trial F = (I + dt C_out) F and its
-plastic return (the von Mises / Drucker-Prager SVD), since C_out is exactly the gathered C.
-So those gradients are warp's own, and the transfers' differ from warp's only by the order of
-float32 sums (tests/sim/test_adjoints.py compares the two paths).
+The other constitutive parts stay warp's autodiff, as two small kernels whose adjoints are
+launched here: the Kirchhoff stress of the other models (Drucker-Prager, fluid), and g2p's trial
+F = (I + dt C_out) F and its plastic return (the von Mises / Drucker-Prager SVD), since C_out is
+exactly the gathered C. The hand reverses differ from warp's only by float32 rounding
+(tests/sim/test_adjoints.py compares the two paths).
 No ``from __future__ import annotations`` here: warp 1.0.2 reads the kernels' type hints as objects.
 """
 import warp as wp
 
 from .kernels import (ELASTIC, VON_MISES, base_node, bounds_node, bspline, bspline_grad, coulomb, eye33, in_bounds,
                       in_box, kirchhoff, pass_input, plastic_return, zero33)
-
 
 
 @wp.kernel
