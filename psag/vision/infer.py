@@ -76,6 +76,27 @@ def predict(models: Models, frames: list[np.ndarray], K: np.ndarray) -> list[Pre
     return out
 
 
+def merge_overlapping(vx: np.ndarray, vy: np.ndarray, owner: np.ndarray, spread: float) -> np.ndarray:
+    """Groups of votes merged while two groups' mean votes lie closer than `spread` times the sum of
+    their vote clouds' RMS radii: a large object whose offsets scatter gives one broad cloud with
+    several histogram peaks, while the pieces of a cut object give tight clouds apart (0: no merging)."""
+    owner = owner.copy()
+    while spread > 0:
+        ids = np.unique(owner)
+        if len(ids) < 2:
+            break
+        m = np.array([(vx[owner == k].mean(), vy[owner == k].mean()) for k in ids])
+        rms = np.array([np.sqrt(((vx[owner == k] - mx) ** 2 + (vy[owner == k] - my) ** 2).mean())
+                        for k, (mx, my) in zip(ids, m)])
+        ratio = np.hypot(*(m[:, None] - m[None]).transpose(2, 0, 1)) / np.maximum(rms[:, None] + rms[None], 1e-6)
+        np.fill_diagonal(ratio, np.inf)
+        a, b = np.unravel_index(ratio.argmin(), ratio.shape)
+        if ratio[a, b] >= spread:
+            break
+        owner[owner == ids[b]] = ids[a]
+    return owner
+
+
 def instances(pred: Prediction, categories, cfg: GroupConfig, scale: float = 1.0) -> list[tuple[int, float, np.ndarray]]:
     """(category index, score, mask) of every instance of the given categories: the pixels whose most
     probable class is the category (and probable enough), split by where their offsets point.
@@ -110,7 +131,8 @@ def instances(pred: Prediction, categories, cfg: GroupConfig, scale: float = 1.0
         if (owner < 0).any():    # votes of dropped peaks go to the nearest kept one
             d[:, ~keep] = np.inf
             owner = d.argmin(1)
-        for k in np.flatnonzero(keep):
+        owner = merge_overlapping(vx, vy, owner, cfg.merge_spread)
+        for k in np.unique(owner):
             mask = np.zeros((H, W), bool)
             mask[ys[sel][owner == k], xs[sel][owner == k]] = True
             if mask.sum() >= min_area:

@@ -88,6 +88,30 @@ def test_instances_split_where_the_votes_point_to_separate_centres():
     assert instances(p, [CATEGORIES.index("knife")], GroupConfig()) == []
 
 
+def test_scattered_votes_of_one_object_stay_one_instance_and_tight_pieces_stay_apart():
+    H, W = 60, 80
+    c = CATEGORIES.index("table")
+    prob = np.zeros((len(CATEGORIES), H, W), np.float32)
+    prob[c] = 1.0
+    ys, xs = np.mgrid[0:H, 0:W].astype(np.float32)
+    noise = np.random.default_rng(0).normal(0, 2.0, (2, H, W)).astype(np.float32)
+    # one object whose offsets fall short of its centre (as a network's do where the centre is ambiguous):
+    # its votes spread over a flat cloud
+    off = 0.6 * np.stack([xs.mean() - xs, ys.mean() - ys]) + noise
+    p = Prediction(np.ones((H, W), np.float32), prob, off)
+    split = instances(p, [c], dataclasses.replace(GroupConfig(), merge_spread=0.0))
+    assert len(split) > 1                          # the scattered cloud has several histogram peaks
+    merged = instances(p, [c], GroupConfig())
+    assert len(merged) == 1 and merged[0][2].all()
+    # two pieces whose votes are as scattered but whose centres are far apart relative to that stay two
+    left = xs < W / 2
+    cx = np.where(left, xs[left].mean(), xs[~left].mean())
+    off = np.stack([cx - xs, ys.mean() - ys]) + noise
+    got = instances(Prediction(p.depth, prob, off), [c], GroupConfig())
+    assert sorted(m.sum() for _, _, m in got) == [left.sum(), (~left).sum()]
+    assert all(np.array_equal(m, left) or np.array_equal(m, ~left) for _, _, m in got)
+
+
 def test_predict_resizes_to_the_working_width_and_back(samples):
     torch.manual_seed(0)
     m = Models(DepthNet((4, 8), 48).eval(), SegNet((4, 8)).eval(), 48, GroupConfig())
