@@ -113,7 +113,7 @@ shapes:  # helper stage of graph: the procedural shape library and its encoder
 vision:  # helper stage of perceive: randomised training scenes and the depth and instance networks
   dir: data/vision/default   # the stage's output, one folder per profile (the learned backend reads it)
   dataset:
-    scenes: 150              # training layouts, seeds from `seed` on (validation: seed + 1000000 on)
+    scenes: 200              # training layouts, seeds from `seed` on (validation: seed + 1000000 on)
     val_scenes: 15
     views: 4                 # camera views (images) of every layout
     seed: 104729
@@ -137,7 +137,7 @@ vision:  # helper stage of perceive: randomised training scenes and the depth an
     - 64
     - 96
   train:
-    epochs: 4
+    epochs: 6
     batch: 8
     lr: 0.002
     offset_weight: 1.0

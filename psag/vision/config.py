@@ -12,7 +12,7 @@ from psag.config import output_path
 
 @dataclass(frozen=True)
 class DatasetConfig:
-    scenes: int = 150             # training layouts
+    scenes: int = 200             # training layouts
     val_scenes: int = 15          # held-out layouts of the same distribution, other seeds
     views: int = 4                # camera views (images) of every layout
     seed: int = 104729            # scene seeds start here; the corpus uses small seeds
@@ -42,7 +42,7 @@ class NetsConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    epochs: int = 4
+    epochs: int = 6
     batch: int = 8
     lr: float = 2.0e-3
     offset_weight: float = 1.0    # instance centre offsets against the semantic cross-entropy
