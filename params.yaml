@@ -147,7 +147,7 @@ vision:  # helper stage of perceive: randomised training scenes and the depth an
     min_area_frac: 0.0004
     min_prob: 0.4
     peak_radius_px: 6.0
-    merge_spread: 1.0
+    merge_spread: 1.5
 
 perceive:
   # oracle: the corpus ground truth through the error model below (an upper bound; refuses a video

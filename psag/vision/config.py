@@ -60,7 +60,7 @@ class GroupConfig:
     min_area_frac: float = 0.0004  # an instance smaller than this share of the image is dropped
     min_prob: float = 0.4          # pixels whose class probability is below this belong to nothing
     peak_radius_px: float = 6.0    # centre votes closer than this (working pixels) are one instance
-    merge_spread: float = 1.0      # vote groups closer than this times the sum of their spreads are one instance
+    merge_spread: float = 1.5      # vote groups closer than this times the sum of their spreads are one instance
 
 
 @dataclass(frozen=True)
