@@ -12,7 +12,7 @@ from psag.config import output_path
 
 @dataclass(frozen=True)
 class DatasetConfig:
-    scenes: int = 150             # training layouts
+    scenes: int = 200             # training layouts
     val_scenes: int = 15          # held-out layouts of the same distribution, other seeds
     views: int = 4                # camera views (images) of every layout
     seed: int = 104729            # scene seeds start here; the corpus uses small seeds
@@ -42,7 +42,7 @@ class NetsConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    epochs: int = 4
+    epochs: int = 6
     batch: int = 8
     lr: float = 2.0e-3
     offset_weight: float = 1.0    # instance centre offsets against the semantic cross-entropy
@@ -60,6 +60,7 @@ class GroupConfig:
     min_area_frac: float = 0.0004  # an instance smaller than this share of the image is dropped
     min_prob: float = 0.4          # pixels whose class probability is below this belong to nothing
     peak_radius_px: float = 6.0    # centre votes closer than this (working pixels) are one instance
+    merge_spread: float = 1.5      # vote groups closer than this times the sum of their spreads are one instance
 
 
 @dataclass(frozen=True)
