@@ -168,9 +168,12 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
             frames = sorted((t for t, c in enumerate(obs.clouds) if root in c), key=lambda t: -len(obs.clouds[t][root]))
             clouds = [obs.clouds[t][root] for t in frames[:cfg.retrieval_frames]] or \
                      [obs.clouds[t][n] for t in range(obs.n_frames) if n in obs.clouds[t]][:cfg.retrieval_frames]
-            r = retriever.retrieve(clouds)
+            # the category is the detector's, the shape retrieval's (over the whole library for a label it lacks)
+            detected = obs.category(root)
+            r = retriever.retrieve(clouds, detected)
             retrieval[root] = {"category": r.category, "library_index": r.index, "similarity": round(r.similarity, 4),
-                               "deformable": r.deformable}
+                               "deformable": r.deformable, "detected": detected,
+                               "searched": "detected category" if r.restricted else "whole library"}
             shapes[root] = r
         labels[n] = retrieval[root]["category"]
         retrieval.setdefault(n, retrieval[root])
@@ -178,6 +181,7 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     states: dict[str, dict[int, NodeState]] = {n: {} for n in kept}
     residuals: dict[str, list[float]] = {}
     models: dict[str, np.ndarray] = {}
+    up = np.array([0.0, 0.0, 1.0]) if obs.z_up else None     # the upright tie-break needs the world's up
     for n in tqdm(sorted(kept), desc=f"graph {obs.video}: poses", disable=not progress):
         frames = [t for t in range(obs.n_frames) if n in obs.clouds[t]]
         r = shapes.get(root_of(n, parents))
@@ -188,7 +192,7 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
             model = scaled_model(r.points, seen)
             models[n] = model
             fits = fit_clip({t: _thin(obs.clouds[t][n], FIT_POINTS) for t in frames}, model,
-                            cfg.icp_max_distance_m, cfg.icp_iterations)
+                            cfg.icp_max_distance_m, cfg.icp_iterations, up=up)
             lo, hi = model.min(0), model.max(0)
             for t in frames:
                 states[n][t] = NodeState(t, fits[t].T, hi - lo, lo, len(obs.clouds[t][n]))

@@ -7,8 +7,11 @@ the clip are fitted jointly (fit_clip): the minimal-volume box seeds every way o
 box onto the observed one, each refined by point-to-plane ICP (open3d) of the observed points onto
 the shape (the observed side is partial, so correspondences run from the observation to the model)
 and scored by its mean residual, once, at the frame that sees most of it; the winner is tracked
-through the clip and the track smoothed. A deformable node's pose is the centroid and principal
-axes of its points (DESIGN.md).
+through the clip and the track smoothed. A partial view often fits a shape and its upside-down
+twin alike (a carton's side walls, a cup seen from the side): where the world's up is known (z-up
+worlds), a hypothesis is charged for tipping the category's up axis away from it, so that of fits
+within UPRIGHT_TOLERANCE of each other the upright one wins and a clearly better fit still does.
+A deformable node's pose is the centroid and principal axes of its points (DESIGN.md).
 """
 from __future__ import annotations
 
@@ -19,6 +22,8 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 SIGN_FLIPS = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
+CATEGORY_UP = np.array([0.0, 0.0, 1.0])   # every category's canonical frame is z-up as it rests (psag.corpus.objects)
+UPRIGHT_TOLERANCE = 0.25  # an upside-down hypothesis is charged this fraction of its residual (sideways: half)
 
 
 def obb(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,12 +107,24 @@ def box_candidates(observed: np.ndarray, model: np.ndarray, flips=SIGN_FLIPS) ->
     return out
 
 
-def best_icp(observed: np.ndarray, model: np.ndarray, candidates, max_distance: float, iterations: int) -> RigidFit:
-    best = None
+def upright_score(fit: RigidFit, up: np.ndarray | None) -> float:
+    """The fit's residual, charged up to UPRIGHT_TOLERANCE of it as its category's up axis tips from `up`."""
+    if up is None:
+        return fit.residual
+    lean = 0.5 * (1.0 - float(fit.T[:3, :3] @ CATEGORY_UP @ up))       # 0 upright, 1 upside down
+    return fit.residual * (1.0 + UPRIGHT_TOLERANCE * lean)
+
+
+def best_icp(observed: np.ndarray, model: np.ndarray, candidates, max_distance: float, iterations: int,
+             up: np.ndarray | None = None) -> RigidFit:
+    """The candidate whose ICP refinement fits best (with the world's `up`: best upright_score)."""
+    best, best_score = None, np.inf
     for T0 in candidates:
         T, r = icp(observed, model, T0, max_distance, iterations)
-        if best is None or r < best.residual:
-            best = RigidFit(model, T, r)
+        fit = RigidFit(model, T, r)
+        score = upright_score(fit, up)
+        if score < best_score:
+            best, best_score = fit, score
     return best
 
 
@@ -124,17 +141,18 @@ def all_axis_rotations() -> list[np.ndarray]:
 
 
 def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: float, iterations: int,
-             lost_factor: float = 2.0) -> dict[int, RigidFit]:
+             lost_factor: float = 2.0, up: np.ndarray | None = None) -> dict[int, RigidFit]:
     """The pose of one rigid shape over the clip, fitted jointly: the orientation hypothesis is chosen
     once, at the frame that sees most of it, among all 24 ways of laying the model's box axes onto
-    the observed box's (a partial view can reorder the extents), by ICP residual; from there the pose
+    the observed box's (a partial view can reorder the extents), by ICP residual (upright first among
+    near-equal fits where the world's `up` is given); from there the pose
     is tracked frame to frame in both directions (ICP from the neighbour's pose), re-seeded from the
     box hypotheses only where the track's residual grows past `lost_factor` times the reference's;
     finally the track is smoothed over neighbouring frames (a rigid body does not jitter)."""
     frames = sorted(observed)
     ref = max(frames, key=lambda t: (len(observed[t]), -t))
     fits = {ref: best_icp(observed[ref], model, box_candidates(observed[ref], model, all_axis_rotations()),
-                          max_distance, iterations)}
+                          max_distance, iterations, up)}
     r0 = max(fits[ref].residual, 1e-4)
     i0 = frames.index(ref)
     for order in (frames[i0 + 1:], frames[:i0][::-1]):
@@ -142,7 +160,7 @@ def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: f
         for t in order:
             f = best_icp(observed[t], model, [prev], max_distance, iterations)
             if f.residual > lost_factor * r0:
-                f = best_icp(observed[t], model, box_candidates(observed[t], model) + [prev], max_distance, iterations)
+                f = best_icp(observed[t], model, box_candidates(observed[t], model) + [prev], max_distance, iterations, up)
             fits[t] = f
             prev = f.T
     return smooth_track(fits, observed)

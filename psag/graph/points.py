@@ -38,6 +38,13 @@ class Observation:
     instance: np.ndarray                    # (T,H,W) mask ids, for pictures
     anchored: bool = False                  # world is z-up with the table at z = 0 (perceived input, anchored)
     depth_scale: np.ndarray | None = None   # (T,) per-frame scale the anchoring divided the depth by
+    z_up: bool = False                      # the world's z is up (ground truth's world, an anchored one)
+    categories: dict[str, str] | None = None  # object name -> detected category where the name is not it
+
+    def category(self, name: str) -> str:
+        """The category the detector gave an object ('cucumber_4' -> 'cucumber'; a piece 'cucumber.2' its body's)."""
+        body = name.split(".")[0]
+        return (self.categories or {}).get(body) or base_name(body)
 
     @property
     def n_frames(self) -> int:
@@ -135,7 +142,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
     ``support_label``: the perceived track whose plane anchors the depth source (None: not anchored).
     """
     vid = video.id
-    times = None
+    times, categories = None, None
     if source == "gt":
         if not video.has_ground_truth:
             raise GraphError(f"video {vid!r}: graph.source 'gt' builds from ground truth, and {video.folder / GT_STORE} "
@@ -147,6 +154,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
         K = _read(gt, "intrinsics")
         T = _read(gt, "world_from_camera")
         names = _labels(gt.attrs, str(gt.path))
+        categories = _gt_categories(gt, names)
     elif source == "depth":
         for reader, stage in ((depth, "depth"), (percept, "perceive")):
             if reader is None or not reader.path.is_dir():
@@ -193,7 +201,22 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
     clouds = [clouds_of_frame(depth[f].astype(float), instance[f], K[f].astype(float), T[f].astype(float),
                               names, voxel, min_points, denoise=source == "depth" if denoise is None else denoise)
               for f in range(n)]
-    return Observation(vid, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale)
+    return Observation(vid, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale,
+                       z_up=source == "gt" or anchored, categories=categories)
+
+
+def _gt_categories(gt, names: dict[int, str]) -> dict[str, str]:
+    """Object name -> its kind from the ground truth's node table ('water' -> 'liquid'): the label an
+    oracle detector gives it (the oracle perceive backend labels its detections so)."""
+    from psag.contracts import NODES
+    if not gt.nodes_path.is_file():
+        return {}
+    try:
+        rows = NODES.read(gt.nodes_path).select(["node", "label"]).to_pylist()
+    except ContractError as exc:
+        raise GraphError(str(exc)) from None
+    wanted = set(names.values())
+    return {r["node"]: r["label"] for r in rows if r["node"] in wanted and r["label"]}
 
 
 def base_name(name: str) -> str:

@@ -1,4 +1,10 @@
-"""Shape retrieval: the library shape whose learned embedding is nearest to an object's observed clouds."""
+"""Shape retrieval: the library shape whose learned embedding is nearest to an object's observed clouds.
+
+The category comes from the detection, the shape from retrieval (the paper detects with a text
+prompt and retrieves a model for that object): given the detector's label, the nearest shape is
+sought among the library's shapes of that category; a label the library lacks (a user's own
+category) searches the whole library.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -14,6 +20,7 @@ class Retrieved:
     category: str
     points: np.ndarray            # library shape, category frame
     similarity: float
+    restricted: bool = False      # sought among the shapes of the detected category only
 
     @property
     def deformable(self) -> bool:
@@ -32,9 +39,15 @@ class Retriever:
         from psag.shapes.train import load
         return cls(*load(shapes_dir))
 
-    def retrieve(self, clouds: list[np.ndarray]) -> Retrieved:
+    def retrieve(self, clouds: list[np.ndarray], category: str | None = None) -> Retrieved:
+        """The nearest library shape to the clouds' mean embedding; among the shapes of `category`
+        (the detected label) where the library has that category, else among all."""
         from psag.shapes.train import embed_clouds
         z = embed_clouds(self.model, clouds, self.n_points).mean(0)
         sims = self.embeddings @ (z / np.linalg.norm(z))
-        i = int(np.argmax(sims))
-        return Retrieved(i, self.categories[i], self.points[i], float(sims[i]))
+        pool = np.flatnonzero(np.asarray(self.categories) == category) if category else np.empty(0, int)
+        restricted = len(pool) > 0
+        if not restricted:
+            pool = np.arange(len(sims))
+        i = int(pool[np.argmax(sims[pool])])
+        return Retrieved(i, self.categories[i], self.points[i], float(sims[i]), restricted)

@@ -97,6 +97,23 @@ def test_a_cut_makes_pieces_linked_to_their_parent():
     assert {r["node"]: r["parent"] for r in tables.node_rows(g) if r["parent"]} == {"cucumber.1": "cucumber", "cucumber.2": "cucumber"}
 
 
+def test_a_node_s_category_is_the_detected_one_and_its_shape_the_nearest_of_that_category():
+    """The detector calls the cucumber-shaped track a board ('board_4'): the node is a board (the
+    library's board shape), the search recorded as the detected category's; the knife, detected as
+    'spatula' (a user's own label, not in the library), is retrieved from the whole library and says so."""
+    rename = {"cucumber": "board_4", "knife": "spatula"}
+    frames = [{rename.get(k, k): v for k, v in f.items()} for f in cutting_scene()]
+    g = build_graph(observation(frames), CFG, exact_retriever(), progress=False)
+    assert g.labels["board_4"] == "board"
+    assert g.retrieval["board_4"] | {"similarity": None} == {
+        "category": "board", "library_index": 0, "similarity": None, "deformable": False,
+        "detected": "board", "searched": "detected category"}
+    free = build_graph(observation(cutting_scene()), CFG, exact_retriever(), progress=False)
+    assert free.labels["cucumber"] == "cucumber"          # the same points, detected as what they are
+    assert g.retrieval["spatula"]["detected"] == "spatula" and g.retrieval["spatula"]["searched"] == "whole library"
+    assert g.labels["spatula"] == "knife"
+
+
 def test_an_object_coming_into_view_out_of_another_is_no_piece_of_it():
     from psag.graph.build import base_label
     frames = cutting_scene(6)

@@ -72,3 +72,44 @@ def test_fit_clip_tracks_a_moving_shape_seen_from_one_side_with_noise():
     alone = [fit_rigid(observed[t], model, None, 0.02, 60).T for t in truth]
     err_alone = np.mean([np.linalg.norm(alone[t][:3, 3] - truth[t][:3, 3]) for t in truth])
     assert np.mean(pos) <= err_alone + 1e-4
+
+
+def _open_box() -> np.ndarray:
+    """A carton: an open-top square box, its frame at the top's centre, z up (the category frame's up)."""
+    pts = box_points((-0.035, -0.035, -0.13), (0.035, 0.035, 0.0), 0.0025)   # a grid symmetric about mid-height
+    return pts[pts[:, 2] < -1e-9]
+
+
+def _upright_angle(T: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(T[:3, 2] @ [0, 0, 1], -1, 1))))
+
+
+def test_of_fits_alike_the_upright_one_wins_and_a_better_fit_upside_down_still_does():
+    """Seen from the side, a band of two side walls (symmetric about the box's mid-height) fits the
+    upright carton and its upside-down twin exactly alike (the half-turn about the horizontal
+    diagonal maps the band onto itself); with the world's up given the fit is upright. Turned over
+    with its (closed) bottom seen on top, the upside-down fit is far better and wins against the prior."""
+    from psag.graph.fit import fit_clip, residual
+    model = _open_box()
+    T_true = _pose([0, 0, 0.4], [0.2, 0.1, 0.13])
+    world = model @ T_true[:3, :3].T + T_true[:3, 3]
+    local = model
+    band = (np.abs(local[:, 2] + 0.065) < 0.04) & ((local[:, 0] < -0.034) | (local[:, 1] < -0.034))
+    observed = world[band]
+    twin = T_true.copy()        # the half-turn about the diagonal through the mid-height
+    flip = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]])
+    centre = np.array([0, 0, -0.065])
+    twin[:3, :3] = T_true[:3, :3] @ flip
+    twin[:3, 3] = T_true[:3, :3] @ (centre - flip @ centre) + T_true[:3, 3]
+    assert abs(residual(observed, model, twin) - residual(observed, model, T_true)) < 1e-6   # a true tie
+    up = np.array([0.0, 0.0, 1.0])
+    fit = fit_clip({0: observed}, model, 0.02, 60, up=up)[0]
+    assert _upright_angle(fit.T) < 2.0
+    assert fit.residual < 5e-4
+    # upside down, its bottom on top in view: the fit must say upside down, prior or not
+    T_over = _pose([np.pi, 0, 0], [0.2, 0.1, 0.0]) @ _pose([0, 0, 0.4], [0, 0, 0])
+    over = model @ T_over[:3, :3].T + T_over[:3, 3]
+    seen = (local[:, 2] < -0.127) | (((local[:, 0] < -0.034) | (local[:, 1] < -0.034)) & (local[:, 2] < -0.03))
+    fit = fit_clip({0: over[seen]}, model, 0.02, 60, up=up)[0]
+    assert _upright_angle(fit.T) > 178.0
+    assert fit.residual < 5e-4
