@@ -202,6 +202,7 @@ stages:
       - psag/graph/subtasks.py
       - psag/graph/symmetry.py
       - psag/graph/tables.py
+      - psag/graph/tracks.py
       - psag/perception/__init__.py
       - psag/perception/contracts.py
       - psag/perception/errors.py
@@ -536,6 +537,7 @@ stages:
       - psag/graph/errors.py
       - psag/graph/points.py
       - psag/graph/reader.py
+      - psag/graph/tracks.py
       - psag/ground/__init__.py
       - psag/ground/actions.py
       - psag/ground/augment.py
@@ -660,6 +662,7 @@ stages:
       - psag/graph/retrieval.py
       - psag/graph/subtasks.py
       - psag/graph/symmetry.py
+      - psag/graph/tracks.py
       - psag/ground/__init__.py
       - psag/ground/actions.py
       - psag/ground/augment.py
@@ -825,6 +828,7 @@ stages:
       - psag/graph/retrieval.py
       - psag/graph/subtasks.py
       - psag/graph/symmetry.py
+      - psag/graph/tracks.py
       - psag/ground/__init__.py
       - psag/ground/actions.py
       - psag/ground/augment.py

@@ -21,6 +21,7 @@ from psag.graph.fit import fit_clip, principal_pose, scaled_model
 from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion, is_dynamic, persistent_frames, scene_jitter
 from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
+from psag.shapes.library import DEFORMABLE
 
 
 FIT_POINTS = 600      # ICP sees at most this many observed points (evenly spread): enough for a pose
@@ -139,6 +140,15 @@ def interactions(obs: Observation, cfg: GraphConfig, progress: bool = True) -> I
     runs = {q: persistent_frames(f, cfg.contact_min_frames) for q, f in by_body.items()}
     lasting = {p: f & runs[frozenset(body(n) for n in p)] for p, f in contact_frames.items()}
     lasting = {p: f for p, f in lasting.items() if f}
+    # material (a detected deformable category) that a moving body presses on and moves over is deformed
+    # by it, seen or not: the rolled dough, half hidden under its pin, passes interaction on to its board
+    movers = dynamic | set(hands)
+    for p, f in sorted(lasting.items(), key=lambda kv: sorted(kv[0])):
+        a, b = sorted(p)
+        for m, other in ((a, b), (b, a)):
+            if obs.category(m) in DEFORMABLE and other in movers and \
+                    cloud_motion([obs.clouds[t][other] for t in sorted(f)]) > cfg.motion_threshold_m:
+                dynamic.add(m)
     support = next((n for n in names if base_name(n) == cfg.support_label), None) if cfg.support_label else None
     hier = build_hierarchy(names, hands, lasting, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents},
                            moved, support)

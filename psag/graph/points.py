@@ -4,8 +4,9 @@ Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, 
 world_from_camera, labels: the labelled upper bound, for videos with ground truth); `depth` reads
 the depth stage's data/depth/<video>/depth.zarr (depth with its intrinsics, world_from_camera: its
 world is camera 0's frame) and the perceive stage's data/perceive/<video>/percept.zarr (instance
-masks, track labels in the `tracks` attribute; a label held by several tracks names them
-label_<track>; the frame rate), and nothing of the corpus's ground truth. Both give the same
+masks, track labels in the `tracks` attribute; tracks a tracker broke are joined again
+(psag.graph.tracks); a label held by several tracks names them label_<track>; the frame rate),
+and nothing of the corpus's ground truth. Both give the same
 Observation, so everything downstream is blind to where the points came from.
 Perceived depth is anchored on the table (psag.graph.anchor: per-frame scale from the table plane,
 a z-up world with the table at z = 0) when a track carries the support label, and its clouds are
@@ -24,6 +25,7 @@ from psag.corpus.reader import GT_STORE, CorpusVideo
 from psag.depth.reader import DepthStore
 from psag.graph.clean import reliable_pixels, robust_cloud
 from psag.graph.errors import GraphError
+from psag.graph.tracks import join_broken_tracks
 from psag.perception.reader import PerceptStore
 
 
@@ -73,15 +75,18 @@ def clouds_of_frame(depth: np.ndarray, instance: np.ndarray, K: np.ndarray, worl
                     names: dict[int, str], voxel: float, min_points: int, denoise: bool = False) -> dict[str, np.ndarray]:
     """name -> downsampled world points of every named mask id with at least `min_points` valid pixels.
 
-    ``denoise`` (perceived input): only reliable pixels (off mask borders and depth edges), and
-    each cloud without its outliers and stray clusters (psag.graph.clean)."""
+    ``denoise`` (perceived input): only reliable pixels (off mask borders and depth edges; all its
+    pixels for an object too thin to have enough of those), and each cloud without its outliers and
+    stray clusters (psag.graph.clean)."""
     P = backproject(depth, K, world_from_camera)
-    valid = np.isfinite(depth) & (depth > 0)
-    if denoise:
-        valid &= reliable_pixels(depth, instance)
+    measured = np.isfinite(depth) & (depth > 0)
+    valid = measured & reliable_pixels(depth, instance) if denoise else measured
     out = {}
     for mid, name in names.items():
         sel = valid & (instance == mid)
+        if denoise and sel.sum() < min_points:
+            # a thin object (a stream of liquid, a blade edge-on) is all border: its mask's pixels, cleaned as a cloud
+            sel = measured & (instance == mid)
         if sel.sum() >= min_points:
             pts = _downsample(P[sel], voxel)
             if denoise:
@@ -171,7 +176,9 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
         tracks = percept.attrs.get("tracks")
         if not isinstance(tracks, dict) or not tracks:
             raise GraphError(f"video {vid!r}: {percept.path}: attribute 'tracks' (track id -> label) missing")
-        names = track_names({int(k): str(v) for k, v in tracks.items()})
+        # a tracker's broken tracks joined again (psag.graph.tracks), then one node id per track
+        instance, tracks = join_broken_tracks(instance, {int(k): str(v) for k, v in tracks.items()})
+        names = track_names(tracks)
         fps = percept.attrs.get("fps")
         times = np.arange(len(depth_m)) / float(fps) if fps else None
         n_video = _call(video.frame_count) or len(depth_m)

@@ -46,3 +46,17 @@ def test_stray_clusters_go_and_large_parts_stay():
     assert len(kept) == 300 and np.abs(kept[:, 0]).max() < 0.1
     # an object split in two by an occluder keeps both parts (the second is half the first)
     assert len(main_clusters(np.vstack([main, other_half, stray]), eps=0.01)) == 450
+
+
+def test_an_object_thinner_than_the_border_keeps_its_mask_s_points():
+    """A 2-px stream at 0.5 m before a background at 1.0 m: erosion and the depth edge leave none of
+    its pixels reliable, so its cloud is its mask's own points (at 0.5 m); the square keeps its interior."""
+    depth, inst = _object_on_background()
+    depth[2:12, 50:52] = 0.5
+    inst[2:12, 50:52] = 2
+    K = np.array([[60.0, 0, 32], [0, 60.0, 24], [0, 0, 1]])
+    assert not (reliable_pixels(depth, inst) & (inst == 2)).any()
+    clouds = clouds_of_frame(depth, inst, K, np.eye(4), {1: "box", 2: "stream"}, voxel=0.002, min_points=5, denoise=True)
+    np.testing.assert_allclose(clouds["stream"][:, 2], 0.5, atol=1e-9)
+    assert len(clouds["stream"]) >= 5
+    np.testing.assert_allclose(clouds["box"][:, 2], 0.5, atol=1e-9)

@@ -29,7 +29,8 @@ def test_cutting_scene_keeps_the_chain_and_drops_resting_distractors():
     cfg = GraphConfig(contact_threshold_m=0.005, levels=3)
     g = build_graph(observation(cutting_scene()), cfg, exact_retriever(), progress=False)
     h = g.hierarchy
-    # board: touched only by the still cucumber, which passes nothing on; mug/table likewise
+    # board: touched only by the still cucumber (the knife rests on it unmoving), which passes nothing on;
+    # mug/table likewise
     assert h.levels == {"right_hand": 0, "knife": 1, "cucumber": 2}
     assert h.roles == {"right_hand": "hand", "knife": "tool", "cucumber": "object"}
     assert set(h.dropped) == {"board", "mug", "table"}
@@ -183,3 +184,32 @@ def test_a_still_object_the_hand_brushes_is_a_dropped_distractor_and_a_hand_can_
                         {"knife", "avocado", "right", "left"}, 3, {}, moved, support="table")
     assert h.roles == {"right": "hand", "left": "receptacle", "knife": "tool", "avocado": "object"}
     assert h.dropped == ["apple", "board"]
+
+
+def _rolling_scene(dough_label: str) -> list[dict[str, np.ndarray]]:
+    """A pin rolled to and fro over a block of dough on a board (the hand on the pin from the start);
+    the block's points do not change at all: what perception shows of a dough under its pin."""
+    from tests.graph.scenes import box_points
+    table = box_points((-0.3, -0.3, -0.02), (0.3, 0.3, 0.0), 0.01)
+    board = box_points((-0.1, -0.08, 0.0), (0.1, 0.08, 0.015))
+    dough = box_points((-0.04, -0.04, 0.015), (0.04, 0.04, 0.04))
+    frames = []
+    for t in range(8):
+        x = 0.02 * np.sin(t)
+        pin = box_points((x - 0.015, -0.06, 0.04), (x + 0.015, 0.06, 0.07))
+        hand = box_points((x - 0.02, 0.03, 0.07), (x + 0.02, 0.06, 0.09))
+        frames.append({"table": table, "board": board, dough_label: dough, "rolling_pin": pin, "right_hand": hand})
+    return frames
+
+
+def test_material_a_tool_moves_over_passes_interaction_on_and_a_rigid_body_does_not():
+    """The dough (a deformable category) under the moving pin is deformed by it though its points stay:
+    it reaches its board, the receptacle. The same block detected as a mug (rigid) stops there."""
+    from psag.graph.build import interactions
+    cfg = GraphConfig(contact_threshold_m=0.005, levels=3)
+    h = interactions(observation(_rolling_scene("dough")), cfg, progress=False).hierarchy
+    assert "dough" in h.dynamic
+    assert h.levels == {"right_hand": 0, "rolling_pin": 1, "dough": 2, "board": 3}
+    assert h.roles == {"right_hand": "hand", "rolling_pin": "tool", "dough": "object", "board": "receptacle"}
+    h = interactions(observation(_rolling_scene("mug")), cfg, progress=False).hierarchy
+    assert "mug" not in h.dynamic and "board" in h.dropped
