@@ -438,7 +438,7 @@ profiles:
         surface_samples: 600
     graph:
       contact_threshold_m: 0.006
-      contact_threshold_px: 3.5  # ci's pixels are ~3 mm at the table: touching clouds lie ~10 mm apart (6 mm = 3.5 px by default)
+      contact_threshold_px: 5.0  # cleaning drops 2 px each side of a depth edge (psag.graph.clean): touching clouds lie up to 4 px + a voxel apart (ci px ~3 mm)
       motion_threshold_m: 0.01  # the sampling jitter of still objects reaches ~6 mm
       motion_noise_factor: 3.5  # 15 frames, not 60: a still object's max-over-frames motion stays nearer its jitter
       voxel_m: 0.004

@@ -17,7 +17,7 @@ from psag.geometry import quat
 from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts, pixel_footprint
 from psag.graph.errors import GraphError
-from psag.graph.fit import fit_clip, principal_pose, scaled_model
+from psag.graph.fit import fit_clip, principal_pose, scaled_model, upright_pose
 from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion, is_dynamic, persistent_frames, scene_jitter
 from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
@@ -151,7 +151,7 @@ def interactions(obs: Observation, cfg: GraphConfig, progress: bool = True) -> I
                 dynamic.add(m)
     support = next((n for n in names if base_name(n) == cfg.support_label), None) if cfg.support_label else None
     hier = build_hierarchy(names, hands, lasting, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents},
-                           moved, support)
+                           moved, support, {n for n in names if obs.category(n) in DEFORMABLE})
     for child, parent in sorted(parents.items()):       # pieces of a kept object are kept, as their parent
         root = root_of(child, parents)
         if root in hier.levels and child not in hier.levels:
@@ -195,7 +195,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     for n in tqdm(sorted(kept), desc=f"graph {obs.video}: poses", disable=not progress):
         frames = [t for t in range(obs.n_frames) if n in obs.clouds[t]]
         r = shapes.get(root_of(n, parents))
-        rigid = r is not None and not r.deformable and n not in parents
+        support = up is not None and obs.category(n) == cfg.support_label   # its plane is the world's z = 0
+        rigid = r is not None and not r.deformable and n not in parents and not support
         if rigid:
             # the largest extents seen, robustly: a high quantile over frames, not one noisy frame's max
             seen = np.quantile([principal_pose(obs.clouds[t][n])[2] for t in frames], SEEN_QUANTILE, axis=0)
@@ -210,7 +211,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         else:
             axes = None
             for t in frames:
-                c, axes, ext, lo = principal_pose(obs.clouds[t][n], axes)
+                c, axes, ext, lo = upright_pose(obs.clouds[t][n], up, axes) if support else \
+                    principal_pose(obs.clouds[t][n], axes)
                 T = np.eye(4)
                 T[:3, :3], T[:3, 3] = axes, c
                 states[n][t] = NodeState(t, T, ext, lo, len(obs.clouds[t][n]),

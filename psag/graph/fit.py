@@ -6,7 +6,7 @@ occlusion only shrinks them: a high quantile over frames, since noise grows them
 the clip are fitted jointly (fit_clip): the minimal-volume box seeds every way of laying the shape's
 box onto the observed one, each refined by point-to-plane ICP (open3d) of the observed points onto
 the shape (the observed side is partial, so correspondences run from the observation to the model)
-and scored by its mean residual, once, at the frame that sees most of it; the winner is tracked
+and scored by its mean residual, once, at the earliest frame that sees nearly most of it; the winner is tracked
 through the clip and the track smoothed. A partial view often fits a shape and its upside-down
 twin alike (a carton's side walls, a cup seen from the side): where the world's up is known (z-up
 worlds), a hypothesis is charged for tipping the category's up axis away from it, so that of fits
@@ -23,7 +23,10 @@ from scipy.spatial import cKDTree
 
 SIGN_FLIPS = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
 CATEGORY_UP = np.array([0.0, 0.0, 1.0])   # every category's canonical frame is z-up as it rests (psag.corpus.objects)
-UPRIGHT_TOLERANCE = 0.25  # an upside-down hypothesis is charged this fraction of its residual (sideways: half)
+UPRIGHT_TOLERANCE = 0.3   # an upside-down hypothesis is charged this fraction of its residual (sideways: half):
+#                           a library shape is not the instance, and on a partial view the mismatch alone makes
+#                           the wrong way up fit up to ~25 % better (knife, carton, cup of the ci corpus)
+REF_SHARE = 0.9           # the orientation is chosen at the earliest frame seeing this share of the most points
 
 
 def obb(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -57,6 +60,24 @@ def principal_pose(points: np.ndarray, prev_axes: np.ndarray | None = None):
     if np.linalg.det(axes) < 0:
         axes[:, 2] *= -1
     local = (points - c) @ axes
+    return c, axes, local.max(0) - local.min(0), local.min(0)
+
+
+def upright_pose(points: np.ndarray, up: np.ndarray, prev_axes: np.ndarray | None = None):
+    """Centroid, axes (z along `up`, x along the points' main spread across it, its sign kept from
+    `prev_axes`), extents and box lo: the pose of the support a z-up world is anchored on, whose
+    plane is known and whose centre a partial view of its top cannot place better than its points do."""
+    c = points.mean(0)
+    P = points - c
+    flat = P - np.outer(P @ up, up)
+    w, V = np.linalg.eigh(np.cov(flat.T) + 1e-12 * np.eye(3))
+    x = V[:, int(np.argmax(w))]
+    x = x - (x @ up) * up
+    x /= np.linalg.norm(x)
+    if (prev_axes is not None and x @ prev_axes[:, 0] < 0) or (prev_axes is None and x[np.argmax(np.abs(x))] < 0):
+        x = -x
+    axes = np.stack([x, np.cross(up, x), up], axis=1)
+    local = P @ axes
     return c, axes, local.max(0) - local.min(0), local.min(0)
 
 
@@ -143,14 +164,16 @@ def all_axis_rotations() -> list[np.ndarray]:
 def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: float, iterations: int,
              lost_factor: float = 2.0, up: np.ndarray | None = None) -> dict[int, RigidFit]:
     """The pose of one rigid shape over the clip, fitted jointly: the orientation hypothesis is chosen
-    once, at the frame that sees most of it, among all 24 ways of laying the model's box axes onto
+    once, at the earliest frame that sees nearly the most of it (objects rest upright before they are
+    handled: a carton is poured upside down later), among all 24 ways of laying the model's box axes onto
     the observed box's (a partial view can reorder the extents), by ICP residual (upright first among
     near-equal fits where the world's `up` is given); from there the pose
     is tracked frame to frame in both directions (ICP from the neighbour's pose), re-seeded from the
     box hypotheses only where the track's residual grows past `lost_factor` times the reference's;
     finally the track is smoothed over neighbouring frames (a rigid body does not jitter)."""
     frames = sorted(observed)
-    ref = max(frames, key=lambda t: (len(observed[t]), -t))
+    most = max(len(observed[t]) for t in frames)
+    ref = min(t for t in frames if len(observed[t]) >= REF_SHARE * most)
     fits = {ref: best_icp(observed[ref], model, box_candidates(observed[ref], model, all_axis_rotations()),
                           max_distance, iterations, up)}
     r0 = max(fits[ref].residual, 1e-4)

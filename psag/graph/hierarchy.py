@@ -19,8 +19,10 @@ few consecutive frames (`persistent_frames`) carry interaction: a noisy cloud br
 neighbour for one frame does not pull it in.
 Roles (pieces count as their body): the tool is what the hand holds and moves, the level-1 object
 the hands touch that moves most; the object is what the tool acts on: of the tool's partners one
-it cuts (that splits), else a dynamic one, else any, the longest touched (the water, not the table
-the carton stood on; the pizza, not the board under the cut); the receptacle is what holds or
+it cuts (that splits), else material it moves or deforms (a dynamic one of a deformable category:
+the poured water, not the cup whose rim the carton's lip passes over), else a dynamic one, else
+any, the longest touched (the water, not the table the carton stood on; the pizza, not the board
+under the cut); the receptacle is what holds or
 receives the object, the kept object it touches longest besides the tool (the board under the cut,
 the cup poured into; a hand holding the avocado); the support (the table) is `support`. Objects
 kept without a role are `other` if they move, else distractors the hand brushed, dropped.
@@ -149,12 +151,14 @@ def _carried(candidates, hands, contact_frames, moved: dict[str, float]) -> str 
 
 def build_hierarchy(objects: list[str], hands: list[str], contact_frames: dict[frozenset, set[int]],
                     dynamic: set[str], max_level: int, body_of: dict[str, str] | None = None,
-                    moved: dict[str, float] | None = None, support: str | None = None) -> Hierarchy:
+                    moved: dict[str, float] | None = None, support: str | None = None,
+                    material: set[str] | frozenset = frozenset()) -> Hierarchy:
     """Levels and roles of `objects` (hands among them) from per-frame contacts.
 
     `dynamic`: objects that move, deform or split; `body_of`: piece -> the body it was cut from;
     `moved`: how far each body moves (cloud_motion; the tool is the touched body that moves most,
-    by contact duration if not given); `support`: the object everything stands on (the table), role
+    by contact duration if not given); `material`: objects of a deformable category (the object is
+    of them where the tool moves one); `support`: the object everything stands on (the table), role
     `support` when kept without another role. A kept object with no role that neither moves nor is
     the support is a distractor the hand brushed (the board beside the avocado held in the air):
     it is dropped.
@@ -185,8 +189,9 @@ def build_hierarchy(objects: list[str], hands: list[str], contact_frames: dict[f
     if tool:
         split = {body(c) for c in (body_of or {})}
         others = kept_bodies - set(hands)
-        obj = _longest(others & split, tool, inter) or \
-            _longest(others & {body(d) for d in dynamic}, tool, inter) or _longest(others, tool, inter)
+        moving = others & {body(d) for d in dynamic}
+        obj = _longest(others & split, tool, inter) or _longest(moving & {body(m) for m in material}, tool, inter) or \
+            _longest(moving, tool, inter) or _longest(others, tool, inter)
     receptacle = _longest(kept_bodies, obj, inter, exclude={tool}) if obj else None
     for name, role in ((tool, "tool"), (obj, "object"), (receptacle, "receptacle")):
         if name is not None and name in kept:

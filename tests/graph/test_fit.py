@@ -113,3 +113,22 @@ def test_of_fits_alike_the_upright_one_wins_and_a_better_fit_upside_down_still_d
     fit = fit_clip({0: over[seen]}, model, 0.02, 60, up=up)[0]
     assert _upright_angle(fit.T) > 178.0
     assert fit.residual < 5e-4
+
+
+def test_the_support_s_pose_is_its_plane_and_its_seen_spread():
+    """A patch of a table top (0.4 x 0.2 m, turned 30 deg about z, a little sampling noise): z is the
+    world's up, x the long side, the extents the patch's; the sign of x follows the previous frame's."""
+    from psag.graph.fit import upright_pose
+    rng = np.random.default_rng(0)
+    u, v = rng.uniform(-0.2, 0.2, 2000), rng.uniform(-0.1, 0.1, 2000)
+    a = np.radians(30)
+    pts = np.stack([u * np.cos(a) - v * np.sin(a) + 0.3, u * np.sin(a) + v * np.cos(a) - 0.1,
+                    rng.normal(scale=0.001, size=2000)], axis=1)
+    c, axes, ext, lo = upright_pose(pts, np.array([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(axes[:, 2], [0, 0, 1])
+    assert abs(abs(axes[:, 0] @ [np.cos(a), np.sin(a), 0]) - 1) < 1e-3
+    assert np.isclose(np.linalg.det(axes), 1.0)
+    np.testing.assert_allclose(ext[:2], [0.4, 0.2], atol=0.005)
+    np.testing.assert_allclose(c, [0.3, -0.1, 0], atol=0.005)
+    flipped = axes @ np.diag([-1.0, -1.0, 1.0])
+    assert upright_pose(pts, np.array([0.0, 0.0, 1.0]), flipped)[1][:, 0] @ flipped[:, 0] > 0.99

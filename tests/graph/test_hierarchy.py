@@ -84,6 +84,18 @@ def test_the_object_is_the_dynamic_partner_of_the_tool_before_a_longer_still_one
     assert h.roles == {"h": "hand", "carton": "tool", "water": "object", "cup": "receptacle", "table": "support"}
 
 
+def test_the_object_is_the_material_the_tool_moves_before_a_longer_touched_moving_body():
+    """Perceived depth drifts a still cup by a centimetre or two (dynamic); the carton's lip passes over
+    its rim for longer than it touches the poured water: the water, material, is the object."""
+    cf = {frozenset(("h", "carton")): set(range(12)), frozenset(("carton", "cup")): {3, 4, 5, 6},
+          frozenset(("carton", "water")): {8, 9, 10}, frozenset(("water", "cup")): {9, 10, 11}}
+    names = ["h", "carton", "water", "cup"]
+    h = build_hierarchy(names, ["h"], cf, dynamic={"carton", "water", "cup"}, max_level=3, material={"water"})
+    assert h.roles == {"h": "hand", "carton": "tool", "water": "object", "cup": "receptacle"}
+    h = build_hierarchy(names, ["h"], cf, dynamic={"carton", "water", "cup"}, max_level=3)
+    assert h.roles["cup"] == "object"          # without categories, the longest touched moving body
+
+
 def test_only_contacts_lasting_a_few_frames_persist():
     from psag.graph.hierarchy import persistent_frames
     assert persistent_frames({1, 2, 3, 7, 9, 10}, 2) == {1, 2, 3, 9, 10}
