@@ -215,7 +215,8 @@ def collider_shapes(track: Track, lib: Library | None, dx: float, min_cells: flo
                 raise ValueError(f"{sh.kind} wall {sh.params[wall]:.4f} m under 1.5 cells")
         cavity = _scaled_shape(*g.cavity, s, c, dx) if g.cavity is not None else None
         return shapes, cavity
-    except ValueError as exc:      # walls thickened past the shape's size at this grid: its box
+    except (ValueError, RuntimeError) as exc:   # walls thickened past the shape's size at this grid (open3d's
+        #                                             meshes refuse a negative inner width): its box
         notes.append(f"{track.node}: its shape ({lib.categories[idx]}) does not resolve at dx = {dx:.4f} m ({exc}), "
                      f"a box of its size")
         return box

@@ -108,3 +108,17 @@ def test_half_turn_fits_are_made_continuous():
     flipped[4] = flipped[4] @ F
     u = without_flips(Track(**{**t.__dict__, "T": flipped}), centre)
     np.testing.assert_allclose(u.T, t.T, atol=1e-12)
+
+
+def test_a_wall_thickened_past_its_shape_at_a_coarse_grid_becomes_the_node_s_box():
+    """A carton at a 5 cm grid: its wall, thickened to what the grid resolves, would pass its half width
+    (open3d refuses the mesh); the collider is the box of the node's size, with a note saying why."""
+    from psag.ground.twin import collider_shapes
+    carton = make_shape("carton", 7919, 256)
+    lib = Library(carton.points[None], ["carton"], np.array([carton.seed]), [carton.size])
+    scale = carton.points.max(0) - carton.points.min(0)
+    track = _track("carton", "carton", "tool", "carton", 0, np.zeros((3, 3)), scale)
+    notes = []
+    shapes, cavity = collider_shapes(track, lib, 0.05, 1.0, notes)
+    assert cavity is None and [s.kind for s in shapes] == ["box"]
+    assert len(notes) == 1 and "does not resolve" in notes[0]
