@@ -17,10 +17,11 @@ from psag.geometry import quat
 from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts, pixel_footprint
 from psag.graph.errors import GraphError
-from psag.graph.fit import fit_clip, principal_pose, scaled_model
+from psag.graph.fit import fit_clip, principal_pose, scaled_model, upright_pose
 from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion, is_dynamic, persistent_frames, scene_jitter
 from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
+from psag.shapes.library import DEFORMABLE
 
 
 FIT_POINTS = 600      # ICP sees at most this many observed points (evenly spread): enough for a pose
@@ -139,9 +140,18 @@ def interactions(obs: Observation, cfg: GraphConfig, progress: bool = True) -> I
     runs = {q: persistent_frames(f, cfg.contact_min_frames) for q, f in by_body.items()}
     lasting = {p: f & runs[frozenset(body(n) for n in p)] for p, f in contact_frames.items()}
     lasting = {p: f for p, f in lasting.items() if f}
+    # material (a detected deformable category) that a moving body presses on and moves over is deformed
+    # by it, seen or not: the rolled dough, half hidden under its pin, passes interaction on to its board
+    movers = dynamic | set(hands)
+    for p, f in sorted(lasting.items(), key=lambda kv: sorted(kv[0])):
+        a, b = sorted(p)
+        for m, other in ((a, b), (b, a)):
+            if obs.category(m) in DEFORMABLE and other in movers and \
+                    cloud_motion([obs.clouds[t][other] for t in sorted(f)]) > cfg.motion_threshold_m:
+                dynamic.add(m)
     support = next((n for n in names if base_name(n) == cfg.support_label), None) if cfg.support_label else None
     hier = build_hierarchy(names, hands, lasting, dynamic, cfg.levels, {c: root_of(c, parents) for c in parents},
-                           moved, support)
+                           moved, support, {n for n in names if obs.category(n) in DEFORMABLE})
     for child, parent in sorted(parents.items()):       # pieces of a kept object are kept, as their parent
         root = root_of(child, parents)
         if root in hier.levels and child not in hier.levels:
@@ -168,9 +178,12 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
             frames = sorted((t for t, c in enumerate(obs.clouds) if root in c), key=lambda t: -len(obs.clouds[t][root]))
             clouds = [obs.clouds[t][root] for t in frames[:cfg.retrieval_frames]] or \
                      [obs.clouds[t][n] for t in range(obs.n_frames) if n in obs.clouds[t]][:cfg.retrieval_frames]
-            r = retriever.retrieve(clouds)
+            # the category is the detector's, the shape retrieval's (over the whole library for a label it lacks)
+            detected = obs.category(root)
+            r = retriever.retrieve(clouds, detected)
             retrieval[root] = {"category": r.category, "library_index": r.index, "similarity": round(r.similarity, 4),
-                               "deformable": r.deformable}
+                               "deformable": r.deformable, "detected": detected,
+                               "searched": "detected category" if r.restricted else "whole library"}
             shapes[root] = r
         labels[n] = retrieval[root]["category"]
         retrieval.setdefault(n, retrieval[root])
@@ -178,17 +191,19 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
     states: dict[str, dict[int, NodeState]] = {n: {} for n in kept}
     residuals: dict[str, list[float]] = {}
     models: dict[str, np.ndarray] = {}
+    up = np.array([0.0, 0.0, 1.0]) if obs.z_up else None     # the upright tie-break needs the world's up
     for n in tqdm(sorted(kept), desc=f"graph {obs.video}: poses", disable=not progress):
         frames = [t for t in range(obs.n_frames) if n in obs.clouds[t]]
         r = shapes.get(root_of(n, parents))
-        rigid = r is not None and not r.deformable and n not in parents
+        support = up is not None and obs.category(n) == cfg.support_label   # its plane is the world's z = 0
+        rigid = r is not None and not r.deformable and n not in parents and not support
         if rigid:
             # the largest extents seen, robustly: a high quantile over frames, not one noisy frame's max
             seen = np.quantile([principal_pose(obs.clouds[t][n])[2] for t in frames], SEEN_QUANTILE, axis=0)
             model = scaled_model(r.points, seen)
             models[n] = model
             fits = fit_clip({t: _thin(obs.clouds[t][n], FIT_POINTS) for t in frames}, model,
-                            cfg.icp_max_distance_m, cfg.icp_iterations)
+                            cfg.icp_max_distance_m, cfg.icp_iterations, up=up)
             lo, hi = model.min(0), model.max(0)
             for t in frames:
                 states[n][t] = NodeState(t, fits[t].T, hi - lo, lo, len(obs.clouds[t][n]))
@@ -196,7 +211,8 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         else:
             axes = None
             for t in frames:
-                c, axes, ext, lo = principal_pose(obs.clouds[t][n], axes)
+                c, axes, ext, lo = upright_pose(obs.clouds[t][n], up, axes) if support else \
+                    principal_pose(obs.clouds[t][n], axes)
                 T = np.eye(4)
                 T[:3, :3], T[:3, 3] = axes, c
                 states[n][t] = NodeState(t, T, ext, lo, len(obs.clouds[t][n]),

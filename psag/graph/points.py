@@ -4,8 +4,9 @@ Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, 
 world_from_camera, labels: the labelled upper bound, for videos with ground truth); `depth` reads
 the depth stage's data/depth/<video>/depth.zarr (depth with its intrinsics, world_from_camera: its
 world is camera 0's frame) and the perceive stage's data/perceive/<video>/percept.zarr (instance
-masks, track labels in the `tracks` attribute; a label held by several tracks names them
-label_<track>; the frame rate), and nothing of the corpus's ground truth. Both give the same
+masks, track labels in the `tracks` attribute; tracks a tracker broke are joined again
+(psag.graph.tracks); a label held by several tracks names them label_<track>; the frame rate),
+and nothing of the corpus's ground truth. Both give the same
 Observation, so everything downstream is blind to where the points came from.
 Perceived depth is anchored on the table (psag.graph.anchor: per-frame scale from the table plane,
 a z-up world with the table at z = 0) when a track carries the support label, and its clouds are
@@ -24,6 +25,7 @@ from psag.corpus.reader import GT_STORE, CorpusVideo
 from psag.depth.reader import DepthStore
 from psag.graph.clean import reliable_pixels, robust_cloud
 from psag.graph.errors import GraphError
+from psag.graph.tracks import join_broken_tracks
 from psag.perception.reader import PerceptStore
 
 
@@ -38,6 +40,13 @@ class Observation:
     instance: np.ndarray                    # (T,H,W) mask ids, for pictures
     anchored: bool = False                  # world is z-up with the table at z = 0 (perceived input, anchored)
     depth_scale: np.ndarray | None = None   # (T,) per-frame scale the anchoring divided the depth by
+    z_up: bool = False                      # the world's z is up (ground truth's world, an anchored one)
+    categories: dict[str, str] | None = None  # object name -> detected category where the name is not it
+
+    def category(self, name: str) -> str:
+        """The category the detector gave an object ('cucumber_4' -> 'cucumber'; a piece 'cucumber.2' its body's)."""
+        body = name.split(".")[0]
+        return (self.categories or {}).get(body) or base_name(body)
 
     @property
     def n_frames(self) -> int:
@@ -66,15 +75,18 @@ def clouds_of_frame(depth: np.ndarray, instance: np.ndarray, K: np.ndarray, worl
                     names: dict[int, str], voxel: float, min_points: int, denoise: bool = False) -> dict[str, np.ndarray]:
     """name -> downsampled world points of every named mask id with at least `min_points` valid pixels.
 
-    ``denoise`` (perceived input): only reliable pixels (off mask borders and depth edges), and
-    each cloud without its outliers and stray clusters (psag.graph.clean)."""
+    ``denoise`` (perceived input): only reliable pixels (off mask borders and depth edges; all its
+    pixels for an object too thin to have enough of those), and each cloud without its outliers and
+    stray clusters (psag.graph.clean)."""
     P = backproject(depth, K, world_from_camera)
-    valid = np.isfinite(depth) & (depth > 0)
-    if denoise:
-        valid &= reliable_pixels(depth, instance)
+    measured = np.isfinite(depth) & (depth > 0)
+    valid = measured & reliable_pixels(depth, instance) if denoise else measured
     out = {}
     for mid, name in names.items():
         sel = valid & (instance == mid)
+        if denoise and sel.sum() < min_points:
+            # a thin object (a stream of liquid, a blade edge-on) is all border: its mask's pixels, cleaned as a cloud
+            sel = measured & (instance == mid)
         if sel.sum() >= min_points:
             pts = _downsample(P[sel], voxel)
             if denoise:
@@ -135,7 +147,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
     ``support_label``: the perceived track whose plane anchors the depth source (None: not anchored).
     """
     vid = video.id
-    times = None
+    times, categories = None, None
     if source == "gt":
         if not video.has_ground_truth:
             raise GraphError(f"video {vid!r}: graph.source 'gt' builds from ground truth, and {video.folder / GT_STORE} "
@@ -147,6 +159,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
         K = _read(gt, "intrinsics")
         T = _read(gt, "world_from_camera")
         names = _labels(gt.attrs, str(gt.path))
+        categories = _gt_categories(gt, names)
     elif source == "depth":
         for reader, stage in ((depth, "depth"), (percept, "perceive")):
             if reader is None or not reader.path.is_dir():
@@ -163,7 +176,9 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
         tracks = percept.attrs.get("tracks")
         if not isinstance(tracks, dict) or not tracks:
             raise GraphError(f"video {vid!r}: {percept.path}: attribute 'tracks' (track id -> label) missing")
-        names = track_names({int(k): str(v) for k, v in tracks.items()})
+        # a tracker's broken tracks joined again (psag.graph.tracks), then one node id per track
+        instance, tracks = join_broken_tracks(instance, {int(k): str(v) for k, v in tracks.items()})
+        names = track_names(tracks)
         fps = percept.attrs.get("fps")
         times = np.arange(len(depth_m)) / float(fps) if fps else None
         n_video = _call(video.frame_count) or len(depth_m)
@@ -193,7 +208,22 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
     clouds = [clouds_of_frame(depth[f].astype(float), instance[f], K[f].astype(float), T[f].astype(float),
                               names, voxel, min_points, denoise=source == "depth" if denoise is None else denoise)
               for f in range(n)]
-    return Observation(vid, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale)
+    return Observation(vid, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale,
+                       z_up=source == "gt" or anchored, categories=categories)
+
+
+def _gt_categories(gt, names: dict[int, str]) -> dict[str, str]:
+    """Object name -> its kind from the ground truth's node table ('water' -> 'liquid'): the label an
+    oracle detector gives it (the oracle perceive backend labels its detections so)."""
+    from psag.contracts import NODES
+    if not gt.nodes_path.is_file():
+        return {}
+    try:
+        rows = NODES.read(gt.nodes_path).select(["node", "label"]).to_pylist()
+    except ContractError as exc:
+        raise GraphError(str(exc)) from None
+    wanted = set(names.values())
+    return {r["node"]: r["label"] for r in rows if r["node"] in wanted and r["label"]}
 
 
 def base_name(name: str) -> str:

@@ -1,5 +1,11 @@
-"""Shape retrieval: the library shape whose learned embedding is nearest to an object's observed clouds,
-among the whole library or among the shapes of the categories a prompt names."""
+"""Shape retrieval: the library shape whose learned embedding is nearest to an object's observed clouds.
+
+The category comes from the detection, the shape from retrieval (the paper detects with a text
+prompt and retrieves a model for that object): given the detector's label, the nearest shape is
+sought among the library's shapes of that category; a label the library lacks (a user's own
+category) searches the whole library. A robot cell's clusters carry no label: they are sought among
+the categories the cell's prompt names.
+"""
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -17,6 +23,7 @@ class Retrieved:
     category: str
     points: np.ndarray            # library shape, category frame
     similarity: float
+    restricted: bool = False      # sought among the shapes of the detected category only
 
     @property
     def deformable(self) -> bool:
@@ -35,17 +42,28 @@ class Retriever:
         from psag.shapes.train import load
         return cls(*load(shapes_dir))
 
-    def retrieve(self, clouds: list[np.ndarray], categories: Iterable[str] | None = None) -> Retrieved:
-        """The nearest library shape; `categories`: only among the shapes of these categories."""
+    def retrieve(self, clouds: list[np.ndarray], category: str | None = None,
+                 categories: Iterable[str] | None = None) -> Retrieved:
+        """The nearest library shape to the clouds' mean embedding.
+
+        category: the detected label; the search is among its shapes where the library has that
+        category, else among all (Retrieved.restricted says which). categories: a prompt's
+        categories; the search is among their shapes only, and none of them in the library is an error."""
         from psag.shapes.train import embed_clouds
         z = embed_clouds(self.model, clouds, self.n_points).mean(0)
         sims = self.embeddings @ (z / np.linalg.norm(z))
+        names = np.asarray(self.categories)
         if categories is not None:
-            allowed = set(categories)
-            keep = np.array([c in allowed for c in self.categories])
-            if not keep.any():
-                raise ValueError(f"retrieval: none of the categories {sorted(allowed)} is in the shape library "
+            allowed = sorted(set(categories))
+            pool = np.flatnonzero(np.isin(names, allowed))
+            if not len(pool):
+                raise ValueError(f"retrieval: none of the categories {allowed} is in the shape library "
                                  f"({sorted(set(self.categories))})")
-            sims = np.where(keep, sims, -np.inf)
-        i = int(np.argmax(sims))
-        return Retrieved(i, self.categories[i], self.points[i], float(sims[i]))
+            restricted = True
+        else:
+            pool = np.flatnonzero(names == category) if category else np.empty(0, int)
+            restricted = len(pool) > 0
+            if not restricted:
+                pool = np.arange(len(sims))
+        i = int(pool[np.argmax(sims[pool])])
+        return Retrieved(i, self.categories[i], self.points[i], float(sims[i]), restricted)

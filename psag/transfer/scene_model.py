@@ -221,7 +221,7 @@ def fit_object(points: np.ndarray, retriever, cfg: SegmentConfig, rest: np.ndarr
                categories=None) -> FittedObject:
     """The cluster's category (shape retrieval, among `categories` if given) and its pose and real size,
     as the graph stage fits a node; its extents from the trimmed cluster with its base on the plane it rests on."""
-    r = retriever.retrieve([points], categories)
+    r = retriever.retrieve([points], categories=categories)
     full = trimmed(with_base(points, rest, cfg.base_ring_m), cfg.trim_quantile)
     if r.deformable:
         c, axes, ext, lo = principal_pose(full)

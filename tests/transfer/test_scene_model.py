@@ -69,12 +69,12 @@ def test_retrieval_among_prompted_categories_is_retrieval_from_their_shapes_alon
     assert r.retrieve([cucumber]).category == "cucumber"
     keep = [i for i, c in enumerate(r.categories) if c in ("board", "knife")]
     alone = Retriever(r.model, r.points[keep], [r.categories[i] for i in keep], r.embeddings[keep], r.n_points)
-    got, want = r.retrieve([cucumber], ["board", "knife", "table"]), alone.retrieve([cucumber])
+    got, want = r.retrieve([cucumber], categories=["board", "knife", "table"]), alone.retrieve([cucumber])
     assert got.category == want.category and got.category != "cucumber"
     np.testing.assert_array_equal(got.points, want.points)
     assert got.similarity == pytest.approx(want.similarity, abs=1e-6)
     with pytest.raises(ValueError, match=r"none of the categories \['table'\] is in the shape library"):
-        r.retrieve([cucumber], ["table"])
+        r.retrieve([cucumber], categories=["table"])
 
 
 def test_a_cluster_takes_a_prompted_category_only():
@@ -92,4 +92,4 @@ def test_a_cluster_takes_a_prompted_category_only():
     assert fit_object(cluster, r, cfg).category == "cucumber"
     other = fit_object(cluster, r, cfg, categories=("board", "knife"))
     # the nearest of the prompted shapes, fitted as a rigid body (not the deformable cucumber's principal axes)
-    assert other.category == r.retrieve([cluster], ("board", "knife")).category and not other.deformable
+    assert other.category == r.retrieve([cluster], categories=("board", "knife")).category and not other.deformable
