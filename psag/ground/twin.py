@@ -309,11 +309,16 @@ def build_twin(psag: Psag, cfg: GroundConfig, lib: Library | None, actuated: lis
         inner_lo = lo + 0.5 * dx
         inner_hi = hi - 0.5 * dx
         pts = pts[np.all((pts > inner_lo) & (pts < inner_hi), axis=1)]
-        if len(pts) == 0:
-            raise GroundError(f"video {video!r}: node {b.node!r}: its shape holds no particle at spacing {spacing:.4f} m")
+        if len(pts) == 0:     # smaller than the twin resolves, or inside a collider: nothing to simulate
+            notes.append(f"{b.node}: its shape holds no particle at spacing {spacing:.4f} m: left out of the twin")
+            continue
         sim_bodies.append(sim.ParticleBody(b.node, mats[b.node], pts, particle_volume=spacing ** 3))
         pts_all.append(pts)
-    substeps = _substeps(mats.values(), dx, cfg)
+    if not sim_bodies:
+        raise GroundError(f"video {video!r}: no material node ({', '.join(b.node for b in bodies)}) holds a particle "
+                          f"at spacing {spacing:.4f} m")
+    bodies = [b for b in bodies if b.node in {sb.name for sb in sim_bodies}]
+    substeps = _substeps([mats[b.node] for b in bodies], dx, cfg)
     pad = WALL_CELLS * dx
     config = sim.SimConfig(box_lo=tuple(lo - pad), box_hi=tuple(lo - pad + _box_len(hi - lo, dx)),
                            res=cfg.res, dt=cfg.action_dt / substeps, substeps=substeps,

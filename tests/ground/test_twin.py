@@ -84,6 +84,22 @@ def test_twin_from_the_psag_alone():
     assert c.substeps * c.dt == pytest.approx(cfg.action_dt)
 
 
+def test_a_material_node_below_the_twin_s_resolution_is_left_out_with_a_note():
+    """A stray 2 mm crumb fitted inside the board (e.g. an unlinked piece seen through noisy depth)
+    holds no particle: the twin simulates the dough alone and says why; a PSAG whose only material
+    holds none is an error."""
+    psag, lib = _psag()
+    crumb = _track("dough_7", "dough", "other", "dough", 0, np.tile([0.05, 0.0, 0.0], (11, 1)), np.full(3, 0.002))
+    psag.tracks["dough_7"] = crumb
+    cfg = GroundConfig(res=16, particles=400)
+    tw = build_twin(psag, cfg, lib, ["rolling_pin"], 0.0, 0.0)
+    assert tw.bodies == {"dough": "dough"} and [b.name for b in tw.scene.bodies] == ["dough"]
+    assert any(n.startswith("dough_7: its shape holds no particle") for n in tw.notes)
+    del psag.tracks["dough"]
+    with pytest.raises(GroundError, match="roll_test.*no material node \\(dough_7\\) holds a particle"):
+        build_twin(psag, cfg, lib, ["rolling_pin"], 0.0, 0.0)
+
+
 def test_reference_twists_follow_the_reference():
     psag, _ = _psag()
     sched = schedule(psag, 0.2)
