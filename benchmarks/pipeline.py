@@ -98,7 +98,7 @@ def write(out: pathlib.Path, videos, results: dict, load: list[float]) -> None:
         one, two = done[stage][1], done[stage][2]
         rows.append(f"| {stage} | {one['items']} | {one['wall_s']} | {two['wall_s']} | "
                     f"**{one['wall_s'] / two['wall_s']:.2f}x** | {one['item_s']} / {two['item_s']} |"
-                    + (f" failed: {', '.join(one['failed'] + two['failed'])}" if one["failed"] or two["failed"] else ""))
+                    + (f" failed: {', '.join(sorted(set(one['failed'] + two['failed'])))}" if one["failed"] or two["failed"] else ""))
     total1 = sum(r[1]["wall_s"] for r in done.values())
     total2 = sum(r[2]["wall_s"] for r in done.values())
     text = f"""# Parallel batches: corpus, perceive and ground on 1 and 2 Dask workers
