@@ -26,6 +26,11 @@ SHAPE_IDS = {"box": 0, "sphere": 1, "cylinder": 2, "capsule": 3, "cup": 4, "tray
 
 MIN_STRETCH = wp.constant(0.05)
 
+# NO_ALIAS: in a function that warp differentiates, a variable that starts as another one (``out = v``)
+# and is reassigned in a branch starts as a copy (``out = v * 1.0``, exact). warp 1.0.x (the GPU
+# machine's) generates a wrong adjoint for the alias: the gradient through the branch is dropped
+# (NVIDIA/warp#202, fixed in later releases; tests/sim/test_adjoints.py checks these functions).
+
 
 @wp.func
 def zero33() -> wp.mat33:
@@ -125,7 +130,7 @@ def shape_normal(kind: int, p: wp.vec3, a: wp.vec4, vol: wp.array3d(dtype=float)
 def coulomb(vrel: wp.vec3, n: wp.vec3, mu: float) -> wp.vec3:
     """Remove the approaching normal velocity; Coulomb friction on the tangential part."""
     vn = wp.dot(vrel, n)
-    out = vrel
+    out = vrel * 1.0  # a copy, not an alias: see NO_ALIAS above
     if vn < 0.0:
         vt = vrel - vn * n
         vt_len = wp.length(vt)
@@ -165,7 +170,7 @@ def kirchhoff(model: int, F: wp.mat33, C: wp.mat33, mu: float, lam: float, visc:
 
 @wp.func
 def plastic_return(model: int, Ft: wp.mat33, mu: float, lam: float, ys: float, alpha: float) -> wp.mat33:
-    Fn = Ft
+    Fn = Ft * 1.0  # a copy, not an alias: see NO_ALIAS above
     project = model == DRUCKER_PRAGER
     if model == VON_MISES:
         # the SVD costs most of a substep: skip it where the strain is surely below yield, judged
@@ -307,7 +312,7 @@ def contact_velocity(v: wp.vec3, m: float, m_fric: float, xw: wp.vec3, X: wp.tra
     elif softness > 0.0:
         if phi < 4.0 * softness:
             influence = wp.exp(-(phi / softness) * (phi / softness))
-    out = v
+    out = v * 1.0  # a copy, not an alias: see NO_ALIAS above
     if influence > 0.0:
         nl = shape_normal(kind, pl, a, vol, vlo, vinv, 0.05 * dx)
         n = wp.transform_vector(Xs, nl)

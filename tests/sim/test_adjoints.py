@@ -75,3 +75,84 @@ def test_hand_adjoints_match_warp_autodiff(material, knife, walls):
         assert _rel(warp[key], hand[key]) <= yardstick, (key, _rel(warp[key], hand[key]), yardstick)
     if material == "jelly":  # no SVD in the loop: float32 rounding alone
         assert max(_rel(warp[k], hand[k]) for k in ("twists", "x", "v", "C", "F")) < 1e-5
+
+
+# ------------------------------------------------------------------ warp's adjoints of the functions
+# The branchy functions whose adjoints stay warp's (the walls' and the contact's Coulomb friction, the
+# von Mises return) against central differences of their own forward. warp 1.0.x drops the gradient
+# through a branch that reassigns an alias (kernels.py, NO_ALIAS): this is where that shows first.
+from psag.sim import kernels as K  # noqa: E402
+from psag.sim.init import ensure_warp  # noqa: E402
+
+ensure_warp()
+import warp as wp  # noqa: E402
+
+
+@wp.kernel
+def _coulomb_k(v: wp.array(dtype=wp.vec3), n: wp.array(dtype=wp.vec3), out: wp.array(dtype=wp.vec3)):
+    p = wp.tid()
+    out[p] = K.coulomb(v[p], n[p], 0.5)
+
+
+@wp.kernel
+def _wall_k(v: wp.array(dtype=wp.vec3), n: wp.array(dtype=wp.vec3), out: wp.array(dtype=wp.vec3)):
+    p = wp.tid()  # a node in the corner of the floor and the -x wall of a 20^3 grid (3 layers)
+    out[p] = K.wall_velocity(v[p], 1, 10, 2, 20, 20, 20, 3, 0.5)
+
+
+@wp.kernel
+def _plastic_k(F: wp.array(dtype=wp.mat33), n: wp.array(dtype=wp.vec3), out: wp.array(dtype=wp.mat33)):
+    p = wp.tid()
+    out[p] = K.plastic_return(K.VON_MISES, F[p], 1.0, 1.0, 0.02, 0.0)
+
+
+def _fd_check(kernel, x, n, dtype):
+    """max |warp's adjoint - central differences| / max |adjoint| of <g, kernel(x)> at x."""
+    rng = np.random.default_rng(1)
+    out_np = np.zeros_like(x)
+    g = rng.normal(size=x.shape).astype(np.float32)
+    n_wp = wp.array(n, dtype=wp.vec3)
+
+    def f(xx):
+        out = wp.zeros(len(xx), dtype=dtype)
+        wp.launch(kernel, dim=len(xx), inputs=[wp.array(xx.astype(np.float32), dtype=dtype), n_wp, out])
+        return (out.numpy().astype(np.float64) * g).reshape(len(xx), -1).sum(1)
+
+    xa = wp.array(x, dtype=dtype, requires_grad=True)
+    out = wp.array(out_np, dtype=dtype, requires_grad=True)
+    tape = wp.Tape()
+    with tape:
+        wp.launch(kernel, dim=len(x), inputs=[xa, n_wp, out])
+    tape.backward(grads={out: wp.array(g, dtype=dtype)})
+    ad = xa.grad.numpy().reshape(len(x), -1).astype(np.float64)
+    fd = np.zeros_like(ad)
+    h = 1e-3
+    flat = x.reshape(len(x), -1)
+    for c in range(flat.shape[1]):
+        e = np.zeros_like(flat)
+        e[:, c] = h
+        fd[:, c] = (f((flat + e).reshape(x.shape)) - f((flat - e).reshape(x.shape))) / (2 * h)
+    return float(np.abs(ad - fd).max() / np.abs(ad).max())
+
+
+def test_warp_adjoints_of_the_branchy_functions():
+    rng = np.random.default_rng(0)
+    m = 256
+    n = rng.normal(size=(m, 3))
+    n = (n / np.linalg.norm(n, axis=1, keepdims=True)).astype(np.float32)
+    v = rng.normal(size=(m, 3)).astype(np.float32)
+    vn = (v * n).sum(1)
+    vt = np.linalg.norm(v - vn[:, None] * n, axis=1)
+    ok = (np.abs(vn) > 0.05) & (np.abs(1 + 0.5 * vn / vt) > 0.05)  # away from the kinks
+    assert ok[vn < 0].sum() > 50  # the friction branch is taken
+    assert _fd_check(_coulomb_k, v[ok], n[ok], wp.vec3) < 1e-3
+    # the walls: approaching the floor and the -x wall, each with friction (away from the kinks)
+    w = np.stack([rng.uniform(-1.0, -0.3, m), rng.normal(size=m), rng.uniform(-0.6, -0.2, m)], 1)
+    w[:, 1] += np.sign(w[:, 1]) * 1.5
+    assert _fd_check(_wall_k, w.astype(np.float32), n, wp.vec3) < 1e-3
+    # the von Mises return of a strain well past yield (distinct singular values)
+    F = np.eye(3) + 0.15 * rng.normal(size=(m, 3, 3))
+    s = np.linalg.svd(F, compute_uv=False)
+    keep = (np.diff(s, axis=1).min(1) < -0.05) & (s[:, 2] > 0.5)
+    assert keep.sum() > 50
+    assert _fd_check(_plastic_k, F[keep].astype(np.float32), n[keep], wp.mat33) < 1e-2
