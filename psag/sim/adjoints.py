@@ -95,22 +95,52 @@ def p2g_adjoint(x: wp.array(dtype=wp.vec3), v: wp.array(dtype=wp.vec3), C: wp.ar
     mv = m * v[p]
     mf = m * fric[p]
     dx = 1.0 / inv_dx
-    g_mv = wp.vec3(0.0, 0.0, 0.0)
-    g_affine = zero33()
-    g_fx = wp.vec3(0.0, 0.0, 0.0)
+    # mv + affine dpos_n at node (i, j, k), dpos_n = ((i, j, k) - fx) dx, as base + i c0 + j c1 + k c2;
+    # the weights w_n and their gradients are products over the axes, so every sum over the 27 nodes
+    # is taken axis by axis (k, then j, then i): no per-node weight gradient or outer product
+    c0 = dx * wp.vec3(affine[0, 0], affine[1, 0], affine[2, 0])
+    c1 = dx * wp.vec3(affine[0, 1], affine[1, 1], affine[2, 1])
+    c2 = dx * wp.vec3(affine[0, 2], affine[1, 2], affine[2, 2])
+    base = mv - dx * (affine * fx)
+    g_mv = wp.vec3(0.0, 0.0, 0.0)  # sum_n w_n a_mv_n
+    s0 = wp.vec3(0.0, 0.0, 0.0)  # sum_n w_n i a_mv_n, and j, k: the columns of sum_n w_n a_mv_n (i, j, k)^T
+    s1 = wp.vec3(0.0, 0.0, 0.0)
+    s2 = wp.vec3(0.0, 0.0, 0.0)
+    g_fx = wp.vec3(0.0, 0.0, 0.0)  # sum_n a_w_n dw_n/dfx
     for i in range(3):
+        e_jk = float(0.0)  # sums over j, k of a_w W_j W_k, of a_w dW_j W_k, of a_w W_j dW_k
+        e_Jk = float(0.0)
+        e_jK = float(0.0)
+        a_jk = wp.vec3(0.0, 0.0, 0.0)  # sums over j, k of W_j W_k a_mv, of j W_j W_k a_mv, of W_j k W_k a_mv
+        a_Jk = wp.vec3(0.0, 0.0, 0.0)
+        a_jK = wp.vec3(0.0, 0.0, 0.0)
         for j in range(3):
+            e_k = float(0.0)
+            e_K = float(0.0)
+            a_k = wp.vec3(0.0, 0.0, 0.0)
+            a_K = wp.vec3(0.0, 0.0, 0.0)
             for k in range(3):
-                w = W[i, 0] * W[j, 1] * W[k, 2]
-                gw = wp.vec3(dW[i, 0] * W[j, 1] * W[k, 2], W[i, 0] * dW[j, 1] * W[k, 2], W[i, 0] * W[j, 1] * dW[k, 2])
-                dpos = (wp.vec3(float(i), float(j), float(k)) - fx) * dx
                 a_mv = adj_grid_mv[b[0] + i, b[1] + j, b[2] + k]
-                a_w = (wp.dot(a_mv, mv + affine * dpos) + adj_grid_m[b[0] + i, b[1] + j, b[2] + k] * m
-                       + adj_grid_mu[b[0] + i, b[1] + j, b[2] + k] * mf)
-                g_mv = g_mv + w * a_mv
-                g_affine = g_affine + w * wp.outer(a_mv, dpos)
-                g_fx = g_fx + a_w * gw
-    # dpos's own share, summed outside the loop: sum_n w_n dx affine^T a_mv_n = dx affine^T g_mv
+                a_w = (wp.dot(a_mv, base + float(i) * c0 + float(j) * c1 + float(k) * c2)
+                       + adj_grid_m[b[0] + i, b[1] + j, b[2] + k] * m + adj_grid_mu[b[0] + i, b[1] + j, b[2] + k] * mf)
+                e_k = e_k + W[k, 2] * a_w
+                e_K = e_K + dW[k, 2] * a_w
+                a_k = a_k + W[k, 2] * a_mv
+                a_K = a_K + (float(k) * W[k, 2]) * a_mv
+            e_jk = e_jk + W[j, 1] * e_k
+            e_Jk = e_Jk + dW[j, 1] * e_k
+            e_jK = e_jK + W[j, 1] * e_K
+            a_jk = a_jk + W[j, 1] * a_k
+            a_Jk = a_Jk + (float(j) * W[j, 1]) * a_k
+            a_jK = a_jK + W[j, 1] * a_K
+        g_fx = g_fx + wp.vec3(dW[i, 0] * e_jk, W[i, 0] * e_Jk, W[i, 0] * e_jK)
+        g_mv = g_mv + W[i, 0] * a_jk
+        s0 = s0 + (float(i) * W[i, 0]) * a_jk
+        s1 = s1 + W[i, 0] * a_Jk
+        s2 = s2 + W[i, 0] * a_jK
+    # sum_n w_n a_mv_n dpos_n^T = dx (sum_n w_n a_mv_n (i, j, k)^T - g_mv fx^T)
+    g_affine = dx * (wp.mat33(s0[0], s1[0], s2[0], s0[1], s1[1], s2[1], s0[2], s1[2], s2[2]) - wp.outer(g_mv, fx))
+    # dpos's own share: sum_n w_n dx affine^T a_mv_n = dx affine^T g_mv
     g_fx = g_fx - dx * (wp.transpose(affine) * g_mv)
     adj_x[p] = adj_x[p] + g_fx * inv_dx
     adj_v[p] = adj_v[p] + m * g_mv
@@ -140,23 +170,38 @@ def g2p_adjoint(x: wp.array(dtype=wp.vec3), grid_v: wp.array3d(dtype=wp.vec3), l
     a_x = adj_x_out[p]
     a_nv = dt * a_x + adj_v_out[p]
     a_nC = adj_C_out[p]
+    # node n's velocity adjoint is w_n q_n, q_n = a_nv + 4 inv_dx a_nC dpos_n, dpos_n = (i, j, k) - fx:
+    # q_n = base + i d0 + j d1 + k d2; and dL/dw_n = gv_n . q_n, summed axis by axis as in p2g_adjoint
+    r = 4.0 * inv_dx
+    d0 = r * wp.vec3(a_nC[0, 0], a_nC[1, 0], a_nC[2, 0])
+    d1 = r * wp.vec3(a_nC[0, 1], a_nC[1, 1], a_nC[2, 1])
+    d2 = r * wp.vec3(a_nC[0, 2], a_nC[1, 2], a_nC[2, 2])
+    base = a_nv - r * (a_nC * fx)
     nv = wp.vec3(0.0, 0.0, 0.0)
     g_fx = wp.vec3(0.0, 0.0, 0.0)
     for i in range(3):
+        e_jk = float(0.0)
+        e_Jk = float(0.0)
+        e_jK = float(0.0)
         for j in range(3):
+            e_k = float(0.0)
+            e_K = float(0.0)
+            wij = W[i, 0] * W[j, 1]
             for k in range(3):
-                w = W[i, 0] * W[j, 1] * W[k, 2]
-                gw = wp.vec3(dW[i, 0] * W[j, 1] * W[k, 2], W[i, 0] * dW[j, 1] * W[k, 2], W[i, 0] * W[j, 1] * dW[k, 2])
+                w = wij * W[k, 2]
+                q = base + float(i) * d0 + float(j) * d1 + float(k) * d2
                 gv = grid_v[b[0] + i, b[1] + j, b[2] + k]
-                dpos = wp.vec3(float(i), float(j), float(k)) - fx
-                kw = 4.0 * inv_dx * w
-                a_C_dpos = a_nC * dpos
-                wp.atomic_add(adj_grid_v, b[0] + i, b[1] + j, b[2] + k, w * a_nv + kw * a_C_dpos)
-                a_w = wp.dot(gv, a_nv) + 4.0 * inv_dx * wp.dot(gv, a_C_dpos)
-                g_fx = g_fx + a_w * gw
+                wp.atomic_add(adj_grid_v, b[0] + i, b[1] + j, b[2] + k, w * q)
+                a_w = wp.dot(gv, q)
+                e_k = e_k + W[k, 2] * a_w
+                e_K = e_K + dW[k, 2] * a_w
                 nv = nv + w * gv
+            e_jk = e_jk + W[j, 1] * e_k
+            e_Jk = e_Jk + dW[j, 1] * e_k
+            e_jK = e_jK + W[j, 1] * e_K
+        g_fx = g_fx + wp.vec3(dW[i, 0] * e_jk, W[i, 0] * e_Jk, W[i, 0] * e_jK)
     # dpos's own share, summed outside the loop: sum_n 4 inv_dx w_n a_nC^T gv_n = 4 inv_dx a_nC^T nv
-    g_fx = g_fx - (4.0 * inv_dx) * (wp.transpose(a_nC) * nv)
+    g_fx = g_fx - r * (wp.transpose(a_nC) * nv)
     adj_x[p] = adj_x[p] + a_x + g_fx * inv_dx
 
 
