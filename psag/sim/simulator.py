@@ -574,8 +574,11 @@ class Simulator:
         (self._free_dims, self._box_dims), bounds = t["dims"], t["bounds"]  # the grid passes' launches
         rows = wp.zeros((min(L, N), 2), dtype=int, device=d)  # segment substep i: (pose row, twist row)
         graphs = {}  # segment length -> (forward graph, backward graph, tape) on CUDA
-        carry = None
+        # dL/d(the state a segment starts from), handed to the segment before it on the device (on
+        # CUDA a round trip through the host cost more than the segment's kernels at 128^3)
         starts = list(range(0, N, L))
+        carry = DeviceState(self.n, d, requires_grad=True) if len(starts) > 1 else None
+        first = True
         bar = _progress(len(starts), progress)
         for s0 in reversed(starts):
             s1 = min(s0 + L, N)
@@ -608,8 +611,8 @@ class Simulator:
                 tape = wp.Tape()
                 with tape:
                     forward()
-            if carry is not None:
-                states[n].add_grads(carry)
+            if not first:  # the forward zeroed states[n]'s adjoints: a copy adds the carry
+                states[n].copy_grads_from(carry)
             for g_idx, grads in injections.items():
                 if s0 < g_idx <= s1:
                     states[g_idx - s0].add_grads(grads)
@@ -618,10 +621,12 @@ class Simulator:
             else:
                 tape.backward()
                 del tape
-            carry = states[0].grads_to_host()
+            if s0 > 0:
+                carry.copy_grads_from(states[0])
+            first = False
             bar.update(1)
         bar.close()
-        return self._gather_gradients(rollout, carry)
+        return self._gather_gradients(rollout, states[0].grads_to_host())
 
     def _gather_gradients(self, rollout: Rollout, initial_state: dict) -> Gradients:
         t = rollout._tape

@@ -79,6 +79,11 @@ class DeviceState:
     def grads_to_host(self) -> dict[str, np.ndarray]:
         return {f: getattr(self, f).grad.numpy().copy() for f in self.FIELDS}
 
+    def copy_grads_from(self, other: "DeviceState") -> None:
+        """These fields' adjoints := other's, on the device (the backward's carry between segments)."""
+        for f in self.FIELDS:
+            wp.copy(getattr(self, f).grad, getattr(other, f).grad)
+
     def add_grads(self, grads: dict[str, np.ndarray]) -> None:
         for f, g in grads.items():
             if f not in self.FIELDS:
