@@ -68,8 +68,14 @@ class DeviceState:
         for f in self.FIELDS:
             getattr(self, f).assign(host[f])
 
+    def _host(self, a) -> np.ndarray:
+        # a CPU array's numpy() is a view of it, a CUDA one's a fresh host copy (copied once more,
+        # that was 5-10 ms per checkpoint at 128^3)
+        h = a.numpy()
+        return h.copy() if wp.get_device(self._device).is_cpu else h
+
     def to_host(self) -> dict[str, np.ndarray]:
-        return {f: getattr(self, f).numpy().copy() for f in self.FIELDS}
+        return {f: self._host(getattr(self, f)) for f in self.FIELDS}
 
     def zero_grad(self) -> None:
         for a in self.arrays() + [b for pair in self.stages for b in pair]:
@@ -77,7 +83,7 @@ class DeviceState:
                 a.grad.zero_()
 
     def grads_to_host(self) -> dict[str, np.ndarray]:
-        return {f: getattr(self, f).grad.numpy().copy() for f in self.FIELDS}
+        return {f: self._host(getattr(self, f).grad) for f in self.FIELDS}
 
     def copy_grads_from(self, other: "DeviceState") -> None:
         """These fields' adjoints := other's, on the device (the backward's carry between segments)."""
