@@ -12,7 +12,7 @@
 #   benchmarks/gpu_run.sh peer-gpu   # carry warp-cuda and taichi (fits once reports/robot's recording
 #       is left behind): peer then engine on cuda:0 at every size (SIZES=...) in one run, the engine's
 #       fwd+bwd with hand-written and with warp's adjoints, the per-kernel profile (PROFILE=size,
-#       default 128), then test_cuda_graphs
+#       default 128), then test_cuda_graphs and (PSAG_TEST_DEVICE=cuda:0) test_gradients, test_adjoints
 #   benchmarks/gpu_run.sh cpu    # carry .cache/gpu_wheels/warp-clang.tar.xz
 #       the engine on the CPU (twin, 48) beside the peer on the CPU when Taichi is still there;
 #       peak memory against rollout length on the CPU (twin), lengths in parallel processes
@@ -51,9 +51,12 @@ peer-gpu)
   [ $have_warp = 1 ] && [ $have_ti = 1 ] || exit 5
   timeout 170 $B --devices none --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer cuda \
     --json "$OUT/peer.json" 2>&1 | grep -v '^\[Taichi\]' | tee "$OUT/peer.log"
-  timeout 300 $B --devices cuda:0 --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer none \
+  timeout 280 $B --devices cuda:0 --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer none \
     --profile ${PROFILE:-128} --profile-device cuda:0 --json "$OUT/engine.json" 2>&1 | tee "$OUT/engine.log"
   timeout 60 python3 -m pytest -q -p no:cacheprovider tests/sim/test_cuda_graphs.py 2>&1 | tail -5 | tee "$OUT/test.log"
+  # the finite-difference and hand-vs-warp adjoint tests with their simulators on the card
+  PSAG_TEST_DEVICE=cuda:0 timeout 40 python3 -m pytest -q -p no:cacheprovider -W ignore --tb=line \
+    tests/sim/test_gradients.py tests/sim/test_adjoints.py 2>&1 | grep -v '^  ' | tail -12 | tee -a "$OUT/test.log"
   ;;
 cpu)
   [ $have_clang = 1 ] || exit 5
