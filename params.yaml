@@ -77,7 +77,8 @@ graph:
   contact_threshold_m: 0.006 # min point-cloud distance under which two objects touch
   motion_threshold_m: 0.005  # an object whose points move more than this is dynamic (passes interaction on)
   motion_noise_factor: 7.0   # ... and more than this many times its own frame-to-frame jitter (perceived clouds)
-  contact_min_frames: 3      # a contact carries interaction only if it lasts this many consecutive frames
+  contact_min_frames: 3      # a contact carries interaction only if it lasts this many frames ...
+  contact_gap_frames: 1      # ... consecutive but for gaps of at most this many frames (a distance flickering about the threshold)
   support_label: table       # the perceived track whose plane anchors the depth source (table at z = 0)
   region_sigma_m: 0.004      # Gaussian smoothing of the contact region
   region_cutoff: 0.2

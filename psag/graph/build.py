@@ -137,7 +137,7 @@ def interactions(obs: Observation, cfg: GraphConfig, progress: bool = True) -> I
     by_body: dict[frozenset, set[int]] = {}
     for p, f in contact_frames.items():
         by_body.setdefault(frozenset(body(n) for n in p), set()).update(f)
-    runs = {q: persistent_frames(f, cfg.contact_min_frames) for q, f in by_body.items()}
+    runs = {q: persistent_frames(f, cfg.contact_min_frames, cfg.contact_gap_frames) for q, f in by_body.items()}
     lasting = {p: f & runs[frozenset(body(n) for n in p)] for p, f in contact_frames.items()}
     lasting = {p: f for p, f in lasting.items() if f}
     # material (a detected deformable category) that a moving body presses on and moves over is deformed

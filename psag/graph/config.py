@@ -23,7 +23,8 @@ class GraphConfig:
     contact_threshold_px: float = 0.0     # ... or under this many pixel footprints at their range (0 = off)
     motion_threshold_m: float = 0.005     # an object whose points move more than this is dynamic ...
     motion_noise_factor: float = 7.0      # ... and more than this many times its frame-to-frame jitter
-    contact_min_frames: int = 3           # a contact carries interaction only if it lasts this many frames
+    contact_min_frames: int = 3           # a contact carries interaction only if it lasts this many frames ...
+    contact_gap_frames: int = 1           # ... consecutive but for gaps of at most this many frames (0: strictly)
     support_label: str = "table"          # perceived track whose plane anchors the depth source ("" = none)
     region_sigma_m: float = 0.004         # Gaussian that smooths the contact region over dst's points
     region_cutoff: float = 0.2            # region = dst points whose smoothed weight exceeds this
@@ -58,3 +59,5 @@ class GraphConfig:
         if not (self.motion_noise_factor >= 0 and math.isfinite(self.motion_noise_factor)) or self.contact_min_frames < 1:
             raise ValueError(f"motion_noise_factor must be >= 0 and contact_min_frames >= 1, got "
                              f"{self.motion_noise_factor}, {self.contact_min_frames}")
+        if self.contact_gap_frames < 0:
+            raise ValueError(f"contact_gap_frames must be >= 0, got {self.contact_gap_frames}")

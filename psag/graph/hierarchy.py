@@ -15,8 +15,9 @@ mug stays still, a knife carried across the board does not. A tool sawing or rol
 within a few frames per stroke jitters by its own motion, which would then hide that motion; so the
 floor is at most the video's (`scene_jitter`: the median object's, most objects standing still).
 And only contacts that persist for a
-few consecutive frames (`persistent_frames`) carry interaction: a noisy cloud brushing its
-neighbour for one frame does not pull it in.
+few frames (`persistent_frames`: consecutive but for gaps of `contact_gap_frames`, where a
+distance flickers about the threshold) carry interaction: a noisy cloud brushing its neighbour for
+one frame does not pull it in.
 Roles (pieces count as their body): the tool is what the hand holds and moves, the level-1 object
 the hands touch that moves most; the object is what the tool acts on: of the tool's partners one
 it cuts (that splits), else material it moves or deforms (a dynamic one of a deformable category:
@@ -93,11 +94,14 @@ def is_dynamic(frames: list[np.ndarray], threshold: float, noise_factor: float, 
     return m > threshold and m > noise_factor * jitter
 
 
-def persistent_frames(frames: set[int], min_run: int) -> set[int]:
-    """The frames of `frames` that belong to a run of at least `min_run` consecutive frames."""
+def persistent_frames(frames: set[int], min_run: int, max_gap: int = 0) -> set[int]:
+    """The frames of `frames` that belong to a run of at least `min_run` of them, where a run may skip
+    up to `max_gap` frames at a time (0: strictly consecutive frames). A distance that flickers about
+    the contact threshold (touching, 2 mm over, touching) is one lasting contact with gaps of one frame;
+    a contact seen in one frame, or in two, is still a brush."""
     out, run = set(), []
     for t in sorted(frames) + [None]:
-        if run and (t is None or t != run[-1] + 1):
+        if run and (t is None or t - run[-1] > max_gap + 1):
             if len(run) >= min_run:
                 out.update(run)
             run = []

@@ -4,9 +4,9 @@ Sources (GraphConfig.source): `gt` reads the corpus's gt.zarr (depth, instance, 
 world_from_camera, labels: the labelled upper bound, for videos with ground truth); `depth` reads
 the depth stage's data/depth/<video>/depth.zarr (depth with its intrinsics, world_from_camera: its
 world is camera 0's frame) and the perceive stage's data/perceive/<video>/percept.zarr (instance
-masks, track labels in the `tracks` attribute; tracks a tracker broke are joined again
-(psag.graph.tracks); a label held by several tracks names them label_<track>; the frame rate),
-and nothing of the corpus's ground truth. Both give the same
+masks, track labels in the `tracks` attribute; detections under the anchored table plane are
+background and tracks a tracker broke are joined again (psag.graph.tracks); a label held by
+several tracks names them label_<track>; the frame rate), and nothing of the corpus's ground truth. Both give the same
 Observation, so everything downstream is blind to where the points came from.
 Perceived depth is anchored on the table (psag.graph.anchor: per-frame scale from the table plane,
 a z-up world with the table at z = 0) when a track carries the support label, and its clouds are
@@ -25,7 +25,7 @@ from psag.corpus.reader import GT_STORE, CorpusVideo
 from psag.depth.reader import DepthStore
 from psag.graph.clean import reliable_pixels, robust_cloud
 from psag.graph.errors import GraphError
-from psag.graph.tracks import join_broken_tracks
+from psag.graph.tracks import drop_below_support, join_broken_tracks
 from psag.perception.reader import PerceptStore
 
 
@@ -176,9 +176,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
         tracks = percept.attrs.get("tracks")
         if not isinstance(tracks, dict) or not tracks:
             raise GraphError(f"video {vid!r}: {percept.path}: attribute 'tracks' (track id -> label) missing")
-        # a tracker's broken tracks joined again (psag.graph.tracks), then one node id per track
-        instance, tracks = join_broken_tracks(instance, {int(k): str(v) for k, v in tracks.items()})
-        names = track_names(tracks)
+        tracks = {int(k): str(v) for k, v in tracks.items()}
         fps = percept.attrs.get("fps")
         times = np.arange(len(depth_m)) / float(fps) if fps else None
         n_video = _call(video.frame_count) or len(depth_m)
@@ -190,7 +188,7 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
     depth = depth_m
     anchored, scale = False, None
     if source == "depth" and support_label:
-        support = [k for k, v in names.items() if base_name(v) == support_label]
+        support = [k for k, v in tracks.items() if base_name(v) == support_label]
         if support:
             from psag.graph.anchor import anchor_on_table
             try:
@@ -199,6 +197,13 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
                 raise GraphError(f"video {vid!r}: {exc}") from None
             depth = depth / a.scale[:, None, None].astype(depth.dtype)
             T, anchored, scale = a.world_from_camera, True, a.scale
+            # detections under the table plane are background (psag.graph.tracks)
+            instance, tracks, _ = drop_below_support(instance, tracks, lambda t: _heights(depth[t], K[t], T[t]),
+                                                     set(support))
+    if source == "depth":
+        # a tracker's broken tracks joined again (psag.graph.tracks), then one node id per track
+        instance, tracks = join_broken_tracks(instance, tracks)
+        names = track_names(tracks)
     n = len(depth)
     if times is None or len(times) != n:
         times = np.arange(n) / (_call(video.fps) if video.video_path.is_file() else 1.0)
@@ -210,6 +215,12 @@ def load_observation(video: CorpusVideo, source: str, voxel: float, min_points: 
               for f in range(n)]
     return Observation(vid, times, names, clouds, K.astype(float), T.astype(float), instance, anchored, scale,
                        z_up=source == "gt" or anchored, categories=categories)
+
+
+def _heights(depth: np.ndarray, K: np.ndarray, world_from_camera: np.ndarray) -> np.ndarray:
+    """(H,W) world z of every pixel of a z-depth image, NaN where it has no depth."""
+    z = backproject(np.nan_to_num(depth.astype(float)), K.astype(float), world_from_camera.astype(float))[..., 2]
+    return np.where(np.isfinite(depth) & (depth > 0), z, np.nan)
 
 
 def _gt_categories(gt, names: dict[int, str]) -> dict[str, str]:

@@ -6,8 +6,8 @@ The expectation is the scene spec's roles, read here (evaluation) from meta.json
 (metrics.json `kept.<node>.true_object`), a ground-truth piece ('cucumber.2') as its body.
 Each video runs corpus -> perceive -> depth -> graph on the ci profile in a temporary workspace (the
 shape library once per module); rolling_dough is in the default test run, the other four are slow
-(`pytest -m slow tests/graph/test_ci_graph.py`). From perceived depth, cutting_avocado still misses
-its tool for reasons of the ci perception (DEPTH_MISSES): a strict xfail.
+(`pytest -m slow tests/graph/test_ci_graph.py`). A video the ci perception still fails would be a
+strict xfail (DEPTH_MISSES); none is.
 """
 import json
 import pathlib
@@ -66,14 +66,14 @@ def built(workspace):
     return build
 
 
-# limits of the ci perception, not of the graph (a contact carries interaction once it lasts 3 frames).
-# Mended: the water stream is kept though all border (psag.graph.points), the dough under its pin
-# passes interaction on to the board (material a moving body presses on), the hand's two tracks are
-# one (psag.graph.tracks) and the ci contact threshold covers what cleaning drops at a depth edge.
-DEPTH_MISSES = {"cutting_avocado": "a false detection on the background starts the knife's second track 3 frames before "
-                                   "the first ends (two knives, not joined), and the hand-knife distance flickers about "
-                                   "the 14 mm threshold (7, 18, 14, 19 mm; 8, 7, 14, 8, 25, 12 mm): never 3 frames in a "
-                                   "row, the knife is dropped"}
+# Mended limits of the ci perception (a contact carries interaction once it lasts 3 frames, gaps of one
+# frame allowed): the water stream is kept though all border (psag.graph.points), the dough under its
+# pin passes interaction on to the board (material a moving body presses on), the hand's two tracks are
+# one (psag.graph.tracks), the ci contact threshold covers what cleaning drops at a depth edge, and
+# cutting_avocado's knife is kept: the false detection under the table that started its second track
+# early is background (psag.graph.tracks.drop_below_support), so its two tracks are one, and the
+# hand-knife distance flickering about the threshold is one contact with one-frame gaps.
+DEPTH_MISSES: dict[str, str] = {}
 
 
 def case(video: str, misses: dict[str, str]):

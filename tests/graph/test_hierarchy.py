@@ -103,6 +103,31 @@ def test_only_contacts_lasting_a_few_frames_persist():
     assert persistent_frames({4}, 1) == {4} and persistent_frames(set(), 3) == set()
 
 
+def test_a_contact_flickering_about_the_threshold_persists_across_one_frame_gaps():
+    from psag.graph.hierarchy import persistent_frames
+    # cutting_avocado's hand and knife on the ci profile: within the threshold at 1, 3 and 9, 10, 12, 14
+    frames = {1, 3, 9, 10, 12, 14}
+    assert persistent_frames(frames, 3) == set()                     # never 3 frames in a row
+    assert persistent_frames(frames, 3, max_gap=1) == {9, 10, 12, 14}   # 4 of 6 frames: one contact
+    assert persistent_frames({1, 3}, 3, max_gap=1) == set()          # two touches are still a brush
+    assert persistent_frames({2, 5, 8}, 3, max_gap=1) == set()       # one frame in three is not a contact
+    assert persistent_frames({2, 5, 8}, 3, max_gap=2) == {2, 5, 8}
+
+
+def test_a_hand_whose_grip_flickers_over_the_threshold_still_holds_the_tool():
+    """The hand grips the knife from frame 2 on, but in frames 3 and 5 its cloud lies 8 mm off (over
+    the 5 mm threshold): with gaps of one frame allowed the grip lasts, strictly it never does."""
+    frames = cutting_scene()
+    for t in (3, 5):
+        frames[t]["right_hand"] = frames[t]["right_hand"] + [0.0, 0.0, 0.008]
+    obs = observation(frames)
+    h = build_graph(obs, GraphConfig(contact_threshold_m=0.005, levels=3), exact_retriever(), progress=False).hierarchy
+    assert h.roles.get("knife") == "tool" and h.roles.get("cucumber") == "object"
+    strict = GraphConfig(contact_threshold_m=0.005, levels=3, contact_gap_frames=0)
+    h0 = build_graph(obs, strict, exact_retriever(), progress=False).hierarchy
+    assert "knife" not in h0.levels and h0.levels == {"right_hand": 0}
+
+
 def test_a_jittering_still_object_is_still_and_a_carried_one_moves():
     from psag.graph.hierarchy import cloud_motion, frame_jitter, is_dynamic
     from tests.graph.scenes import box_points
