@@ -17,7 +17,7 @@ from psag.geometry import quat
 from psag.graph.config import GraphConfig
 from psag.graph.contacts import PairContact, frame_contacts, pixel_footprint
 from psag.graph.errors import GraphError
-from psag.graph.fit import fit_clip, principal_pose, scaled_model, upright_pose
+from psag.graph.fit import fit_clip, principal_pose, scaling, upright_pose
 from psag.graph.hierarchy import Hierarchy, build_hierarchy, cloud_motion, is_dynamic, persistent_frames, scene_jitter
 from psag.graph.points import Observation, base_name
 from psag.graph.subtasks import Subtask, split_subtasks
@@ -162,6 +162,18 @@ def interactions(obs: Observation, cfg: GraphConfig, progress: bool = True) -> I
     return Interactions(parents, splits, contacts, hier)
 
 
+def touching(obs: Observation, contacts: dict[int, list[PairContact]], name: str, which) -> dict[int, np.ndarray]:
+    """frame -> the points of the objects `which` accepts that are in contact with `name` in that frame
+    (frames without one left out)."""
+    out = {}
+    for t, cs in contacts.items():
+        others = [c.dst if c.src == name else c.src for c in cs if c.contact and name in (c.src, c.dst)]
+        others = [o for o in others if which(o) and o in obs.clouds[t]]
+        if others:
+            out[t] = np.vstack([obs.clouds[t][o] for o in others])
+    return out
+
+
 def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = True) -> Graph:
     pin()  # open3d's ICP sums on TBB threads in a varying order: one thread, same bits every run
     ia = interactions(obs, cfg, progress)
@@ -200,10 +212,20 @@ def build_graph(obs: Observation, cfg: GraphConfig, retriever, progress: bool = 
         if rigid:
             # the largest extents seen, robustly: a high quantile over frames, not one noisy frame's max
             seen = np.quantile([principal_pose(obs.clouds[t][n])[2] for t in frames], SEEN_QUANTILE, axis=0)
-            model = scaled_model(r.points, seen)
+            scale = scaling(r.points, seen)
+            model = scale(r.points)
             models[n] = model
+            # anchors (psag.graph.fit): its handle is where the hands touch it, a tool's working point
+            # (its category origin) where it touches the object it acts on
+            anchors = []
+            if r.grasp is not None:
+                anchors.append((scale(r.grasp[None])[0], touching(obs, contacts, n, is_hand)))
+            if hier.roles.get(n) == "tool":
+                objects = {m for m, role in hier.roles.items() if role == "object"}
+                anchors.append((scale(np.zeros((1, 3)))[0], touching(obs, contacts, n, objects.__contains__)))
             fits = fit_clip({t: _thin(obs.clouds[t][n], FIT_POINTS) for t in frames}, model,
-                            cfg.icp_max_distance_m, cfg.icp_iterations, up=up)
+                            cfg.icp_max_distance_m, cfg.icp_iterations, up=up,
+                            times={t: float(obs.times[t]) for t in frames}, anchors=anchors)
             lo, hi = model.min(0), model.max(0)
             for t in frames:
                 states[n][t] = NodeState(t, fits[t].T, hi - lo, lo, len(obs.clouds[t][n]))

@@ -6,11 +6,26 @@ occlusion only shrinks them: a high quantile over frames, since noise grows them
 the clip are fitted jointly (fit_clip): the minimal-volume box seeds every way of laying the shape's
 box onto the observed one, each refined by point-to-plane ICP (open3d) of the observed points onto
 the shape (the observed side is partial, so correspondences run from the observation to the model)
-and scored by its mean residual, once, at the earliest frame that sees nearly most of it; the winner is tracked
-through the clip and the track smoothed. A partial view often fits a shape and its upside-down
-twin alike (a carton's side walls, a cup seen from the side): where the world's up is known (z-up
-worlds), a hypothesis is charged for tipping the category's up axis away from it, so that of fits
-within UPRIGHT_TOLERANCE of each other the upright one wins and a clearly better fit still does.
+and scored by its mean residual, once, at the earliest frame that sees nearly most of it. A partial
+view often fits a shape and its upside-down twin alike (a carton's side walls, a cup seen from the
+side): where the world's up is known (z-up worlds), a hypothesis is charged for tipping the
+category's up axis away from it, so that of fits within UPRIGHT_TOLERANCE of each other the upright
+one wins and a clearly better fit still does. Objects rest upright before they are handled, so this
+prior holds at that reference frame only.
+From there the pose is tracked through the clip jointly, by dynamic programming over per-frame
+hypotheses (`track`): ICP from the previous frame's best poses, from a constant-velocity prediction,
+and from every way of laying the model's box onto the frame's box; a path's cost is its residuals
+(relative to the reference's) plus its turns, and no step
+may turn faster than a handled object does (MAX_TURN_DEG_PER_S). A carton tipped mid-pour fits its
+upside-down twin better than itself (the library shape is not the instance); that twin is a
+half-turn away and out of reach, so the track pours with the carton. The track is smoothed last.
+The frame's residual is not all the video tells: a rigid node's model may carry anchors, points of
+its frame that touch something seen (`anchor_cost`): its grasp point (the handle) is where the
+touching hand is, and a tool's working point (its category origin: the knife's edge centre, the
+carton's pouring lip, psag.corpus.objects) is where it touches the object it acts on. They choose the
+way a carton tips (the water leaves at its lip) and the ends of an elongated tool, whose box does not
+tell them apart (the knife's blade and handle fit either way round): the track's twin turned end
+for end (`end_swap`) is taken where its residuals and anchors cost less.
 A deformable node's pose is the centroid and principal axes of its points (DESIGN.md).
 """
 from __future__ import annotations
@@ -27,6 +42,13 @@ UPRIGHT_TOLERANCE = 0.3   # an upside-down hypothesis is charged this fraction o
 #                           a library shape is not the instance, and on a partial view the mismatch alone makes
 #                           the wrong way up fit up to ~25 % better (knife, carton, cup of the ci corpus)
 REF_SHARE = 0.9           # the orientation is chosen at the earliest frame seeing this share of the most points
+MAX_TURN_DEG_PER_S = 600.0  # a handled object turns at most this fast (the ci pour peaks near 300 deg/s) ...
+MIN_TURN_DEG = 20.0       # ... and by at least this much between two frames that see it
+TURN_COST = 0.5           # a turn by the whole allowed step costs this much residual (in units of the reference's)
+SEED_ITERATIONS = 15      # ICP iterations of a frame's box hypotheses (a chosen one is refined in full)
+PROPAGATE = 3             # a frame's lowest-cost poses seed the next frame's ICP
+SAME_DEG, SAME_M = 3.0, 0.003   # hypotheses this close (up to the model's symmetry) are one
+ANCHOR_WEIGHT = 1.0       # an anchor a whole model length from what it touches costs this much residual (units of the reference's)
 
 
 def obb(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -107,12 +129,18 @@ class RigidFit:
     residual: float
 
 
-def scaled_model(shape_points: np.ndarray, seen_extents: np.ndarray) -> np.ndarray:
-    """The shape scaled along its principal axes so its box extents match the largest seen (bounded to 0.5-2x)."""
+def scaling(shape_points: np.ndarray, seen_extents: np.ndarray):
+    """The map scaling the shape's frame along its principal axes so its box extents match the largest
+    seen (bounded to 0.5-2x): applied to the shape's points (scaled_model) and to points of its frame
+    (its grasp point)."""
     c, A, ext, _ = principal_pose(shape_points)
     s = np.clip(seen_extents / np.maximum(ext, 1e-6), 0.5, 2.0)
-    local = (shape_points - c) @ A
-    return c + (local * s) @ A.T
+    return lambda p: c + (((np.asarray(p, float) - c) @ A) * s) @ A.T
+
+
+def scaled_model(shape_points: np.ndarray, seen_extents: np.ndarray) -> np.ndarray:
+    """The shape scaled along its principal axes so its box extents match the largest seen (bounded to 0.5-2x)."""
+    return scaling(shape_points, seen_extents)(shape_points)
 
 
 def box_candidates(observed: np.ndarray, model: np.ndarray, flips=SIGN_FLIPS) -> list[np.ndarray]:
@@ -161,31 +189,144 @@ def all_axis_rotations() -> list[np.ndarray]:
     return cube_rotations()
 
 
+def turn_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """How far a pose turns from Rb to Ra (the geodesic angle, deg). Not up to the model's symmetry: a
+    turn that maps the model onto itself is reached by tracking anyway, and a coarse sampling of an
+    open carton takes its upside-down twin for a symmetry."""
+    return float(np.degrees(np.arccos(np.clip((np.trace(Rb.T @ Ra) - 1) / 2, -1, 1))))
+
+
+@dataclass
+class _State:
+    frame: int
+    fit: RigidFit
+    cost: float
+    back: "_State | None"
+
+
+def _distinct(fits: list[RigidFit]) -> list[RigidFit]:
+    """The fits without near-duplicates (the better of two kept), best first."""
+    out: list[RigidFit] = []
+    for f in sorted(fits, key=lambda f: f.residual):
+        if not any(np.linalg.norm(f.T[:3, 3] - g.T[:3, 3]) < SAME_M and turn_deg(f.T[:3, :3], g.T[:3, :3]) < SAME_DEG
+                   for g in out):
+            out.append(f)
+    return out
+
+
+Anchors = list[tuple[np.ndarray, dict[int, np.ndarray]]]   # (model-frame point, frame -> world points it touches)
+
+
+def anchor_cost(T: np.ndarray, t: int, anchors: Anchors | None, length: float) -> float:
+    """ANCHOR_WEIGHT times, per anchor whose points frame t has, the distance from the posed model point
+    to them in units of the model's length (at most 1)."""
+    if not anchors:
+        return 0.0
+    out = 0.0
+    for point, where in anchors:
+        if t in where:
+            d = float(cKDTree(where[t]).query(T[:3, :3] @ point + T[:3, 3])[0])
+            out += min(d / length, 1.0)
+    return ANCHOR_WEIGHT * out
+
+
+def track(order: list[int], observed: dict[int, np.ndarray], model: np.ndarray, start: RigidFit, r0: float,
+          times: dict[int, float] | None, max_distance: float, iterations: int,
+          anchors: Anchors | None = None) -> dict[int, RigidFit]:
+    """The least-cost pose path over the frames `order` from `start` (the fit at order[0]), by dynamic
+    programming over each frame's hypotheses (module docstring; `anchors`: anchor_cost)."""
+    length = float(np.max(model.max(0) - model.min(0)))
+    layers = [[_State(order[0], start, 0.0, None)]]
+    for k in range(1, len(order)):
+        t, prev = order[k], layers[-1]
+        dt = abs(times[t] - times[order[k - 1]]) if times else abs(t - order[k - 1]) / 15.0
+        cap = float(np.clip(MAX_TURN_DEG_PER_S * dt, MIN_TURN_DEG, 180.0))
+        ranked = sorted(prev, key=lambda s: s.cost)
+        seeds = [s.fit.T for s in ranked[:PROPAGATE]]
+        best = ranked[0]
+        if best.back is not None:        # constant velocity: the last step once more
+            seeds.append(best.fit.T @ np.linalg.inv(best.back.fit.T) @ best.fit.T)
+        cands = [RigidFit(model, *icp(observed[t], model, T0, max_distance, iterations)) for T0 in seeds]
+        cands += [RigidFit(model, *icp(observed[t], model, T0, max_distance, SEED_ITERATIONS))
+                  for T0 in box_candidates(observed[t], model, all_axis_rotations())]
+        layer = []
+        for c in _distinct(cands):
+            u = c.residual / r0 + anchor_cost(c.T, t, anchors, length)
+            reach = [(s.cost + u + TURN_COST * a / cap, s) for s in prev
+                     for a in (turn_deg(c.T[:3, :3], s.fit.T[:3, :3]),) if a <= cap]
+            if reach:
+                cost, s = min(reach, key=lambda x: x[0])
+                layer.append(_State(t, c, cost, s))
+        if not layer:                   # nothing within reach (a lost view): follow the best pose
+            c = cands[0]
+            layer = [_State(t, c, best.cost + c.residual / r0 + TURN_COST, best)]
+        layers.append(layer)
+    s, out = min(layers[-1], key=lambda s: s.cost), {}
+    while s is not None:
+        out[s.frame] = s.fit
+        s = s.back
+    return out
+
+
+def _half_turn(axis: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """The half-turn about `axis` through `centre` (model frame)."""
+    a = axis / np.linalg.norm(axis)
+    H = np.eye(4)
+    H[:3, :3] = 2 * np.outer(a, a) - np.eye(3)
+    H[:3, 3] = centre - H[:3, :3] @ centre
+    return H
+
+
+def path_cost(fits: dict[int, RigidFit], r0: float, anchors: Anchors | None, length: float) -> float:
+    """A pose path's residuals (in units of r0) and anchor costs, summed over its frames."""
+    return float(sum(f.residual / r0 + anchor_cost(f.T, t, anchors, length) for t, f in fits.items()))
+
+
+def end_swap(fits: dict[int, RigidFit], observed: dict[int, np.ndarray], model: np.ndarray, r0: float,
+             anchors: Anchors | None, up: np.ndarray | None, max_distance: float, iterations: int) -> dict[int, RigidFit]:
+    """The track, or its twin turned end for end (the half-turn about the category's up axis through the
+    model's box centre; any of the box's half-turns where up is unknown) where that costs less
+    (path_cost): what decides is where the anchors are, since a box fits its twin alike."""
+    if not anchors or not any(where for _, where in anchors):
+        return fits
+    lo, hi = model.min(0), model.max(0)
+    length = float(np.max(hi - lo))
+    best, best_cost = fits, path_cost(fits, r0, anchors, length)
+    for a in ([CATEGORY_UP] if up is not None else list(np.eye(3))):
+        H = _half_turn(a, (lo + hi) / 2)
+        twin = {}
+        for t, f in fits.items():
+            T, r = icp(observed[t], model, f.T @ H, max_distance, iterations)
+            twin[t] = RigidFit(model, T, r)
+        cost = path_cost(twin, r0, anchors, length)
+        if cost < best_cost:
+            best, best_cost = twin, cost
+    return best
+
+
 def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: float, iterations: int,
-             lost_factor: float = 2.0, up: np.ndarray | None = None) -> dict[int, RigidFit]:
-    """The pose of one rigid shape over the clip, fitted jointly: the orientation hypothesis is chosen
-    once, at the earliest frame that sees nearly the most of it (objects rest upright before they are
-    handled: a carton is poured upside down later), among all 24 ways of laying the model's box axes onto
-    the observed box's (a partial view can reorder the extents), by ICP residual (upright first among
-    near-equal fits where the world's `up` is given); from there the pose
-    is tracked frame to frame in both directions (ICP from the neighbour's pose), re-seeded from the
-    box hypotheses only where the track's residual grows past `lost_factor` times the reference's;
-    finally the track is smoothed over neighbouring frames (a rigid body does not jitter)."""
+             up: np.ndarray | None = None, times: dict[int, float] | None = None,
+             anchors: Anchors | None = None) -> dict[int, RigidFit]:
+    """The pose of one rigid shape over the clip, fitted jointly (module docstring): the orientation
+    hypothesis is chosen once, at the earliest frame that sees nearly the most of it (objects rest
+    upright before they are handled: a carton is poured upside down later), among all 24 ways of
+    laying the model's box axes onto the observed box's (a partial view can reorder the extents), by ICP
+    residual (upright first among near-equal fits where the world's `up` is given); from there the
+    pose is tracked in both directions (`track`; `times`: frame -> s, for how far a step may turn),
+    turned end for end where the anchors say so (`end_swap`; `anchors`: model points and, per frame,
+    the world points they touch: its grasp and the hand, a tool's working point and its object), and
+    smoothed over neighbouring frames (a rigid body does not jitter)."""
     frames = sorted(observed)
     most = max(len(observed[t]) for t in frames)
     ref = min(t for t in frames if len(observed[t]) >= REF_SHARE * most)
-    fits = {ref: best_icp(observed[ref], model, box_candidates(observed[ref], model, all_axis_rotations()),
-                          max_distance, iterations, up)}
-    r0 = max(fits[ref].residual, 1e-4)
+    start = best_icp(observed[ref], model, box_candidates(observed[ref], model, all_axis_rotations()),
+                     max_distance, iterations, up)
+    r0 = max(start.residual, 1e-4)
     i0 = frames.index(ref)
-    for order in (frames[i0 + 1:], frames[:i0][::-1]):
-        prev = fits[ref].T
-        for t in order:
-            f = best_icp(observed[t], model, [prev], max_distance, iterations)
-            if f.residual > lost_factor * r0:
-                f = best_icp(observed[t], model, box_candidates(observed[t], model) + [prev], max_distance, iterations, up)
-            fits[t] = f
-            prev = f.T
+    fits = {}
+    for order in (frames[i0:], frames[:i0 + 1][::-1]):
+        fits.update(track(order, observed, model, start, r0, times, max_distance, iterations, anchors))
+    fits = end_swap(fits, observed, model, r0, anchors, up, max_distance, iterations)
     return smooth_track(fits, observed)
 
 
