@@ -16,7 +16,8 @@ From there the pose is tracked through the clip jointly, by dynamic programming 
 hypotheses (`track`): ICP from the previous frame's best poses, from a constant-velocity prediction,
 and from every way of laying the model's box onto the frame's box; a path's cost is its residuals
 (relative to the reference's) plus its turns, and no step
-may turn faster than a handled object does (MAX_TURN_DEG_PER_S). A carton tipped mid-pour fits its
+may turn faster than a handled object does (MAX_TURN_DEG_PER_S) unless no hypothesis lies within
+that reach. A carton tipped mid-pour fits its
 upside-down twin better than itself (the library shape is not the instance); that twin is a
 half-turn away and out of reach, so the track pours with the carton. The track is smoothed last.
 The frame's residual is not all the video tells: a rigid node's model may carry anchors, points of
@@ -24,8 +25,9 @@ its frame that touch something seen (`anchor_cost`): its grasp point (the handle
 touching hand is, and a tool's working point (its category origin: the knife's edge centre, the
 carton's pouring lip, psag.corpus.objects) is where it touches the object it acts on. They choose the
 way a carton tips (the water leaves at its lip) and the ends of an elongated tool, whose box does not
-tell them apart (the knife's blade and handle fit either way round): the track's twin turned end
-for end (`end_swap`) is taken where its residuals and anchors cost less.
+tell them apart (the knife's blade and handle fit either way round, its edge and its back alike):
+the track's twin under a half-turn of the box (`end_swap`) is taken where its anchors lie clearly
+nearer and it fits about as well.
 A deformable node's pose is the centroid and principal axes of its points (DESIGN.md).
 """
 from __future__ import annotations
@@ -49,6 +51,7 @@ SEED_ITERATIONS = 15      # ICP iterations of a frame's box hypotheses (a chosen
 PROPAGATE = 3             # a frame's lowest-cost poses seed the next frame's ICP
 SAME_DEG, SAME_M = 3.0, 0.003   # hypotheses this close (up to the model's symmetry) are one
 ANCHOR_WEIGHT = 1.0       # an anchor a whole model length from what it touches costs this much residual (units of the reference's)
+ANCHOR_GAIN = 0.1         # a twin of the track is taken only if its anchors cost this share less
 
 
 def obb(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -249,17 +252,19 @@ def track(order: list[int], observed: dict[int, np.ndarray], model: np.ndarray, 
         cands = [RigidFit(model, *icp(observed[t], model, T0, max_distance, iterations)) for T0 in seeds]
         cands += [RigidFit(model, *icp(observed[t], model, T0, max_distance, SEED_ITERATIONS))
                   for T0 in box_candidates(observed[t], model, all_axis_rotations())]
-        layer = []
+        layer, beyond = [], []
         for c in _distinct(cands):
             u = c.residual / r0 + anchor_cost(c.T, t, anchors, length)
-            reach = [(s.cost + u + TURN_COST * a / cap, s) for s in prev
-                     for a in (turn_deg(c.T[:3, :3], s.fit.T[:3, :3]),) if a <= cap]
+            steps = [(s.cost + u + TURN_COST * a / cap, s, a) for s in prev for a in (turn_deg(c.T[:3, :3], s.fit.T[:3, :3]),)]
+            reach = [x for x in steps if x[2] <= cap]
             if reach:
-                cost, s = min(reach, key=lambda x: x[0])
+                cost, s, _ = min(reach, key=lambda x: x[0])
                 layer.append(_State(t, c, cost, s))
-        if not layer:                   # nothing within reach (a lost view): follow the best pose
-            c = cands[0]
-            layer = [_State(t, c, best.cost + c.residual / r0 + TURN_COST, best)]
+            else:
+                cost, s, _ = min(steps, key=lambda x: x[0])
+                beyond.append(_State(t, c, cost, s))
+        if not layer:                   # nothing within reach: poses beyond it, at the cost of their turn
+            layer = beyond
         layers.append(layer)
     s, out = min(layers[-1], key=lambda s: s.cost), {}
     while s is not None:
@@ -277,30 +282,30 @@ def _half_turn(axis: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return H
 
 
-def path_cost(fits: dict[int, RigidFit], r0: float, anchors: Anchors | None, length: float) -> float:
-    """A pose path's residuals (in units of r0) and anchor costs, summed over its frames."""
-    return float(sum(f.residual / r0 + anchor_cost(f.T, t, anchors, length) for t, f in fits.items()))
-
-
 def end_swap(fits: dict[int, RigidFit], observed: dict[int, np.ndarray], model: np.ndarray, r0: float,
-             anchors: Anchors | None, up: np.ndarray | None, max_distance: float, iterations: int) -> dict[int, RigidFit]:
-    """The track, or its twin turned end for end (the half-turn about the category's up axis through the
-    model's box centre; any of the box's half-turns where up is unknown) where that costs less
-    (path_cost): what decides is where the anchors are, since a box fits its twin alike."""
+             anchors: Anchors | None, max_distance: float, iterations: int) -> dict[int, RigidFit]:
+    """The track, or the twin of it that one of the model box's half-turns (about its frame axes through
+    its box centre) gives, where the anchors say so: the twin whose anchors lie nearest what they touch,
+    if nearer than the track's by ANCHOR_GAIN of theirs and its residuals stay within UPRIGHT_TOLERANCE
+    of the track's (a box fits its twins alike: what tells the knife's ends and its edge from its back
+    is where the hand holds it and where it cuts)."""
     if not anchors or not any(where for _, where in anchors):
         return fits
     lo, hi = model.min(0), model.max(0)
     length = float(np.max(hi - lo))
-    best, best_cost = fits, path_cost(fits, r0, anchors, length)
-    for a in ([CATEGORY_UP] if up is not None else list(np.eye(3))):
-        H = _half_turn(a, (lo + hi) / 2)
+    anchored = lambda fs: sum(anchor_cost(f.T, t, anchors, length) for t, f in fs.items())
+    fitted = lambda fs: sum(f.residual / r0 for f in fs.values())
+    a0, r_0 = anchored(fits), fitted(fits)
+    best, best_a = fits, a0 * (1 - ANCHOR_GAIN)
+    for axis in np.eye(3):
+        H = _half_turn(axis, (lo + hi) / 2)
         twin = {}
         for t, f in fits.items():
             T, r = icp(observed[t], model, f.T @ H, max_distance, iterations)
             twin[t] = RigidFit(model, T, r)
-        cost = path_cost(twin, r0, anchors, length)
-        if cost < best_cost:
-            best, best_cost = twin, cost
+        a = anchored(twin)
+        if a < best_a and fitted(twin) <= (1 + UPRIGHT_TOLERANCE) * max(r_0, len(fits)):   # at least r0 a frame
+            best, best_a = twin, a
     return best
 
 
@@ -313,7 +318,7 @@ def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: f
     laying the model's box axes onto the observed box's (a partial view can reorder the extents), by ICP
     residual (upright first among near-equal fits where the world's `up` is given); from there the
     pose is tracked in both directions (`track`; `times`: frame -> s, for how far a step may turn),
-    turned end for end where the anchors say so (`end_swap`; `anchors`: model points and, per frame,
+    turned over where the anchors say so (`end_swap`; `anchors`: model points and, per frame,
     the world points they touch: its grasp and the hand, a tool's working point and its object), and
     smoothed over neighbouring frames (a rigid body does not jitter)."""
     frames = sorted(observed)
@@ -326,7 +331,7 @@ def fit_clip(observed: dict[int, np.ndarray], model: np.ndarray, max_distance: f
     fits = {}
     for order in (frames[i0:], frames[:i0 + 1][::-1]):
         fits.update(track(order, observed, model, start, r0, times, max_distance, iterations, anchors))
-    fits = end_swap(fits, observed, model, r0, anchors, up, max_distance, iterations)
+    fits = end_swap(fits, observed, model, r0, anchors, max_distance, iterations)
     return smooth_track(fits, observed)
 
 

@@ -132,3 +132,49 @@ def test_the_support_s_pose_is_its_plane_and_its_seen_spread():
     np.testing.assert_allclose(c, [0.3, -0.1, 0], atol=0.005)
     flipped = axes @ np.diag([-1.0, -1.0, 1.0])
     assert upright_pose(pts, np.array([0.0, 0.0, 1.0]), flipped)[1][:, 0] @ flipped[:, 0] > 0.99
+
+
+def _tipped(deg: float, at=(0.2, 0.1, 0.13)) -> np.ndarray:
+    """The carton turned 0.4 rad about its axis (as above), then tipped `deg` about the world's y."""
+    return _pose([0, np.radians(deg), 0], at) @ _pose([0, 0, 0.4], (0, 0, 0))
+
+
+def test_a_carton_poured_is_tracked_as_it_tips_not_as_its_upside_down_twin():
+    """A carton tips 20 deg a frame (0.1 s) from upright to 140 deg; every frame sees only the band of two
+    side walls, which fits the carton and its upside-down twin exactly alike. Chosen upright at rest,
+    the track turns with it all the way (the twin is a half-turn away), where choosing each frame
+    afresh, upright first, would keep the twin from 100 deg on."""
+    from psag.graph.fit import fit_clip
+    model = _open_box()
+    band = (np.abs(model[:, 2] + 0.065) < 0.04) & ((model[:, 0] < -0.034) | (model[:, 1] < -0.034))
+    truth = {t: _tipped(20.0 * t) for t in range(8)}
+    observed = {t: model[band] @ T[:3, :3].T + T[:3, 3] for t, T in truth.items()}
+    fits = fit_clip(observed, model, 0.02, 60, up=np.array([0.0, 0.0, 1.0]), times={t: 0.1 * t for t in truth})
+    for t, T in truth.items():
+        tilt = np.degrees(np.arccos(np.clip(fits[t].T[:3, 2] @ T[:3, 2], -1, 1)))
+        assert tilt < 5.0, (t, tilt)
+
+
+def _tool() -> np.ndarray:
+    """A flat bar whose two ends look alike (a blade and a handle the view cannot tell apart), its origin
+    at the bar's centre."""
+    return box_points((-0.1, -0.01, 0.0), (0.1, 0.01, 0.02), 0.004)   # a grid symmetric end for end
+
+
+def test_the_ends_of_a_tool_whose_box_fits_either_way_come_from_where_the_hand_holds_it():
+    """The bar fits itself turned end for end exactly, and both clips see the same points; its model's
+    grasp point is at +x. Held at one end or at the other, the track has the grasp at the hand."""
+    from psag.graph.fit import fit_clip
+    model = _tool()
+    grasp = np.array([0.09, 0.0, 0.01])
+    hand = box_points((-0.02, -0.02, 0.0), (0.02, 0.02, 0.03), 0.004)
+    seen = {t: _pose([0, 0, 0.3], (0.01 * t, 0.0, 0.05)) for t in range(5)}
+    rng = np.random.default_rng(2)
+    observed = {t: model @ T[:3, :3].T + T[:3, 3] + rng.normal(scale=0.001, size=model.shape) for t, T in seen.items()}
+    for turn in (0.0, np.pi):
+        truth = {t: T @ _pose([0, 0, turn], (0, 0, 0)) for t, T in seen.items()}
+        hands = {t: hand + T[:3, :3] @ grasp + T[:3, 3] + [0, 0, 0.02] for t, T in truth.items() if t >= 1}
+        fits = fit_clip(observed, model, 0.02, 60, up=np.array([0.0, 0.0, 1.0]), times={t: 0.1 * t for t in truth},
+                        anchors=[(grasp, hands)])
+        for t, T in truth.items():
+            assert fits[t].T[:3, 0] @ T[:3, 0] > 0.99, (turn, t)
