@@ -509,8 +509,16 @@ profiles:
       - yodo
       sim:
         res: 16
-        res_by_task:         # the cup's walls (1.6 cells) close at 16 cells: pouring runs at the corpus's ci grid
+        # the cup's walls (1.6 cells) close at 16 cells: pouring runs at the corpus's ci grid. A blade is
+        # thickened to 2 cells (psag.execute.world.thickened_tools): at 16 cells a knife is 4.6 cm thick,
+        # wider than the banana, and a scripted plunge through it to the board leaves one piece; at 32 the
+        # same plunge cuts it in two (tests/execute/test_cut_world.py). The cutting tasks run at the
+        # corpus's ci grid too (a rollout ~1.3-1.8x the wall time of 16: 12 s vs 7 s for a 0.7 s plunge)
+        res_by_task:
           pouring_liquid: 32
+          cutting_vegetable: 32
+          cutting_avocado: 32
+          slicing_pizza: 32
         particles: 1500
       meshcat: false
     evaluate: {}

@@ -7,6 +7,14 @@ and per-axis normalised coordinates n = (p - com) / extents (NUNOCS, Wang et al.
 scaled on its own, so a longer board stretches the path along its length only). A tool pose
 relative to the demonstration's object is mapped to the test object by keeping its NUNOCS
 position and its orientation relative to the object's axes.
+
+`carry` is that map for points around the object: inside the object's box (|n| <= 1/2 on an axis)
+the coordinate keeps its NUNOCS value; beyond a face it keeps its metric distance from that face.
+A flat receptacle's thickness is what its perception knows least (a board seen from above: its
+top and the clearance cut above the table), and a path 5 cm above a board 4 cm thick in the video
+must stay 5 cm above a board 2 cm thick, not come down to 2.5 cm: normalising a height beyond the
+box by the box's thickness would scale every approach, depth and lift by the two thickness
+estimates' ratio. Inside the box, and on axes where the point lies within the box, it is NUNOCS.
 """
 from __future__ import annotations
 
@@ -45,18 +53,30 @@ class CanonicalFrame:
         return local @ T[:3, :3].T + T[:3, 3]
 
 
+def carry(demo: CanonicalFrame, test: CanonicalFrame, points_world: np.ndarray) -> np.ndarray:
+    """(N,3) world points around the demonstration's object carried to the test object: per axis of
+    the canonical frames, NUNOCS inside the box (the same fraction of the extent from the CoM) and
+    the same metric distance from the box's face beyond it (continuous at the face)."""
+    P = np.atleast_2d(np.asarray(points_world, float))
+    Td, Tt = np.asarray(demo.world_from_object, float), np.asarray(test.world_from_object, float)
+    u = (P - Td[:3, 3]) @ Td[:3, :3] - np.asarray(demo.com, float)
+    hd, ht = np.asarray(demo.extents, float) / 2, np.asarray(test.extents, float) / 2
+    inside = np.abs(u) <= hd
+    v = np.where(inside, u * ht / hd, np.sign(u) * (ht + np.abs(u) - hd))
+    return (np.asarray(test.com, float) + v) @ Tt[:3, :3].T + Tt[:3, 3]
+
+
 def retarget_poses(tool_world: np.ndarray, demo_frames: list[CanonicalFrame], test: CanonicalFrame) -> np.ndarray:
     """(T,4,4) world poses of a tool: tool_world[t] relative to demo_frames[t] (the demonstration's
-    object at that time), carried onto the test object: same NUNOCS position, same orientation
-    relative to the object's axes."""
+    object at that time), carried onto the test object: its position by `carry` (NUNOCS inside the
+    object's box, metric beyond its faces), the same orientation relative to the object's axes."""
     tool_world = np.asarray(tool_world, float)
     if len(tool_world) != len(demo_frames):
         raise ValueError(f"retarget: {len(tool_world)} tool poses but {len(demo_frames)} object frames")
     R_test = np.asarray(test.world_from_object, float)[:3, :3]
     out = np.tile(np.eye(4), (len(tool_world), 1, 1))
     for t, (X, f) in enumerate(zip(tool_world, demo_frames)):
-        n = f.to_nunocs(X[:3, 3][None])
-        out[t, :3, 3] = test.from_nunocs(n)[0]
+        out[t, :3, 3] = carry(f, test, X[:3, 3][None])[0]
         R_demo = np.asarray(f.world_from_object, float)[:3, :3]
         out[t, :3, :3] = R_test @ R_demo.T @ X[:3, :3]
     return out

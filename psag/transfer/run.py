@@ -75,16 +75,20 @@ def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0
 
 
 SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of the demo anchor's may stand in for it
+# what an extent is known to within, besides its factor: a flat object's thickness is its top seen from above
+# down to the segmentation's clearance cut over the table, in depth noise (a 1.5 cm board came out 1.9 cm
+# in the cell and 4.3 cm in a ci video); size ratios are taken between extents plus this
+EXTENT_SLACK_M = 0.02
 
 
 def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
     """The test object standing in for the demonstration's anchor, (object, how it matched): of its
-    category and its size (sorted extents all within SIZE_MATCH; the closest in log size first);
-    failing that, of its size alone (retrieval among the prompt's few categories names the clutter
-    too, and may name a flat dough a board while a cup takes the dough's name); failing that, of its
-    category at any size."""
-    want = np.log(np.sort(extents))
-    size = lambda o: float(np.abs(np.log(np.sort(o.extents)) - want).max())
+    category and its size (sorted extents, each plus EXTENT_SLACK_M, all within SIZE_MATCH; the
+    closest in log size first); failing that, of its size alone (retrieval among the prompt's few
+    categories names the clutter too, and may name a flat dough a board while a cup takes the
+    dough's name, or a board a pizza and a bottle the board); failing that, of its category at any size."""
+    want = np.log(np.sort(extents) + EXTENT_SLACK_M)
+    size = lambda o: float(np.abs(np.log(np.sort(o.extents) + EXTENT_SLACK_M) - want).max())
     fits = lambda o: size(o) <= np.log(SIZE_MATCH)
     found = sorted(model.find(label), key=size)
     if found and fits(found[0]):

@@ -2,8 +2,8 @@
 
 Every node but the hands (the robot replaces them) is kept. The anchor becomes the fitted test
 object (its fitted category-frame pose, its real extents); the tool and every other node are carried by the NUNOCS map
-of the anchor (psag.transfer.nunocs: same normalised position, same orientation relative to the
-anchor's axes); a node matched to a fitted test object of its category keeps that object's real
+of the anchor (psag.transfer.nunocs.carry: the same normalised position inside the anchor's box,
+the same metric distance beyond its faces, the same orientation relative to the anchor's axes); a node matched to a fitted test object of its category keeps that object's real
 extents, scaled over time as the demonstration's node changed. Edges keep their NUNOCS contact
 points and relations; their world points, normals and forces are carried by the same map.
 Written as the PSAG contracts (nodes, edges, subtasks) in the cell frame: the input of the
@@ -18,7 +18,7 @@ import numpy as np
 from psag.contracts import EDGES, NODES, SUBTASKS
 from psag.geometry import pose_matrix, quat
 from psag.graph.build import is_hand
-from psag.transfer.nunocs import CanonicalFrame
+from psag.transfer.nunocs import CanonicalFrame, carry
 
 
 class AnchorMap:
@@ -29,10 +29,10 @@ class AnchorMap:
         self.R = np.asarray(test.world_from_object)[:3, :3] @ np.asarray(demo.world_from_object)[:3, :3].T
 
     def point(self, p) -> list[float]:
-        return self.test.from_nunocs(self.demo.to_nunocs(np.asarray(p, float)[None]))[0].tolist()
+        return carry(self.demo, self.test, np.asarray(p, float)[None])[0].tolist()
 
     def points(self, P) -> np.ndarray:
-        return self.test.from_nunocs(self.demo.to_nunocs(np.asarray(P, float)))
+        return carry(self.demo, self.test, np.asarray(P, float))
 
     def vector(self, v) -> list[float]:
         return (self.R @ np.asarray(v, float)).tolist()

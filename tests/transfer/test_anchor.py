@@ -42,3 +42,19 @@ def test_the_category_at_any_size_when_nothing_is_of_the_anchors_size():
     assert (got.id, how) == ("dough_1", "category, not its size")
     with pytest.raises(TransferError, match=r"no 'dough' \(nor an object of its size.*board_1\)"):
         pick_anchor(_model(BOARD), "dough", DEMO_DOUGH, "s")
+
+
+def test_a_flat_anchor_thinner_in_the_cell_than_in_the_video_is_still_of_its_size():
+    # the ci slicing trial: the video's board came out 4 cm thick, the cell's 1.9 cm (its top seen from above,
+    # cut off above the table); retrieval named the board a pizza and a lying bottle the board. A thickness
+    # known to within ~2 cm is not a factor of two in size: the board-sized object stands in, not the bottle.
+    demo_board = np.array([0.41, 0.33, 0.04])
+    board_as_pizza = _obj("pizza_1", (0.346, 0.282, 0.019))
+    bottle_as_board = _obj("board_1", (0.201, 0.089, 0.044))
+    pizza = _obj("pizza_2", (0.119, 0.115, 0.018))
+    got, how = pick_anchor(_model(board_as_pizza, pizza, bottle_as_board), "board", demo_board, "s")
+    assert (got.id, how) == ("pizza_1", "size")
+    # a factor of two on a large extent is still refused
+    half_board = _obj("pizza_1", (0.17, 0.14, 0.019))
+    got, how = pick_anchor(_model(half_board, bottle_as_board), "board", demo_board, "s")
+    assert (got.id, how) == ("board_1", "category, not its size")

@@ -102,3 +102,32 @@ def test_without_spin_keeps_the_axis_and_drops_the_turning_about_it():
     for k in range(5):
         np.testing.assert_allclose(out[k, :3, :3] @ [0, 1, 0], X[k, :3, :3] @ [0, 1, 0], atol=1e-12)
         np.testing.assert_allclose(out[k, :3, :3], Rotation.from_euler("z", 5 * k, degrees=True).as_matrix(), atol=1e-9)
+
+
+def test_carry_is_nunocs_inside_the_box_and_metric_beyond_its_faces():
+    from psag.transfer.nunocs import carry
+
+    # a board 4 cm thick in the video, 2 cm in the cell, 0.4 x 0.3 m -> 0.3 x 0.2 m, turned and moved
+    A = CanonicalFrame.of_box(_pose([0, 0, 0.4], [0.1, 0.2, 0.02]), [-0.2, -0.15, -0.02], [0.2, 0.15, 0.02])
+    B = CanonicalFrame.of_box(_pose([0, 0, -1.0], [0.5, 0.0, 0.01]), [-0.15, -0.1, -0.01], [0.15, 0.1, 0.01])
+
+    def world(F, local):
+        T = F.world_from_object
+        return np.asarray(local, float) @ T[:3, :3].T + T[:3, 3]
+
+    # 5 cm above the top face, a quarter of the way along: the same fraction along, 5 cm above B's top (not 2.5)
+    p = world(A, [0.1, 0.0, 0.07])
+    np.testing.assert_allclose(carry(A, B, p[None])[0], world(B, [0.075, 0.0, 0.06]), atol=1e-12)
+    # inside the box it is NUNOCS
+    q = world(A, [-0.05, 0.06, -0.01])
+    np.testing.assert_allclose(carry(A, B, q[None])[0], B.from_nunocs(A.to_nunocs(q))[0], atol=1e-12)
+    # 1 cm beyond the far side and 3 cm under the bottom: metric offsets from those faces
+    r = world(A, [0.21, -0.1, -0.05])
+    np.testing.assert_allclose(carry(A, B, r[None])[0], world(B, [0.16, -0.1 * 0.1 / 0.15, -0.04]), atol=1e-12)
+    # continuous at a face: just inside and just outside map within the step's size
+    a, b = world(A, [0.0, 0.0, 0.02 - 1e-9]), world(A, [0.0, 0.0, 0.02 + 1e-9])
+    assert np.linalg.norm(carry(A, B, a[None]) - carry(A, B, b[None])) < 1e-8
+    # retarget_poses carries a tool's position the same way
+    tool = np.eye(4)
+    tool[:3, 3] = p
+    np.testing.assert_allclose(retarget_poses(tool[None], [A], B)[0][:3, 3], world(B, [0.075, 0.0, 0.06]), atol=1e-12)
