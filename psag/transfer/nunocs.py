@@ -42,6 +42,23 @@ class CanonicalFrame:
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         return CanonicalFrame(np.asarray(world_from_object, float), (lo + hi) / 2, hi - lo)
 
+    def level(self) -> "CanonicalFrame":
+        """The frame stood upright on the table: every category's canonical frame is z-up as the object
+        rests (psag.graph.fit.CATEGORY_UP) and both worlds are z-up, so of the 24 right-angle turns of
+        the axes the one bringing an axis nearest world up onto z (the nearest the fitted frame among
+        those), then the smallest tilt bringing that axis onto world up; extents go with their axes and
+        the CoM stays where it is. A fit that lies an upright cup on its side, or tilts a board by a
+        few degrees, then carries heights as heights; a frame already z-up is only untilted."""
+        T = np.asarray(self.world_from_object, float)
+        R0 = T[:3, :3]
+        P = max(_TURNS, key=lambda P: (round(float((R0 @ P)[2, 2]), 9), float(np.trace(P))))
+        R = R0 @ P
+        R = _swing(R[:, 2], np.array([0.0, 0.0, 1.0])) @ R
+        com_w = R0 @ np.asarray(self.com, float)
+        out = np.eye(4)
+        out[:3, :3], out[:3, 3] = R, T[:3, 3]
+        return CanonicalFrame(out, R.T @ com_w, np.abs(P.T) @ np.asarray(self.extents, float))
+
     def to_nunocs(self, points_world: np.ndarray) -> np.ndarray:
         T = np.asarray(self.world_from_object, float)
         local = (np.atleast_2d(points_world) - T[:3, 3]) @ T[:3, :3]
@@ -51,6 +68,31 @@ class CanonicalFrame:
         T = np.asarray(self.world_from_object, float)
         local = self.com + np.atleast_2d(n) * self.extents
         return local @ T[:3, :3].T + T[:3, 3]
+
+
+def _rotations_of_the_cube() -> list[np.ndarray]:
+    import itertools
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            P = np.zeros((3, 3))
+            P[list(perm), range(3)] = signs
+            if np.linalg.det(P) > 0:
+                out.append(P)
+    return out
+
+
+_TURNS = _rotations_of_the_cube()
+
+
+def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector a onto unit vector b (a not opposite b)."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    v, c = np.cross(a, b), float(np.clip(a @ b, -1.0, 1.0))
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)
 
 
 def carry(demo: CanonicalFrame, test: CanonicalFrame, points_world: np.ndarray) -> np.ndarray:

@@ -7,7 +7,9 @@ taken where it is first seen, before the tool acts on it; the tool's category-fr
 every frame it is seen in are expressed relative to that frame. The canonical frame of a rigid
 node: its category frame, the centre of its fitted shape's box as the CoM (the library shape the
 graph stage retrieved, scaled per axis to the node's extents), the node's extents; of a
-deformable node: its centroid and principal axes and extents.
+deformable node: its centroid and principal axes and extents; either stood upright on the table
+(psag.transfer.nunocs.CanonicalFrame.level: an object at rest has its category frame z-up, and a
+fit that lies a cup on its side would carry a height above its rim as a distance beside it).
 """
 from __future__ import annotations
 
@@ -48,12 +50,12 @@ def _frame(row: dict, library_points: np.ndarray | None) -> CanonicalFrame:
     scale = np.asarray(row["scale"], float)
     cat, idx = row.get("shape_category"), row.get("shape_index")
     if cat is None or cat in DEFORMABLE or idx is None or library_points is None:
-        return CanonicalFrame(T, np.zeros(3), scale)
+        return CanonicalFrame(T, np.zeros(3), scale).level()
     pts = library_points[int(idx)]
     lo, hi = pts.min(0), pts.max(0)
     cen = pts.mean(0)
     com = cen + ((lo + hi) / 2 - cen) * scale / np.maximum(hi - lo, 1e-9)
-    return CanonicalFrame(T, com, scale)
+    return CanonicalFrame(T, com, scale).level()
 
 
 def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | None) -> DemoTrajectory:

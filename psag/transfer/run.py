@@ -47,10 +47,11 @@ def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
 
 
 def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> CanonicalFrame:
-    """The test object's canonical frame (origin at its CoM: its box centre, a deformable's centroid);
-    among the axis-sign flips about the CoM that map its fitted shape onto itself (a box's, a round
-    body's; any for a deformable's principal axes, whose signs are arbitrary), the one closest to the
-    demonstration anchor's frame (both worlds are z-up)."""
+    """The test object's canonical frame (origin at its CoM: its box centre, a deformable's centroid),
+    stood upright on the table (CanonicalFrame.level); among the axis-sign flips about the CoM that
+    map its fitted shape onto itself (a box's, a round body's; any for a deformable's principal axes,
+    whose signs are arbitrary), the one closest to the demonstration anchor's frame (both worlds are
+    z-up)."""
     from scipy.spatial import cKDTree
 
     from psag.graph.fit import SIGN_FLIPS
@@ -66,11 +67,12 @@ def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0
                 continue
         M = np.eye(4)
         M[:3, :3], M[:3, 3] = D, c
-        T = obj.T @ M
+        F = CanonicalFrame(obj.T @ M, np.zeros(3), obj.extents).level()
+        T = F.world_from_object
         angle = 0.0 if demo is None else float(np.arccos(np.clip(
             (np.trace(np.asarray(demo.world_from_object)[:3, :3].T @ T[:3, :3]) - 1) / 2, -1, 1)))
         if best is None or angle < best[0] - 1e-9:
-            best = (angle, CanonicalFrame(T, np.zeros(3), obj.extents))
+            best = (angle, F)
     return best[1]
 
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+from psag.transfer.nunocs import CanonicalFrame, carry, retarget_poses
 
 
 def _pose(rotvec, t):
@@ -59,11 +59,14 @@ def test_test_frame_picks_the_symmetric_flip_closest_to_the_demonstration():
     side = rng.integers(0, 2, 3000)
     box[np.arange(3000), k] = faces[side, k]                  # points on the box's faces
     obj = FittedObject("board_1", "board", False, 1.0, box, _pose([0, 0, 0.1], [0.5, 0, 0.015]), box)
-    demo = CanonicalFrame.of_box(_pose([np.pi, 0, 0], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])  # z down
+    demo = CanonicalFrame.of_box(_pose([0, 0, np.pi], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])  # x, y turned
     f = test_frame(obj, demo)
     R = f.world_from_object[:3, :3]
-    assert R[:, 2] @ [0, 0, 1] < -0.99                         # flipped like the demonstration's
+    assert R[:, 0] @ [1, 0, 0] < -0.99 and R[:, 2] @ [0, 0, 1] > 0.99   # turned like the demonstration's, upright
     np.testing.assert_allclose(f.extents, [0.3, 0.2, 0.02], atol=1e-9)
+    # a frame upside down is stood upright: z up, whatever the demonstration's fit said
+    upside_down = CanonicalFrame.of_box(_pose([np.pi, 0, 0], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])
+    assert test_frame(obj, upside_down).world_from_object[2, 2] > 0.99
     # the flipped frame still describes the same box: its corners are the box's corners
     corners = f.from_nunocs(np.array([[0.5, 0.5, 0.5], [-0.5, -0.5, -0.5]]))
     local = (corners - obj.T[:3, 3]) @ obj.T[:3, :3]
@@ -131,3 +134,31 @@ def test_carry_is_nunocs_inside_the_box_and_metric_beyond_its_faces():
     tool = np.eye(4)
     tool[:3, 3] = p
     np.testing.assert_allclose(retarget_poses(tool[None], [A], B)[0][:3, 3], world(B, [0.075, 0.0, 0.06]), atol=1e-12)
+
+
+def test_level_stands_a_frame_upright_keeping_its_box_and_com():
+    # an upright cup (0.08 wide, 0.12 tall) fitted lying on its side: its frame's x points up, z sideways
+    R = Rotation.from_euler("y", -90, degrees=True).as_matrix()       # x -> world up
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, [0.5, 0.1, 0.06]
+    F = CanonicalFrame(T, np.array([0.01, 0.0, 0.0]), np.array([0.12, 0.08, 0.08]))
+    L = F.level()
+    np.testing.assert_allclose(L.world_from_object[:3, 2], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(L.extents, [0.08, 0.08, 0.12], atol=1e-12)          # its height is along z now
+    com = lambda G: G.world_from_object[:3, :3] @ G.com + G.world_from_object[:3, 3]
+    np.testing.assert_allclose(com(L), com(F), atol=1e-12)
+    # the same box in the world: its corners are the fitted box's corners
+    c = lambda G: np.sort(G.from_nunocs(np.array([[s, t, u] for s in (-.5, .5) for t in (-.5, .5) for u in (-.5, .5)])), 0)
+    np.testing.assert_allclose(c(L), c(F), atol=1e-12)
+    # a tool 5 cm over the cup's top, carried from the cup fitted on its side to the same cup fitted upright,
+    # stays 5 cm over the top (without levelling, the two fits would put it 5 cm beside the cup)
+    up = CanonicalFrame(np.r_[np.c_[np.eye(3), [0.5, 0.1, 0.06]], [[0, 0, 0, 1]]], np.zeros(3), np.array([0.08, 0.08, 0.12]))
+    p = np.array([[0.5, 0.1, 0.06 + 0.06 + 0.05]])
+    # (F's CoM sits 1 cm higher: its top at 0.07 + 0.06)
+    np.testing.assert_allclose(carry(up.level(), F.level(), p)[0], [0.5, 0.1, 0.13 + 0.05], atol=1e-12)
+    # a frame tilted by a few degrees is untilted about its CoM; one already z-up is left as it is
+    tilt = np.eye(4)
+    tilt[:3, :3] = Rotation.from_euler("x", 9, degrees=True).as_matrix()
+    np.testing.assert_allclose(CanonicalFrame(tilt, np.zeros(3), np.ones(3)).level().world_from_object, np.eye(4), atol=1e-12)
+    yaw = _pose([0, 0, 0.7], [0.1, 0.2, 0.0])
+    np.testing.assert_allclose(CanonicalFrame(yaw, np.zeros(3), np.ones(3)).level().world_from_object, yaw, atol=1e-12)
