@@ -508,17 +508,14 @@ profiles:
       - psag
       - yodo
       sim:
-        res: 16
-        # the cup's walls (1.6 cells) close at 16 cells: pouring runs at the corpus's ci grid. A blade is
-        # thickened to 2 cells (psag.execute.world.thickened_tools): at 16 cells a knife is 4.6 cm thick,
-        # wider than the banana, and a scripted plunge through it to the board leaves one piece; at 32 the
-        # same plunge cuts it in two (tests/execute/test_cut_world.py). The cutting tasks run at the
-        # corpus's ci grid too (a rollout ~1.3-1.8x the wall time of 16: 12 s vs 7 s for a 0.7 s plunge)
-        res_by_task:
-          pouring_liquid: 32
-          cutting_vegetable: 32
-          cutting_avocado: 32
-          slicing_pizza: 32
+        # every task at the corpus's ci grid (32; the trial world's box is 0.2-0.3 m, a cell 6-9 mm). At 16:
+        # the cup's walls (1.6 cells) close; a blade, thickened to 2 cells (psag.execute.world.thickened_tools),
+        # is 4.6 cm thick, wider than the banana, and a scripted plunge through it to the board leaves one
+        # piece (tests/execute/test_cut_world.py); the dough is 2 cells tall and a scripted roll that flattens
+        # it by 45 % at 32 flattens it by 3 % (tests/execute/test_roll_world.py). Cost: a rollout at 32 takes
+        # about 1.3-1.8x the wall time of one at 16 (a 0.7 s plunge: 12 s against 7 s, load 4-5)
+        res: 32
+        res_by_task: {}
         particles: 1500
       meshcat: false
     evaluate: {}

@@ -145,7 +145,9 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     plan = tool_plan(ap, tool, mp.contact_normal if k2 > 0 else None)
     supports = [s for s in tw.supports if s in {c.name for c in tw.static}]
     observer = Observer([tool], cfg.contact_distance_m, tw.obstacle, supports)
-    coupling = tw.coupling([tool], observer, cfg.sim.device)
+    # a tool the transfer mounts free to spin about an axis (the rolling pin, the pizza wheel) rolls over the material
+    rollers = [tool] if tool in transfer.tools and transfer.tools[tool].spin_axis is not None else []
+    coupling = tw.coupling([tool], observer, cfg.sim.device, rollers=rollers)
     duration = plan.duration + cfg.settle_s
     html = str(out_dir / "meshcat.html") if cfg.meshcat else None
     t1 = time.perf_counter()

@@ -95,11 +95,12 @@ class TestWorld:
     def spacing(self) -> float:
         return self.world.spacing
 
-    def coupling(self, tools: list[str], observer=None, device: str = "cpu") -> MpmCoupling:
+    def coupling(self, tools: list[str], observer=None, device: str = "cpu", rollers=()) -> MpmCoupling:
         box = self.spec.sim_box
         return MpmCoupling(list(self.bodies), self.box_lo, self.box_hi, self.res, tools=list(tools),
                            damping=float(box.damping), wall_friction=float(box.wall_friction),
-                           device=device, static_colliders=list(self.static), observer=observer)
+                           device=device, static_colliders=list(self.static), observer=observer,
+                           rollers=list(rollers))
 
 
 def _tool_bounds(scenario, tool: str, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -38,6 +38,11 @@ class MpmCoupling:
     # called after every exchange step as observer(time, simulator, step_result): what the world
     # records of itself (contact, distances, forces on the fixtures) without a Drake output port
     observer: object = None
+    # tools free to spin about their axis on the flange (a rolling pin, a pizza wheel): the collider
+    # cannot turn, so it meets the material as a free roller does, without friction and without
+    # grid nodes stuck to it (psag.sim.Collider.stick off): a roller held still against its turning
+    # would drag the dough or the pizza along the board instead of rolling over it
+    rollers: list = field(default_factory=list)
 
     def time_step(self, cfg: RobotConfig) -> tuple[int, float]:
         """(MPM substeps per exchange, MPM dt): robot.mpm_dt_max and the materials' stable step."""
@@ -65,8 +70,10 @@ class MpmCoupling:
         for name in self.tools:
             tool = scenario.tool(name)
             pos, quat = tool_poses[name]
+            roller = name in self.rollers
             out.append(sim.Collider(name, tuple(s.to_sim(w) for s in tool.shapes), tuple(np.asarray(pos, float)),
-                                    tuple(np.asarray(quat, float)), friction=tool.friction, kinematic=True))
+                                    tuple(np.asarray(quat, float)), friction=0.0 if roller else tool.friction,
+                                    kinematic=True, stick=not roller))
         fx = {f.name: f for f in scenario.fixtures}
         for name in self.fixtures:
             if name not in fx:

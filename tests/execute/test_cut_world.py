@@ -72,7 +72,8 @@ def _plunge(tmp_path, res: int | None) -> tuple[dict, object]:
 
 
 def test_the_ci_world_of_the_cutting_task_cuts_on_a_grid_finer_than_16():
-    assert _ci_execute().sim.res_by_task.get("cutting_vegetable", 0) >= 32
+    sim = _ci_execute().sim
+    assert sim.res_by_task.get("cutting_vegetable", sim.res) >= 32
 
 
 def test_a_plunge_through_the_banana_cuts_it_in_the_ci_execute_world(tmp_path):
