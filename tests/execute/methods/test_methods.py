@@ -163,3 +163,25 @@ def test_an_ungrounded_video_fails_the_psag_methods_and_not_the_baselines(setup)
         with pytest.raises(MethodError, match=f"{method}: no grounded PSAG at"):
             METHODS[method](ctx)
     assert METHODS["yodo"](ctx).control == "position"   # the graph PSAG alone: the baseline still has its program
+
+
+def test_yodo_keeps_the_knifes_heights_over_a_board_half_as_thick(setup):
+    """The test board is 1 cm thick where the video's was 2 cm (a flat object's thickness is what its
+    perception knows least): the knife path keeps its heights over the board's top, not half of them, and
+    every key pose is reached (a program is made)."""
+    from psag.execute.methods.common import retargeted
+
+    tmp, lib, cfg, R, demo = setup
+    mp = run(setup, "yodo", scale=(1.0, 1.0, 0.5), name="yodo_thin")
+    X = C.knife_path(R)
+    # the boards' boxes: the video's as the transfer reads its node (the library shape's box at the node's
+    # extents, about its CoM), the cell's as fitted (centred at HOME, half as thick)
+    f = retargeted(C.context(tmp, "yodo_thin_probe", C.scene_model(lib, HOME, (1.0, 1.0, 0.5)), demo, lib,
+                             tmp / "shapes", cfg), demo).demo.anchor_frame
+    centre = f.world_from_object[:3, :3] @ f.com + f.world_from_object[:3, 3]
+    demo_top, test_top = centre[2] + f.extents[2] / 2, HOME[2, 3] + 0.5 * C.BOARD[2] / 2
+    assert np.all(X[:, 2, 3] >= demo_top - 1e-9)            # every frame is at or over the board's top
+    expected = X[:, :3, 3] - centre + HOME[:3, 3]             # x, y: the same offsets on a board of the same length
+    expected[:, 2] = test_top + (X[:, 2, 3] - demo_top)
+    np.testing.assert_allclose(key_origins(mp, cfg), expected, atol=step_travel(cfg) + 1e-6)
+    assert mp.notes["program"]["ik_success_rate"] == 1.0
