@@ -1,5 +1,8 @@
 """Pictures of one method on one trial: the tool's path (planned and done) and the forces over time,
-with the force-limit stop marked; a summary chart of the statuses per method."""
+with the force-limit stop marked; in the side view, where a scene is given, the material at the start
+and at the end, the supports' tops and the tool's lowest point (its edge, its rim), so the depth the
+tool reached can be read against the object's height and the board; a summary chart of the statuses
+per method."""
 from __future__ import annotations
 
 import pathlib
@@ -20,11 +23,21 @@ def _save(fig, path: pathlib.Path) -> None:
     plt.close(fig)
 
 
-def trial_picture(res, arm: str, obs: dict, status: dict, path: pathlib.Path) -> None:
+def trial_picture(res, arm: str, obs: dict, status: dict, path: pathlib.Path, scene: dict | None = None) -> None:
+    """`scene` (optional): x0, x ((N,3) material at the start and the end), supports (name -> top z),
+    tool_low ((T,) the tool's lowest z per rollout sample)."""
     lg = res.arms[arm]
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
     stop = next((r for r in res.stops.values() if r.stopped), None)
     for a, (i, j, lab) in zip(ax[:2], ((0, 2, "x-z (side)"), (0, 1, "x-y (top)"))):
+        if scene is not None and len(scene.get("x0", ())):
+            a.scatter(scene["x0"][:, i], scene["x0"][:, j], s=1, color="0.8", label="material, start")
+            a.scatter(scene["x"][:, i], scene["x"][:, j], s=1, color="tab:olive", alpha=0.5, label="material, end")
+        if scene is not None and j == 2:
+            for k, (name, z) in enumerate(sorted((scene.get("supports") or {}).items())):
+                a.axhline(z, color="tab:brown", lw=0.8, ls="-.", label="support tops" if k == 0 else None)
+            if scene.get("tool_low") is not None and len(lg.t):
+                a.plot(lg.tool_pos[:, i], scene["tool_low"], color="tab:purple", lw=1, label="tool's lowest point")
         if lg.p_sim is not None and len(lg.t):
             a.plot(lg.p_sim[:, i], lg.p_sim[:, j], "--", color="0.5", label="planned p_sim")
             a.plot(lg.p_cmd[:, i], lg.p_cmd[:, j], ":", color="tab:orange", label="commanded p_cmd")

@@ -165,8 +165,31 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     write_json(out_dir / "world.json", world_json(tw, trial.task, coupling.colliders(scenario, end), end))
     st = _status(out_dir, name, trial.id, status, cause, mp.control, k2, duration)
     if reports is not None:
-        figures.trial_picture(res, arm, obs, st, pathlib.Path(reports) / f"{trial.id}_{name}.png")
+        figures.trial_picture(res, arm, obs, st, pathlib.Path(reports) / f"{trial.id}_{name}.png",
+                              _picture_scene(out_dir / "final_state.npz", tw, scenario, tool, lg))
     return st, facts
+
+
+def _picture_scene(final_state: pathlib.Path, tw, scenario, tool: str, lg) -> dict:
+    """What the trial's picture draws beside the tool's path: the material at the start and the end
+    (at most 3000 particles each), the supports' tops, the tool's lowest point per rollout sample (the
+    lowest corner of its shapes' boxes in the tool frame: a knife's edge, a wheel's rim)."""
+    from psag.geometry import pose_matrix
+
+    z = np.load(final_state)
+    step = max(1, len(z["x"]) // 3000)
+    corners = []
+    for s in scenario.tool(tool).shapes:
+        h = s.bounding_half_extents()
+        box = np.array([[x, y, w] for x in (-h[0], h[0]) for y in (-h[1], h[1]) for w in (-h[2], h[2])])
+        X = pose_matrix(s.pose.pos, s.pose.quat)
+        corners += list(box @ X[:3, :3].T + X[:3, 3])
+    corners = np.asarray(corners, float)
+    low = None
+    if len(lg.t):
+        low = np.array([float(np.min((corners @ pose_matrix(p, q)[:3, :3].T)[:, 2] + p[2]))
+                        for p, q in zip(lg.tool_pos, lg.tool_quat)])
+    return {"x0": z["x0"][::step], "x": z["x"][::step], "supports": dict(tw.supports), "tool_low": low}
 
 
 def outcome(res) -> tuple[str, str]:
