@@ -87,7 +87,7 @@ def transfer_nodes(nodes: list[dict], anchor: str, anchor_T: np.ndarray, amap: A
         else:
             pos, q = amap.pose(r["pos_world"], r["quat_world"])
             s = np.asarray(r["scale"], float)
-            scale = s * ratios[n] if n in ratios else s * _axis_ratio(amap, q)
+            scale = s * ratios[n] if n in ratios else s * _axis_ratio(amap, q, r["pos_world"])
         scale = np.asarray(scale, float)
         row.update(pos_world=list(map(float, pos)), quat_world=list(map(float, q)), scale=scale.tolist(),
                    size_nunocs=(scale / scale.max()).tolist())
@@ -104,9 +104,16 @@ def transfer_nodes(nodes: list[dict], anchor: str, anchor_T: np.ndarray, amap: A
     return out
 
 
-def _axis_ratio(amap: AnchorMap, q) -> np.ndarray:
-    """An unmatched node's size change: the anchor's per-axis size ratio seen along the node's axes."""
+def _axis_ratio(amap: AnchorMap, q, pos=None) -> np.ndarray:
+    """An unmatched node's size change: the stretch of the carry (psag.transfer.nunocs.carry) at the node's
+    position, seen along the node's axes: along an anchor axis on which the node's centre lies within the
+    anchor's box, the anchor's size ratio; beyond it (a dough over a board's top) 1, the metric distances
+    kept there."""
     ratio = amap.test.extents / amap.demo.extents                # along the anchor's axes
+    if pos is not None:
+        D = np.asarray(amap.demo.world_from_object, float)
+        u = (np.asarray(pos, float) - D[:3, 3]) @ D[:3, :3] - np.asarray(amap.demo.com, float)
+        ratio = np.where(np.abs(u) <= np.asarray(amap.demo.extents, float) / 2, ratio, 1.0)
     R_anchor = np.asarray(amap.test.world_from_object)[:3, :3]
     A = R_anchor.T @ pose_matrix((0, 0, 0), q)[:3, :3]          # node axes in the anchor's frame
     return np.sqrt((A ** 2).T @ ratio ** 2)

@@ -162,3 +162,18 @@ def test_level_stands_a_frame_upright_keeping_its_box_and_com():
     np.testing.assert_allclose(CanonicalFrame(tilt, np.zeros(3), np.ones(3)).level().world_from_object, np.eye(4), atol=1e-12)
     yaw = _pose([0, 0, 0.7], [0.1, 0.2, 0.0])
     np.testing.assert_allclose(CanonicalFrame(yaw, np.zeros(3), np.ones(3)).level().world_from_object, yaw, atol=1e-12)
+
+
+def test_an_unmatched_node_over_a_thinner_board_keeps_its_height():
+    """The dough on a board 4 cm thick in the video, carried onto a board 2 cm thick and 1.5 times as long:
+    the dough's footprint stretches with the board (it lies within the board's footprint) and its height,
+    over the board's top, stays (the carry keeps distances beyond the board's faces metric)."""
+    from psag.transfer.transferred import AnchorMap, transfer_nodes
+
+    A = CanonicalFrame.of_box(np.eye(4), [-0.2, -0.15, -0.04], [0.2, 0.15, 0.0])
+    B = CanonicalFrame.of_box(_pose([0, 0, 0], [0.5, 0.0, 0.015]), [-0.3, -0.15, -0.02], [0.3, 0.15, 0.0])
+    row = {"frame": 0, "node": "dough", "receptacle": None, "pos_world": [0.0, 0.0, 0.02],
+           "quat_world": [1.0, 0.0, 0.0, 0.0], "scale": [0.09, 0.09, 0.04]}
+    out = transfer_nodes([row], "board", B.world_from_object, AnchorMap(A, B), {})[0]
+    np.testing.assert_allclose(out["scale"], [0.09 * 1.5, 0.09, 0.04], atol=1e-12)
+    np.testing.assert_allclose(out["pos_world"], [0.5, 0.0, 0.015 + 0.02], atol=1e-12)
