@@ -172,23 +172,28 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
 
 def _picture_scene(final_state: pathlib.Path, tw, scenario, tool: str, lg) -> dict:
     """What the trial's picture draws beside the tool's path: the material at the start and the end
-    (at most 3000 particles each), the supports' tops, the tool's lowest point per rollout sample (the
-    lowest corner of its shapes' boxes in the tool frame: a knife's edge, a wheel's rim)."""
+    (at most 3000 particles each), the supports' tops, the tool's lowest point per rollout sample (a
+    knife's edge, a wheel's or a pin's underside: exact for round shapes, a box's lowest corner else)."""
     from psag.geometry import pose_matrix
 
     z = np.load(final_state)
     step = max(1, len(z["x"]) // 3000)
-    corners = []
-    for s in scenario.tool(tool).shapes:
-        h = s.bounding_half_extents()
-        box = np.array([[x, y, w] for x in (-h[0], h[0]) for y in (-h[1], h[1]) for w in (-h[2], h[2])])
-        X = pose_matrix(s.pose.pos, s.pose.quat)
-        corners += list(box @ X[:3, :3].T + X[:3, 3])
-    corners = np.asarray(corners, float)
-    low = None
-    if len(lg.t):
-        low = np.array([float(np.min((corners @ pose_matrix(p, q)[:3, :3].T)[:, 2] + p[2]))
-                        for p, q in zip(lg.tool_pos, lg.tool_quat)])
+    shapes = [(s, pose_matrix(s.pose.pos, s.pose.quat)) for s in scenario.tool(tool).shapes]
+
+    def lowest(T: np.ndarray) -> float:
+        out = np.inf
+        for s, X in shapes:
+            W = T @ X
+            if s.kind in ("cylinder", "capsule", "cup"):      # round about its axis (shape z): exact
+                r, h, az = s.dim("radius"), s.dim("half_height"), float(W[2, 2])
+                rim = r if s.kind == "capsule" else r * np.sqrt(max(0.0, 1.0 - az * az))
+                out = min(out, W[2, 3] - h * abs(az) - rim)
+            else:                                               # its box's lowest corner
+                e = s.bounding_half_extents()
+                out = min(out, W[2, 3] - float(np.abs(W[2, :3]) @ e))
+        return float(out)
+
+    low = np.array([lowest(pose_matrix(p, q)) for p, q in zip(lg.tool_pos, lg.tool_quat)]) if len(lg.t) else None
     return {"x0": z["x0"][::step], "x": z["x"][::step], "supports": dict(tw.supports), "tool_low": low}
 
 
