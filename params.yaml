@@ -512,8 +512,9 @@ profiles:
         # the cup's walls (1.6 cells) close; a blade, thickened to 2 cells (psag.execute.world.thickened_tools),
         # is 4.6 cm thick, wider than the banana, and a scripted plunge through it to the board leaves one
         # piece (tests/execute/test_cut_world.py); the dough is 2 cells tall and a scripted roll that flattens
-        # it by 45 % at 32 flattens it by 3 % (tests/execute/test_roll_world.py). Cost: a rollout at 32 takes
-        # about 1.3-1.8x the wall time of one at 16 (a 0.7 s plunge: 12 s against 7 s, load 4-5)
+        # it by 45 % at 32 flattens it by 3 % (tests/execute/test_roll_world.py). Cost: the 1 s plunge's rollout
+        # 7.2 s at 16, 9.4 s at 32 (load 3.9); a whole ci trial (perception, Eq. 1 in the cell, PSAG and YODO)
+        # 26 s / 18 s (vegetable / dough at 16) against 95 s / 68 s at 32 (load 4-5)
         res: 32
         res_by_task: {}
         particles: 1500
