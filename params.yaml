@@ -509,9 +509,15 @@ profiles:
       - psag
       - yodo
       sim:
-        res: 16
-        res_by_task:         # the cup's walls (1.6 cells) close at 16 cells: pouring runs at the corpus's ci grid
-          pouring_liquid: 32
+        # every task at the corpus's ci grid (32; the trial world's box is 0.2-0.3 m, a cell 6-9 mm). At 16:
+        # the cup's walls (1.6 cells) close; a blade, thickened to 2 cells (psag.execute.world.thickened_tools),
+        # is 4.6 cm thick, wider than the banana, and a scripted plunge through it to the board leaves one
+        # piece (tests/execute/test_cut_world.py); the dough is 2 cells tall and a scripted roll that flattens
+        # it by 45 % at 32 flattens it by 3 % (tests/execute/test_roll_world.py). Cost: the 1 s plunge's rollout
+        # 7.2 s at 16, 9.4 s at 32 (load 3.9); a whole ci trial (perception, Eq. 1 in the cell, PSAG and YODO)
+        # 26 s / 18 s (vegetable / dough at 16) against 95 s / 68 s at 32 (load 4-5)
+        res: 32
+        res_by_task: {}
         particles: 1500
       meshcat: false
     evaluate: {}

@@ -145,7 +145,9 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     plan = tool_plan(ap, tool, mp.contact_normal if k2 > 0 else None)
     supports = [s for s in tw.supports if s in {c.name for c in tw.static}]
     observer = Observer([tool], cfg.contact_distance_m, tw.obstacle, supports)
-    coupling = tw.coupling([tool], observer, cfg.sim.device)
+    # a tool the transfer mounts free to spin about an axis (the rolling pin, the pizza wheel) rolls over the material
+    rollers = [tool] if tool in transfer.tools and transfer.tools[tool].spin_axis is not None else []
+    coupling = tw.coupling([tool], observer, cfg.sim.device, rollers=rollers)
     duration = plan.duration + cfg.settle_s
     html = str(out_dir / "meshcat.html") if cfg.meshcat else None
     t1 = time.perf_counter()
@@ -163,8 +165,36 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     write_json(out_dir / "world.json", world_json(tw, trial.task, coupling.colliders(scenario, end), end))
     st = _status(out_dir, name, trial.id, status, cause, mp.control, k2, duration)
     if reports is not None:
-        figures.trial_picture(res, arm, obs, st, pathlib.Path(reports) / f"{trial.id}_{name}.png")
+        figures.trial_picture(res, arm, obs, st, pathlib.Path(reports) / f"{trial.id}_{name}.png",
+                              _picture_scene(out_dir / "final_state.npz", tw, scenario, tool, lg))
     return st, facts
+
+
+def _picture_scene(final_state: pathlib.Path, tw, scenario, tool: str, lg) -> dict:
+    """What the trial's picture draws beside the tool's path: the material at the start and the end
+    (at most 3000 particles each), the supports' tops, the tool's lowest point per rollout sample (a
+    knife's edge, a wheel's or a pin's underside: exact for round shapes, a box's lowest corner else)."""
+    from psag.geometry import pose_matrix
+
+    z = np.load(final_state)
+    step = max(1, len(z["x"]) // 3000)
+    shapes = [(s, pose_matrix(s.pose.pos, s.pose.quat)) for s in scenario.tool(tool).shapes]
+
+    def lowest(T: np.ndarray) -> float:
+        out = np.inf
+        for s, X in shapes:
+            W = T @ X
+            if s.kind in ("cylinder", "capsule", "cup"):      # round about its axis (shape z): exact
+                r, h, az = s.dim("radius"), s.dim("half_height"), float(W[2, 2])
+                rim = r if s.kind == "capsule" else r * np.sqrt(max(0.0, 1.0 - az * az))
+                out = min(out, W[2, 3] - h * abs(az) - rim)
+            else:                                               # its box's lowest corner
+                e = s.bounding_half_extents()
+                out = min(out, W[2, 3] - float(np.abs(W[2, :3]) @ e))
+        return float(out)
+
+    low = np.array([lowest(pose_matrix(p, q)) for p, q in zip(lg.tool_pos, lg.tool_quat)]) if len(lg.t) else None
+    return {"x0": z["x0"][::step], "x": z["x"][::step], "supports": dict(tw.supports), "tool_low": low}
 
 
 def outcome(res) -> tuple[str, str]:

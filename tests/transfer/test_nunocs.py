@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+from psag.transfer.nunocs import CanonicalFrame, carry, retarget_poses
 
 
 def _pose(rotvec, t):
@@ -59,11 +59,14 @@ def test_test_frame_picks_the_symmetric_flip_closest_to_the_demonstration():
     side = rng.integers(0, 2, 3000)
     box[np.arange(3000), k] = faces[side, k]                  # points on the box's faces
     obj = FittedObject("board_1", "board", False, 1.0, box, _pose([0, 0, 0.1], [0.5, 0, 0.015]), box)
-    demo = CanonicalFrame.of_box(_pose([np.pi, 0, 0], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])  # z down
+    demo = CanonicalFrame.of_box(_pose([0, 0, np.pi], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])  # x, y turned
     f = test_frame(obj, demo)
     R = f.world_from_object[:3, :3]
-    assert R[:, 2] @ [0, 0, 1] < -0.99                         # flipped like the demonstration's
+    assert R[:, 0] @ [1, 0, 0] < -0.99 and R[:, 2] @ [0, 0, 1] > 0.99   # turned like the demonstration's, upright
     np.testing.assert_allclose(f.extents, [0.3, 0.2, 0.02], atol=1e-9)
+    # a frame upside down is stood upright: z up, whatever the demonstration's fit said
+    upside_down = CanonicalFrame.of_box(_pose([np.pi, 0, 0], [0, 0, 0]), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.02])
+    assert test_frame(obj, upside_down).world_from_object[2, 2] > 0.99
     # the flipped frame still describes the same box: its corners are the box's corners
     corners = f.from_nunocs(np.array([[0.5, 0.5, 0.5], [-0.5, -0.5, -0.5]]))
     local = (corners - obj.T[:3, 3]) @ obj.T[:3, :3]
@@ -102,3 +105,75 @@ def test_without_spin_keeps_the_axis_and_drops_the_turning_about_it():
     for k in range(5):
         np.testing.assert_allclose(out[k, :3, :3] @ [0, 1, 0], X[k, :3, :3] @ [0, 1, 0], atol=1e-12)
         np.testing.assert_allclose(out[k, :3, :3], Rotation.from_euler("z", 5 * k, degrees=True).as_matrix(), atol=1e-9)
+
+
+def test_carry_is_nunocs_inside_the_box_and_metric_beyond_its_faces():
+    from psag.transfer.nunocs import carry
+
+    # a board 4 cm thick in the video, 2 cm in the cell, 0.4 x 0.3 m -> 0.3 x 0.2 m, turned and moved
+    A = CanonicalFrame.of_box(_pose([0, 0, 0.4], [0.1, 0.2, 0.02]), [-0.2, -0.15, -0.02], [0.2, 0.15, 0.02])
+    B = CanonicalFrame.of_box(_pose([0, 0, -1.0], [0.5, 0.0, 0.01]), [-0.15, -0.1, -0.01], [0.15, 0.1, 0.01])
+
+    def world(F, local):
+        T = F.world_from_object
+        return np.asarray(local, float) @ T[:3, :3].T + T[:3, 3]
+
+    # 5 cm above the top face, a quarter of the way along: the same fraction along, 5 cm above B's top (not 2.5)
+    p = world(A, [0.1, 0.0, 0.07])
+    np.testing.assert_allclose(carry(A, B, p[None])[0], world(B, [0.075, 0.0, 0.06]), atol=1e-12)
+    # inside the box it is NUNOCS
+    q = world(A, [-0.05, 0.06, -0.01])
+    np.testing.assert_allclose(carry(A, B, q[None])[0], B.from_nunocs(A.to_nunocs(q))[0], atol=1e-12)
+    # 1 cm beyond the far side and 3 cm under the bottom: metric offsets from those faces
+    r = world(A, [0.21, -0.1, -0.05])
+    np.testing.assert_allclose(carry(A, B, r[None])[0], world(B, [0.16, -0.1 * 0.1 / 0.15, -0.04]), atol=1e-12)
+    # continuous at a face: just inside and just outside map within the step's size
+    a, b = world(A, [0.0, 0.0, 0.02 - 1e-9]), world(A, [0.0, 0.0, 0.02 + 1e-9])
+    assert np.linalg.norm(carry(A, B, a[None]) - carry(A, B, b[None])) < 1e-8
+    # retarget_poses carries a tool's position the same way
+    tool = np.eye(4)
+    tool[:3, 3] = p
+    np.testing.assert_allclose(retarget_poses(tool[None], [A], B)[0][:3, 3], world(B, [0.075, 0.0, 0.06]), atol=1e-12)
+
+
+def test_level_stands_a_frame_upright_keeping_its_box_and_com():
+    # an upright cup (0.08 wide, 0.12 tall) fitted lying on its side: its frame's x points up, z sideways
+    R = Rotation.from_euler("y", -90, degrees=True).as_matrix()       # x -> world up
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, [0.5, 0.1, 0.06]
+    F = CanonicalFrame(T, np.array([0.01, 0.0, 0.0]), np.array([0.12, 0.08, 0.08]))
+    L = F.level()
+    np.testing.assert_allclose(L.world_from_object[:3, 2], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(L.extents, [0.08, 0.08, 0.12], atol=1e-12)          # its height is along z now
+    com = lambda G: G.world_from_object[:3, :3] @ G.com + G.world_from_object[:3, 3]
+    np.testing.assert_allclose(com(L), com(F), atol=1e-12)
+    # the same box in the world: its corners are the fitted box's corners
+    c = lambda G: np.sort(G.from_nunocs(np.array([[s, t, u] for s in (-.5, .5) for t in (-.5, .5) for u in (-.5, .5)])), 0)
+    np.testing.assert_allclose(c(L), c(F), atol=1e-12)
+    # a tool 5 cm over the cup's top, carried from the cup fitted on its side to the same cup fitted upright,
+    # stays 5 cm over the top (without levelling, the two fits would put it 5 cm beside the cup)
+    up = CanonicalFrame(np.r_[np.c_[np.eye(3), [0.5, 0.1, 0.06]], [[0, 0, 0, 1]]], np.zeros(3), np.array([0.08, 0.08, 0.12]))
+    p = np.array([[0.5, 0.1, 0.06 + 0.06 + 0.05]])
+    # (F's CoM sits 1 cm higher: its top at 0.07 + 0.06)
+    np.testing.assert_allclose(carry(up.level(), F.level(), p)[0], [0.5, 0.1, 0.13 + 0.05], atol=1e-12)
+    # a frame tilted by a few degrees is untilted about its CoM; one already z-up is left as it is
+    tilt = np.eye(4)
+    tilt[:3, :3] = Rotation.from_euler("x", 9, degrees=True).as_matrix()
+    np.testing.assert_allclose(CanonicalFrame(tilt, np.zeros(3), np.ones(3)).level().world_from_object, np.eye(4), atol=1e-12)
+    yaw = _pose([0, 0, 0.7], [0.1, 0.2, 0.0])
+    np.testing.assert_allclose(CanonicalFrame(yaw, np.zeros(3), np.ones(3)).level().world_from_object, yaw, atol=1e-12)
+
+
+def test_an_unmatched_node_over_a_thinner_board_keeps_its_height():
+    """The dough on a board 4 cm thick in the video, carried onto a board 2 cm thick and 1.5 times as long:
+    the dough's footprint stretches with the board (it lies within the board's footprint) and its height,
+    over the board's top, stays (the carry keeps distances beyond the board's faces metric)."""
+    from psag.transfer.transferred import AnchorMap, transfer_nodes
+
+    A = CanonicalFrame.of_box(np.eye(4), [-0.2, -0.15, -0.04], [0.2, 0.15, 0.0])
+    B = CanonicalFrame.of_box(_pose([0, 0, 0], [0.5, 0.0, 0.015]), [-0.3, -0.15, -0.02], [0.3, 0.15, 0.0])
+    row = {"frame": 0, "node": "dough", "receptacle": None, "pos_world": [0.0, 0.0, 0.02],
+           "quat_world": [1.0, 0.0, 0.0, 0.0], "scale": [0.09, 0.09, 0.04]}
+    out = transfer_nodes([row], "board", B.world_from_object, AnchorMap(A, B), {})[0]
+    np.testing.assert_allclose(out["scale"], [0.09 * 1.5, 0.09, 0.04], atol=1e-12)
+    np.testing.assert_allclose(out["pos_world"], [0.5, 0.0, 0.015 + 0.02], atol=1e-12)
