@@ -121,6 +121,19 @@ def _hold_plan(st, arm, scenario) -> ToolPlan:
     return ToolPlan.hold(arm.tool.name, X.translation(), X.rotation().ToQuaternion().wxyz(), duration=1.0)
 
 
+class _MeshcatNoise(logging.Filter):
+    """Drops two Meshcat messages a batch user can't act on: the server's address (the recording goes
+    to meshcat.html, nobody connects during a batch) and the missing .mtl files of the installed Panda
+    meshes (pybullet_data ships none: the arms are drawn without materials)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        msg = record.getMessage()
+        return not (msg.startswith("Meshcat listening") or "could not open; no materials" in msg)
+
+
+_MESHCAT_NOISE = _MeshcatNoise()
+
+
 def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=None, mpm=None,
                 meshcat_html: str | None = None, progress: bool = True, keep_failure: bool = False) -> RolloutResult:
     """Simulate `duration` seconds; with `meshcat_html` a recording is written there (atomically).
@@ -134,6 +147,9 @@ def run_rollout(scenario: Scenario, cfg: RobotConfig, duration: float, plans=Non
     meshcat = None
     if meshcat_html:
         from pydrake.geometry import Meshcat
+        drake_log = logging.getLogger("drake")  # pydrake routes its C++ log here
+        if _MESHCAT_NOISE not in drake_log.filters:
+            drake_log.addFilter(_MESHCAT_NOISE)
         meshcat = Meshcat()
     diagram, h = build_diagram(scenario, cfg, plans, mpm, meshcat)
     simulator = Simulator(diagram)

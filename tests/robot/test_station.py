@@ -1,3 +1,5 @@
+import logging
+
 import numpy as np
 import pytest
 
@@ -71,9 +73,13 @@ def test_sensor_reads_a_known_wrench_through_the_weld(tmp_path):
     assert table.num_rows == sum(len(a.t) for a in r.arms.values())
 
 
-def test_meshcat_recording_is_a_self_contained_page(tmp_path):
+def test_meshcat_recording_is_a_self_contained_page(tmp_path, caplog):
     out = tmp_path / "rec.html"
-    r = run_rollout(load_scenario("slice_pizza"), RobotConfig(), 0.1, meshcat_html=str(out), progress=False)
+    with caplog.at_level(logging.INFO):
+        r = run_rollout(load_scenario("slice_pizza"), RobotConfig(), 0.1, meshcat_html=str(out), progress=False)
+    # Meshcat's noise (the server address, the Panda meshes' missing .mtl files) stays out of the log.
+    noise = [m for m in caplog.messages if m.startswith("Meshcat listening") or "no materials" in m]
+    assert not noise, noise
     text = out.read_text()
     assert r.meshcat_html == str(out)
     assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:500].lower()
