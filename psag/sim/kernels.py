@@ -313,7 +313,12 @@ def contact_velocity(v: wp.vec3, m: float, m_fric: float, xw: wp.vec3, X: wp.tra
         n = wp.transform_vector(Xs, nl)
         r = xw - wp.transform_get_translation(X)
         vc = wp.spatial_top(tw) + wp.cross(wp.spatial_bottom(tw), r)
-        mu = wp.sqrt(friction * m_fric / m)
+        # (no square root of zero: a frictionless material's zero friction mass would get sqrt's
+        # infinite slope, and its adjoint inf * 0 = NaN; mu stays 0 near there, so its gradient is 0)
+        mu2 = friction * m_fric / m
+        mu = float(0.0)
+        if mu2 > 0.0:
+            mu = wp.sqrt(mu2)
         vrel = coulomb(v - vc, n, mu)
         # deep inside the solid the nearest face is no guide (thin walls, concave corners):
         # such nodes move with the collider, so material cannot creep through it
