@@ -4,7 +4,10 @@ A node is actuated when it is a hand or a rigid node of role `tool` (the role th
 what the hand wields), touches material in the PSAG (a contact edge with a deformable node or one
 of its pieces), and moves over the video: its smoothed reference travels
 more than `moving_m` or turns more than 10 degrees (the tool; the container in a pour; the holding
-hand where it moves). Its reference pose at the action-step boundaries is its smoothed world
+hand where it moves). A hand that wields a tool (in contact with a rigid tool node in more frames
+than with material) acts through that tool: it is not actuated, and the twin leaves it out, as
+the corpus's physics has no collider for a hand that grasps its tool (the slicer's hand grazes
+the pizza in a few frames of its PSAG; a palm box driven through the pizza is no part of the cut). Its reference pose at the action-step boundaries is its smoothed world
 pose, which is its pose in its receptacle's frame (the PSAG's `receptacle`) as the twin places that
 receptacle (reference_poses says why). A twist (v of the node origin, omega; world) per action step
 carries one boundary pose onto the next.
@@ -18,6 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from psag.ground.errors import GroundError
 from psag.ground.reference import TABLE_CATEGORIES, Psag, Track
+from psag.shapes.library import DEFORMABLE
 
 TURN_RAD = np.radians(10.0)
 MAX_CELLS_PER_SUBSTEP = 0.3     # psag.sim.diagnostics: faster tools destabilise the explicit step
@@ -68,19 +72,51 @@ def _moves(t: Track, moving_m: float) -> bool:
     return bool(np.max(np.linalg.norm(Rotation.from_matrix(rel).as_rotvec(), axis=1)) > TURN_RAD)
 
 
+def wielders(psag: Psag) -> set[str]:
+    """Hands that wield a tool: in contact with a rigid node of role `tool` in more frames than with
+    material (a hand holding the material it works on, the avocado's left hand, is not one)."""
+    mat = material_nodes(psag)
+    tools = {n for n, t in psag.tracks.items() if t.role == "tool" and not t.is_hand and n not in mat}
+    out = set()
+    for n, t in psag.tracks.items():
+        if not t.is_hand:
+            continue
+        frames = {"tool": set(), "material": set()}
+        for c in psag.contacts:
+            if n in (c.src, c.dst):
+                other = ({c.src, c.dst} - {n})
+                if other & tools:
+                    frames["tool"].add(c.frame)
+                if other & mat:
+                    frames["material"].add(c.frame)
+        if len(frames["tool"]) > len(frames["material"]):
+            out.add(n)
+    return out
+
+
 def actuated_nodes(psag: Psag, moving_m: float, sigma_frames: float) -> list[str]:
     mat = material_nodes(psag)
+    if not mat:
+        held = sorted(n for n, t in psag.tracks.items() if t.category in DEFORMABLE and t.role == "tool")
+        why = (f"; {', '.join(held)} {'is' if len(held) == 1 else 'are'} of a deformable category but the PSAG's "
+               f"tool (what the hand wields), taken as rigid") if held else ""
+        raise GroundError(f"video {psag.video!r}: the PSAG has no actuated node: it has no material (no deformable "
+                          f"node){why}; there is nothing to ground")
     touching = {n for c in psag.contacts for n in (c.src, c.dst) if {c.src, c.dst} & mat} - mat
+    wield = wielders(psag)
     out = []
     for n in sorted(touching):
         t = psag.tracks.get(n)
         if t is None or t.deformable or t.category in TABLE_CATEGORIES or not (t.is_hand or t.role == "tool"):
             continue
+        if n in wield:
+            continue
         if _moves(t.smoothed(sigma_frames), moving_m):
             out.append(n)
     if not out:
         raise GroundError(f"video {psag.video!r}: the PSAG has no actuated node (no hand or rigid tool that touches "
-                          f"material and moves more than {moving_m} m); there is nothing to ground")
+                          f"material and moves more than {moving_m} m; a hand that wields a tool acts through it); "
+                          f"there is nothing to ground")
     return out
 
 

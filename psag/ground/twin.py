@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 import psag.sim as sim
+from psag.ground.actions import wielders
 from psag.ground.config import GroundConfig
 from psag.ground.errors import GroundError
 from psag.ground.reference import TABLE_CATEGORIES, Psag, Track, quat_wxyz
@@ -277,11 +278,12 @@ def build_twin(psag: Psag, cfg: GroundConfig, lib: Library | None, actuated: lis
     colliders: dict[str, TwinCollider] = {}
     touching = {n for c in psag.contacts for n in (c.src, c.dst)
                 if {c.src, c.dst} & {m for m, t in tracks.items() if t.deformable}}
+    wield = wielders(psag)
     for n, t in sorted(tracks.items()):
         if t.deformable or (t.category in TABLE_CATEGORIES):
             continue
-        if t.is_hand and n not in actuated and n not in touching:
-            continue                                # a hand that only holds a tool: the tool is what acts
+        if t.is_hand and n not in actuated and (n not in touching or n in wield):
+            continue                                # a hand that only holds (or wields) a tool: the tool is what acts
         kin = n in actuated
         T = t.pose_at(t0)
         if t.is_hand:

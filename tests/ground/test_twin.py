@@ -61,6 +61,35 @@ def test_no_actuated_node_is_a_clear_error():
         actuated_nodes(psag, 0.01, 0.0)
 
 
+def test_a_hand_that_wields_the_tool_acts_through_it():
+    """The pin's hand grazes the dough in two frames: it still wields the pin (11 frames of contact),
+    so it is neither actuated nor in the twin."""
+    psag, lib = _psag()
+    psag.contacts += [Contact(f, "hand", "dough", np.zeros((1, 3)), None) for f in (8, 9)]
+    assert actuated_nodes(psag, 0.01, 0.0) == ["rolling_pin"]
+    tw = build_twin(psag, GroundConfig(res=16, particles=400), lib, ["rolling_pin"], 0.0, 0.0)
+    assert "hand" not in tw.colliders
+
+
+def test_a_hand_that_holds_the_material_is_actuated_beside_the_tool():
+    """A hand that holds the dough (in contact with it in every frame, with the pin in a few) and
+    moves is driven, as the avocado's holding hand is."""
+    psag, _ = _psag()
+    psag.contacts = [c for c in psag.contacts if "hand" not in (c.src, c.dst)]
+    psag.contacts += [Contact(f, "hand", "dough", np.zeros((1, 3)), None) for f in range(11)]
+    psag.contacts += [Contact(f, "hand", "rolling_pin", np.zeros((1, 3)), None) for f in (3, 4)]
+    assert actuated_nodes(psag, 0.01, 0.0) == ["hand", "rolling_pin"]
+
+
+def test_no_material_is_a_clear_error_that_names_a_deformable_tool():
+    """A PSAG whose only deformable-category node is the hand's tool has no material to ground."""
+    psag, _ = _psag()
+    d = psag.tracks["dough"]
+    psag.tracks["dough"] = Track(**{**d.__dict__, "role": "tool"})
+    with pytest.raises(GroundError, match="roll_test.*no material.*dough is of a deformable category"):
+        actuated_nodes(psag, 0.01, 0.0)
+
+
 def test_twin_from_the_psag_alone():
     psag, lib = _psag()
     cfg = GroundConfig(res=16, particles=400)
