@@ -7,8 +7,8 @@ more than `moving_m` or turns more than 10 degrees (the tool; the container in a
 hand where it moves). A hand that wields a tool (in contact with a rigid tool node in more frames
 than with material) acts through that tool: it is not actuated, and the twin leaves it out, as
 the corpus's physics has no collider for a hand that grasps its tool (the slicer's hand grazes
-the pizza in a few frames of its PSAG; a palm box driven through the pizza is no part of the cut). Its reference pose at the action-step boundaries is its smoothed world
-pose, which is its pose in its receptacle's frame (the PSAG's `receptacle`) as the twin places that
+the pizza in a few frames of its PSAG; a palm box driven through the pizza is no part of the cut).
+Its reference pose at the action-step boundaries is its smoothed world pose, which is its pose in its receptacle's frame (the PSAG's `receptacle`) as the twin places that
 receptacle (reference_poses says why). A twist (v of the node origin, omega; world) per action step
 carries one boundary pose onto the next.
 """

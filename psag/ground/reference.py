@@ -1,8 +1,9 @@
 """The PSAG of one video as the grounding stage reads it: node tracks, contacts, subtasks.
 
 A node's reference trajectory is its pose per frame (world; the depth-source PSAG's world is the
-table frame, z up, table top at z = 0), smoothed over frames (positions by a Gaussian, rotations by
-a Gaussian on the rotation vectors about the first frame's pose) and interpolated in time.
+table frame, z up, table top at z = 0), smoothed over frames (positions, and rotation vectors about
+the first frame's pose, each by a local quadratic fit with Gaussian weights, local_quadratic) and
+interpolated in time.
 Roles the twin needs are derived from what the PSAG has: a node is a hand by its label, deformable
 by the category of its retrieved shape (psag.shapes.library.DEFORMABLE) unless the PSAG's role for
 it is `tool` (what the hand wields is rigid in the five tasks), a piece when it has a parent.
@@ -13,7 +14,6 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation, Slerp
 
 from psag.graph.reader import read_psag
@@ -68,11 +68,11 @@ class Track:
     def smoothed(self, sigma_frames: float) -> "Track":
         if sigma_frames <= 0 or len(self.frames) < 3:
             return self
-        p = gaussian_filter1d(self.T[:, :3, 3], sigma_frames, axis=0, mode="nearest")
+        x = self.frames.astype(float)
+        p = local_quadratic(self.T[:, :3, 3], x, sigma_frames)
         R0 = self.T[0, :3, :3]
         rv = Rotation.from_matrix(np.einsum("ji,njk->nik", R0, self.T[:, :3, :3])).as_rotvec()
-        rv = _continuous(rv)
-        rv = gaussian_filter1d(rv, sigma_frames, axis=0, mode="nearest")
+        rv = local_quadratic(_continuous(rv), x, sigma_frames)
         T = self.T.copy()
         T[:, :3, :3] = R0 @ Rotation.from_rotvec(rv).as_matrix()
         T[:, :3, 3] = p
@@ -84,6 +84,26 @@ class Track:
 
     def scale_at(self, t: float) -> np.ndarray:
         return np.array([np.interp(t, self.times, self.scale[:, a]) for a in range(3)])
+
+
+def local_quadratic(y: np.ndarray, x: np.ndarray, sigma: float) -> np.ndarray:
+    """y (n, d) at x (n,) smoothed by a quadratic fitted about each x with Gaussian weights of std
+    sigma (a Savitzky-Golay filter of Gaussian window, on uneven samples too).
+
+    A Gaussian average flattens a turning point by about sigma^2 / 2 times its curvature: the
+    bottom of a knife's stroke, which decides whether the cut goes through, rose 1 cm at sigma = 2
+    frames (ci cutting_vegetable, ground-truth perception: the reference replay then cut one piece
+    of two). The quadratic keeps a turning point unbiased to second order; it averages noise
+    somewhat less (white noise keeps 0.49 of its std at sigma = 2, against the Gaussian's 0.37)."""
+    out = np.empty_like(y, dtype=float)
+    for i in range(len(x)):
+        u = (x - x[i]) / sigma
+        w = np.exp(-0.5 * u * u)
+        A = np.stack([np.ones_like(u), u, u * u], 1)
+        M = (A * w[:, None]).T @ A
+        coef = np.linalg.lstsq(M, (A * w[:, None]).T @ y, rcond=None)[0]
+        out[i] = coef[0]
+    return out
 
 
 FLIPS = [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]

@@ -222,3 +222,23 @@ def test_a_wall_thickened_past_its_shape_at_a_coarse_grid_becomes_the_node_s_box
     shapes, cavity = collider_shapes(track, lib, 0.05, 1.0, notes)
     assert cavity is None and [s.kind for s in shapes] == ["box"]
     assert len(notes) == 1 and "does not resolve" in notes[0]
+
+
+def test_smoothing_keeps_the_bottom_of_a_stroke():
+    """A knife descends 6 cm at 7 mm a frame, rests two frames on the board and lifts 3 cm; its fits
+    are noisy by 2 mm. Smoothed, its lowest point stays within 3 mm of the true one, where a
+    Gaussian of the same sigma leaves it about 1 cm above (enough for a cut to fail), and the track
+    is closer to the truth than the Gaussian's."""
+    from scipy.ndimage import gaussian_filter1d
+
+    z = np.array([0.065, 0.065, 0.065, 0.065, 0.058, 0.051, 0.044, 0.037, 0.030, 0.023, 0.016, 0.009, 0.004,
+                  0.004, 0.034])
+    n = len(z)
+    noisy = z + np.random.default_rng(0).normal(0, 0.002, n)
+    t = _track("knife", "knife", "tool", "knife", 1, np.stack([np.zeros(n), np.zeros(n), noisy], 1), np.ones(3))
+    t = Track(**{**t.__dict__, "times": np.arange(n) * 0.1})
+    s = t.smoothed(2.0).T[:, 2, 3]
+    g = gaussian_filter1d(noisy, 2.0, mode="nearest")
+    assert abs(s.min() - z.min()) < 0.003
+    assert g.min() - z.min() > 0.008
+    assert np.sqrt(np.mean((s - z) ** 2)) < 0.6 * np.sqrt(np.mean((g - z) ** 2))
