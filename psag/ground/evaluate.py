@@ -1,9 +1,10 @@
 """Evaluation only (reads the corpus's ground truth): the recovered tool force against the recorded
 wrench, and held-out physics: the grounded trajectory replayed in the corpus's own scene.
 
-- Force: the twin's force of the material on the tool per action step against the corpus's
-  wrench of the matched collider averaged over the same span (magnitudes, so the frames of the two
-  worlds need not agree): RMSE (N), peak error (% of the true peak), Pearson correlation.
+- Force: the magnitude of the twin's force of the material on the tool per action step (its mean
+  over the step) against that of the corpus's force on the matched collider, averaged as a vector
+  over the same span (magnitudes, so the frames of the two worlds need not agree): RMSE (N), peak
+  error (% of the true peak), Pearson correlation.
 - Replay: the corpus scene of the video is rebuilt (true geometry, materials and simulation
   settings from its meta.json) and each of its scripted colliders matched to an actuated node is
   driven as the corpus drives it (one twist per frame towards a target), its target being its true
@@ -104,14 +105,17 @@ def force_metrics(psag: Psag, g: Grounding, corpus_dir: pathlib.Path, tools: dic
     for corpus_name, node in tools.items():
         gt = sorted((r for r in rows if r["collider"] == corpus_name), key=lambda r: r["frame"])
         t_gt = np.array([r["time"] for r in gt])
-        f_gt = np.array([np.linalg.norm(r["force"]) for r in gt])
+        f_gt = np.array([r["force"] for r in gt], float).reshape(-1, 3)
         est, true = [], []
         for k in range(g.schedule.n_steps):
-            # a corpus frame's wrench is the average over the step that ends at it
+            # a corpus frame's wrench is the average over the sim step that ends at it; the twin's is
+            # the average force vector over its action step, so the truth is the magnitude of the
+            # mean vector over the frames of that step (not the mean magnitude: a sawing knife's
+            # force turns from frame to frame, and its mean magnitude was up to 40 % larger)
             sel = (t_gt > times[k] + 1e-9) & (t_gt <= times[k + 1] + 1e-9)
             if sel.any():
                 est.append(float(np.linalg.norm(g.wrench[k, col_names.index(node), :3])))
-                true.append(float(f_gt[sel].mean()))
+                true.append(float(np.linalg.norm(f_gt[sel].mean(0))))
         est, true = np.asarray(est), np.asarray(true)
         m = {"node": node, "steps": len(est), "twin_force_N": est.round(4).tolist(), "true_force_N": true.round(4).tolist()}
         if len(est) >= 2:
