@@ -8,8 +8,9 @@ hand where it moves). A hand that wields a tool (in contact with a rigid tool no
 than with material) acts through that tool: it is not actuated, and the twin leaves it out, as
 the corpus's physics has no collider for a hand that grasps its tool (the slicer's hand grazes
 the pizza in a few frames of its PSAG; a palm box driven through the pizza is no part of the cut).
-Its reference pose at the action-step boundaries is its smoothed world pose, which is its pose in its receptacle's frame (the PSAG's `receptacle`) as the twin places that
-receptacle (reference_poses says why). A twist (v of the node origin, omega; world) per action step
+Its reference pose at the action-step boundaries is its smoothed world pose, which is its pose in
+its receptacle's frame (the PSAG's `receptacle`) as the twin places that receptacle
+(reference_poses says why). A twist (v of the node origin, omega; world) per action step
 carries one boundary pose onto the next.
 """
 from __future__ import annotations

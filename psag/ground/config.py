@@ -34,7 +34,7 @@ class GroundConfig:
     min_tool_cells: float = 2.0     # rigid colliders are dilated to at least this many cells thick
     # --- actions
     action_dt: float = 0.2          # s, one twist per actuated node per action step
-    smooth_frames: float = 2.0      # sigma (frames) of the local quadratic smoothing of the PSAG's reference poses
+    smooth_frames: float = 2.0      # sigma (frames) on the reference poses (positions: local quadratic, rotations: Gaussian)
     moving_m: float = 0.01          # a node whose reference moves this far (or turns 10 degrees) is actuated
     # --- Eq. 1
     lambda1: float = 1.0            # contact KL (+ separation cost of a cut)

@@ -1,9 +1,9 @@
 """The PSAG of one video as the grounding stage reads it: node tracks, contacts, subtasks.
 
 A node's reference trajectory is its pose per frame (world; the depth-source PSAG's world is the
-table frame, z up, table top at z = 0), smoothed over frames (positions, and rotation vectors about
-the first frame's pose, each by a local quadratic fit with Gaussian weights, local_quadratic) and
-interpolated in time.
+table frame, z up, table top at z = 0), smoothed over frames (positions by a local quadratic fit
+with Gaussian weights, local_quadratic; rotations by a Gaussian on the rotation vectors about the
+first frame's pose) and interpolated in time.
 Roles the twin needs are derived from what the PSAG has: a node is a hand by its label, deformable
 by the category of its retrieved shape (psag.shapes.library.DEFORMABLE) unless the PSAG's role for
 it is `tool` (what the hand wields is rigid in the five tasks), a piece when it has a parent.
@@ -14,6 +14,7 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation, Slerp
 
 from psag.graph.reader import read_psag
@@ -72,7 +73,10 @@ class Track:
         p = local_quadratic(self.T[:, :3, 3], x, sigma_frames)
         R0 = self.T[0, :3, :3]
         rv = Rotation.from_matrix(np.einsum("ji,njk->nik", R0, self.T[:, :3, :3])).as_rotvec()
-        rv = local_quadratic(_continuous(rv), x, sigma_frames)
+        # rotations keep the Gaussian: the fits' orientation noise is the PSAG's largest (a perceived
+        # knife turns 1-2 rad/s between action steps where the true one holds still; the quadratic
+        # passes 30-60 % more of that), and the tasks' turns are slow next to their strokes
+        rv = gaussian_filter1d(_continuous(rv), sigma_frames, axis=0, mode="nearest")
         T = self.T.copy()
         T[:, :3, :3] = R0 @ Rotation.from_rotvec(rv).as_matrix()
         T[:, :3, 3] = p
