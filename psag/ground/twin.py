@@ -223,6 +223,36 @@ def collider_shapes(track: Track, lib: Library | None, dx: float, min_cells: flo
         return box
 
 
+def thick_supports(name: str, shapes: list, T: np.ndarray, dx: float, min_cells: float, notes: list[str]) -> list:
+    """A still collider's level slab (a box whose thinnest axis is within 30 degrees of vertical)
+    thinner than `min_cells` cells is thickened downward to that, its top face kept: the grid
+    cannot hold material on a support under about a cell thick (the ci cutting board, 1.7 cm
+    at 1.9 cm cells, let the dough sink through it onto the table)."""
+    from psag.geometry import quat_to_matrix
+
+    out = []
+    for sh in shapes:
+        if sh.kind != "box":
+            out.append(sh)
+            continue
+        half = np.asarray(sh.params[:3], float)
+        Rs = quat_to_matrix(sh.quat)
+        up = (T[:3, :3] @ Rs).T @ np.array([0.0, 0.0, 1.0])      # world z in the box's axes
+        a = int(np.argmax(np.abs(up)))
+        need = 0.5 * min_cells * dx
+        if abs(up[a]) < math.cos(math.radians(30.0)) or half[a] >= need or a != int(np.argmin(half)):
+            out.append(sh)
+            continue
+        grow = need - half[a]
+        half[a] = need
+        # the centre moves down (world) by `grow`, in the collider frame
+        pos = np.asarray(sh.pos, float) - T[:3, :3].T @ np.array([0.0, 0.0, grow])
+        out.append(sim.Shape.box(half, tuple(pos), sh.quat))
+        notes.append(f"{name}: a support {2 * (need - grow):.4f} m thick, under {min_cells:g} cells: thickened "
+                     f"downward to {2 * need:.4f} m, its top kept")
+    return out
+
+
 def material_box(psag: Psag, bodies: list[Track], margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper corner of the material's extent over the video (pieces included), with margin."""
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
@@ -292,6 +322,8 @@ def build_twin(psag: Psag, cfg: GroundConfig, lib: Library | None, actuated: lis
             notes.append(f"{n}: a hand, a box of {HAND_PALM:g} times its size (its palm)")
         else:
             shapes, cavity = collider_shapes(t, lib, dx, cfg.min_tool_cells, notes)
+            if not kin:
+                shapes = thick_supports(n, shapes, T, dx, cfg.min_tool_cells, notes)
         kind = "hand" if t.is_hand else ("tool" if kin else "static")
         col = sim.Collider(n, shapes, tuple(T[:3, 3]), tuple(quat_wxyz(T[:3, :3])), friction=FRICTION[kind],
                            kinematic=kin, cavity=cavity, push_out=not (t.is_hand and kin))

@@ -242,3 +242,34 @@ def test_smoothing_keeps_the_bottom_of_a_stroke():
     assert abs(s.min() - z.min()) < 0.003
     assert g.min() - z.min() > 0.008
     assert np.sqrt(np.mean((s - z) ** 2)) < 0.6 * np.sqrt(np.mean((g - z) ** 2))
+
+
+def test_a_thin_support_is_thickened_downward():
+    """The board (1.5 cm) is thinner than two cells of the twin: its slab grows downward to two
+    cells, its top face where its retrieved shape has it (material rests on it, does not sink
+    through)."""
+    from psag.geometry import quat_to_matrix
+    from psag.ground.twin import collider_shapes
+
+    psag, lib = _psag()
+    cfg = GroundConfig(res=16, particles=400)
+    tw = build_twin(psag, cfg, lib, ["rolling_pin"], 0.0, 0.0)
+    dx = tw.dx
+    assert 0.015 < cfg.min_tool_cells * dx
+    T = psag.tracks["board"].T[0]
+
+    def slabs(shapes):
+        out = []
+        for sh in shapes:
+            R = T[:3, :3] @ quat_to_matrix(sh.quat)
+            c = T[:3, :3] @ np.asarray(sh.pos) + T[:3, 3]
+            h = (np.abs(R) @ np.asarray(sh.params[:3]))[2]
+            out.append((c[2] + h, 2 * h))
+        return out
+
+    before = slabs(collider_shapes(psag.tracks["board"], lib, dx, cfg.min_tool_cells, [])[0])
+    after = slabs(tw.colliders["board"].collider.shapes)
+    assert before[0][1] == pytest.approx(0.015, abs=1e-6)
+    assert after[0][1] == pytest.approx(cfg.min_tool_cells * dx)
+    assert after[0][0] == pytest.approx(before[0][0], abs=1e-9)
+    assert any("board: a support" in n for n in tw.notes)
