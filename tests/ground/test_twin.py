@@ -61,6 +61,35 @@ def test_no_actuated_node_is_a_clear_error():
         actuated_nodes(psag, 0.01, 0.0)
 
 
+def test_a_hand_that_wields_the_tool_acts_through_it():
+    """The pin's hand grazes the dough in two frames: it still wields the pin (11 frames of contact),
+    so it is neither actuated nor in the twin."""
+    psag, lib = _psag()
+    psag.contacts += [Contact(f, "hand", "dough", np.zeros((1, 3)), None) for f in (8, 9)]
+    assert actuated_nodes(psag, 0.01, 0.0) == ["rolling_pin"]
+    tw = build_twin(psag, GroundConfig(res=16, particles=400), lib, ["rolling_pin"], 0.0, 0.0)
+    assert "hand" not in tw.colliders
+
+
+def test_a_hand_that_holds_the_material_is_actuated_beside_the_tool():
+    """A hand that holds the dough (in contact with it in every frame, with the pin in a few) and
+    moves is driven, as the avocado's holding hand is."""
+    psag, _ = _psag()
+    psag.contacts = [c for c in psag.contacts if "hand" not in (c.src, c.dst)]
+    psag.contacts += [Contact(f, "hand", "dough", np.zeros((1, 3)), None) for f in range(11)]
+    psag.contacts += [Contact(f, "hand", "rolling_pin", np.zeros((1, 3)), None) for f in (3, 4)]
+    assert actuated_nodes(psag, 0.01, 0.0) == ["hand", "rolling_pin"]
+
+
+def test_no_material_is_a_clear_error_that_names_a_deformable_tool():
+    """A PSAG whose only deformable-category node is the hand's tool has no material to ground."""
+    psag, _ = _psag()
+    d = psag.tracks["dough"]
+    psag.tracks["dough"] = Track(**{**d.__dict__, "role": "tool"})
+    with pytest.raises(GroundError, match="roll_test.*no material.*dough is of a deformable category"):
+        actuated_nodes(psag, 0.01, 0.0)
+
+
 def test_twin_from_the_psag_alone():
     psag, lib = _psag()
     cfg = GroundConfig(res=16, particles=400)
@@ -193,3 +222,54 @@ def test_a_wall_thickened_past_its_shape_at_a_coarse_grid_becomes_the_node_s_box
     shapes, cavity = collider_shapes(track, lib, 0.05, 1.0, notes)
     assert cavity is None and [s.kind for s in shapes] == ["box"]
     assert len(notes) == 1 and "does not resolve" in notes[0]
+
+
+def test_smoothing_keeps_the_bottom_of_a_stroke():
+    """A knife descends 6 cm at 7 mm a frame, rests two frames on the board and lifts 3 cm; its fits
+    are noisy by 2 mm. Smoothed, its lowest point stays within 3 mm of the true one, where a
+    Gaussian of the same sigma leaves it about 1 cm above (enough for a cut to fail), and the track
+    is closer to the truth than the Gaussian's."""
+    from scipy.ndimage import gaussian_filter1d
+
+    z = np.array([0.065, 0.065, 0.065, 0.065, 0.058, 0.051, 0.044, 0.037, 0.030, 0.023, 0.016, 0.009, 0.004,
+                  0.004, 0.034])
+    n = len(z)
+    noisy = z + np.random.default_rng(0).normal(0, 0.002, n)
+    t = _track("knife", "knife", "tool", "knife", 1, np.stack([np.zeros(n), np.zeros(n), noisy], 1), np.ones(3))
+    t = Track(**{**t.__dict__, "times": np.arange(n) * 0.1})
+    s = t.smoothed(2.0).T[:, 2, 3]
+    g = gaussian_filter1d(noisy, 2.0, mode="nearest")
+    assert abs(s.min() - z.min()) < 0.003
+    assert g.min() - z.min() > 0.008
+    assert np.sqrt(np.mean((s - z) ** 2)) < 0.6 * np.sqrt(np.mean((g - z) ** 2))
+
+
+def test_a_thin_support_is_thickened_downward():
+    """The board (1.5 cm) is thinner than two cells of the twin: its slab grows downward to two
+    cells, its top face where its retrieved shape has it (material rests on it, does not sink
+    through)."""
+    from psag.geometry import quat_to_matrix
+    from psag.ground.twin import collider_shapes
+
+    psag, lib = _psag()
+    cfg = GroundConfig(res=16, particles=400)
+    tw = build_twin(psag, cfg, lib, ["rolling_pin"], 0.0, 0.0)
+    dx = tw.dx
+    assert 0.015 < cfg.min_tool_cells * dx
+    T = psag.tracks["board"].T[0]
+
+    def slabs(shapes):
+        out = []
+        for sh in shapes:
+            R = T[:3, :3] @ quat_to_matrix(sh.quat)
+            c = T[:3, :3] @ np.asarray(sh.pos) + T[:3, 3]
+            h = (np.abs(R) @ np.asarray(sh.params[:3]))[2]
+            out.append((c[2] + h, 2 * h))
+        return out
+
+    before = slabs(collider_shapes(psag.tracks["board"], lib, dx, cfg.min_tool_cells, [])[0])
+    after = slabs(tw.colliders["board"].collider.shapes)
+    assert before[0][1] == pytest.approx(0.015, abs=1e-6)
+    assert after[0][1] == pytest.approx(cfg.min_tool_cells * dx)
+    assert after[0][0] == pytest.approx(before[0][0], abs=1e-9)
+    assert any("board: a support" in n for n in tw.notes)
