@@ -35,22 +35,24 @@ STAGES = ("corpus", "perceive", "ground")
 VIDEOS = ("cutting_avocado", "cutting_vegetable", "slicing_pizza", "pouring_liquid")
 
 
-def bench_params(tmp: pathlib.Path, videos) -> pathlib.Path:
+def bench_params(tmp: pathlib.Path, videos, profile: str) -> pathlib.Path:
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["corpus"]["videos"] = {v: params["corpus"]["videos"][v] for v in videos}
-    params["profiles"]["ci"]["corpus"]["videos"] = {v: params["profiles"]["ci"]["corpus"]["videos"][v] for v in videos}
-    params["profiles"]["ci"]["ground"]["evaluate"] = False   # the PSAGs come from the default run, not this corpus
+    prof = params["profiles"][profile]
+    if prof.get("corpus", {}).get("videos"):
+        prof["corpus"]["videos"] = {v: prof["corpus"]["videos"][v] for v in videos}
+    prof.setdefault("ground", {})["evaluate"] = False   # the PSAGs come from the default run, not this corpus
     path = tmp / "params.yaml"
     path.write_text(yaml.safe_dump(params))
     return path
 
 
-def run(stage: str, workers: int, root: pathlib.Path, params: pathlib.Path) -> dict:
+def run(stage: str, workers: int, root: pathlib.Path, params: pathlib.Path, profile: str) -> dict:
     t0 = time.perf_counter()
     failed: list[str] = []
     with engine.scheduler("local", workers) as address:
         try:
-            stage_flow(stages.get(stage), address)(profile="ci", params_path=str(params), root=str(root))
+            stage_flow(stages.get(stage), address)(profile=profile, params_path=str(params), root=str(root))
         except StageFailed as e:    # a video the stage refuses is part of a batch: time the rest
             failed = sorted(e.failed)
     wall = time.perf_counter() - t0
@@ -65,9 +67,11 @@ def main(argv=None) -> int:
     ap.add_argument("--psag-data", default="/work/final/data", help="holds graph/<video>/ and shapes/default/")
     ap.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES)
     ap.add_argument("--out", default=str(ROOT / "reports/bench/pipeline.md"))
+    ap.add_argument("--profile", default="ci", choices=("ci", "default"),
+                    help="default: items of the main job's size (a corpus video is about a minute)")
     args = ap.parse_args(argv)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="psag-bench-"))
-    params = bench_params(tmp, args.videos)
+    params = bench_params(tmp, args.videos, args.profile)
     src = pathlib.Path(args.psag_data)
     results = {s: {} for s in args.stages}
     load = [os.getloadavg()[0]]
@@ -78,17 +82,17 @@ def main(argv=None) -> int:
                 if stage == "ground":
                     for v in args.videos:
                         shutil.copytree(src / "graph" / v, root / "data/graph" / v, dirs_exist_ok=True)
-                    shutil.copytree(src / "shapes/default", root / "data/shapes/ci", dirs_exist_ok=True)
+                    shutil.copytree(src / "shapes/default", root / f"data/shapes/{args.profile}", dirs_exist_ok=True)
                 print(f"{stage}, {n} worker(s) ...", flush=True)
-                results[stage][n] = run(stage, n, root, params)
+                results[stage][n] = run(stage, n, root, params, args.profile)
                 load.append(os.getloadavg()[0])
                 print(f"  {stage} {n}: {json.dumps(results[stage][n])}", flush=True)
-            write(pathlib.Path(args.out), args.videos, results, load)   # after each stage: a stopped run keeps its figures
+            write(pathlib.Path(args.out), args.videos, results, load, args.profile)   # after each stage: a stopped run keeps its figures
     shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
 
-def write(out: pathlib.Path, videos, results: dict, load: list[float]) -> None:
+def write(out: pathlib.Path, videos, results: dict, load: list[float], profile: str = "ci") -> None:
     rows = []
     done = {stage: r for stage, r in results.items() if 1 in r and 2 in r}
     for stage in results:
@@ -103,11 +107,11 @@ def write(out: pathlib.Path, videos, results: dict, load: list[float]) -> None:
     total2 = sum(r[2]["wall_s"] for r in done.values())
     text = f"""# Parallel batches: corpus, perceive and ground on 1 and 2 Dask workers
 
-`PYTHONPATH=$PWD .venv/bin/python benchmarks/pipeline.py` ({time.strftime('%Y-%m-%d', time.gmtime())},
+`PYTHONPATH=$PWD .venv/bin/python benchmarks/pipeline.py --profile {profile}{' --out ' + out.name if out.name != 'pipeline.md' else ''}` ({time.strftime('%Y-%m-%d', time.gmtime())},
 {platform.processor() or platform.machine()}, {os.cpu_count()} cores). Each stage runs through the generic flow on a local Dask cluster of 1,
-then 2 worker processes (flows/engine.py: Prefect's DaskTaskRunner), ci profile, {len(videos)} videos
+then 2 worker processes (flows/engine.py: Prefect's DaskTaskRunner), {profile} profile, {len(videos)} videos
 ({', '.join(videos)}), a fresh workspace per worker count (nothing cached). The wall includes the
-cluster's start. ground grounds the default run's PSAGs (data/graph of /work/final) at ci size, evaluation off.
+cluster's start. ground grounds the default run's PSAGs (--psag-data) at {profile} size, evaluation off.
 
 Load average {min(load):.1f} to {max(load):.1f} on {os.cpu_count()} cores (sampled before and after each run). On a
 machine shared with other work the kernel shares the CPU per process, so a second worker gains a
