@@ -3,6 +3,12 @@
 `PoseIK` solves for the joint angles of one arm that put its tool frame at a world pose, within
 the joint limits and keeping a clearance between the two arms (tools included), with restarts
 from random seeds; it raises `UnreachablePose` with the best residual when no solution exists.
+A tool that is round about an axis of its own frame through its origin (the pouring carton's
+cylinder) may be given that axis (`free_axis`): the IK then constrains only the axis's direction
+and searches the turn about it (the solution's pose says which it took). A solution is taken when
+its forward kinematics passes the check (within 1 mm and 1 deg, the joint limits, the clearance),
+whatever the solver's own verdict on its tighter tolerances (ik_position_tol, ik_angle_tol_deg):
+near the edge of the workspace the solver may stop 0.2 mm and 0.4 deg off and call that a failure.
 `DiffIK` streams Cartesian targets through Drake's differential IK (a QP with joint position and
 velocity limits) on the arm's control plant.
 """
@@ -75,8 +81,10 @@ class PoseIK:
         pairs = qo.ComputeSignedDistancePairwiseClosestPoints(max_distance=1.0)
         return min([p.distance for p in pairs], default=np.inf)
 
-    def solve(self, arm: str, X_WT, q_current: np.ndarray | None = None) -> IKSolution:
-        """Joint angles of `arm` that put its tool frame at X_WT; the other arm stays at q_current."""
+    def solve(self, arm: str, X_WT, q_current: np.ndarray | None = None, free_axis=None) -> IKSolution:
+        """Joint angles of `arm` that put its tool frame at X_WT; the other arm stays at q_current.
+        free_axis (tool frame): only that axis's direction is constrained (the turn about it is free)
+        and the solution's angle error is that axis's."""
         from pydrake.multibody.inverse_kinematics import InverseKinematics
         from pydrake.solvers import Solve
 
@@ -89,6 +97,7 @@ class PoseIK:
         idx = _arm_position_indices(plant, a.model)
         tool_frame = a.tool_body.body_frame()
         tol_p, tol_a = self.cfg.ik_position_tol, np.radians(self.cfg.ik_angle_tol_deg)
+        axis = None if free_axis is None else np.asarray(free_axis, float) / np.linalg.norm(free_axis)
 
         seeds = [q_current[idx], panda.HOME_Q, np.array(a.q0)]
         seeds += [self._rng.uniform(self.lo, self.hi) for _ in range(self.cfg.ik_restarts)]
@@ -101,23 +110,30 @@ class PoseIK:
                 prog.AddBoundingBoxConstraint(q_current[others], q_current[others], qv[others])
             ik.AddPositionConstraint(tool_frame, np.zeros(3), plant.world_frame(),
                                      X_WT.translation() - tol_p / np.sqrt(3), X_WT.translation() + tol_p / np.sqrt(3))
-            ik.AddOrientationConstraint(plant.world_frame(), X_WT.rotation(), tool_frame,
-                                        _identity_rotation(), tol_a)
+            if axis is None:
+                ik.AddOrientationConstraint(plant.world_frame(), X_WT.rotation(), tool_frame,
+                                            _identity_rotation(), tol_a)
+            else:
+                ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), X_WT.rotation().matrix() @ axis,
+                                                    tool_frame, axis, 0.0, tol_a)
             ik.AddMinimumDistanceLowerBoundConstraint(self.cfg.ik_min_distance, 0.05)
             q_guess = q_current.copy()
             q_guess[idx] = seed
             prog.AddQuadraticErrorCost(np.eye(len(idx)) * 1e-2, q_current[idx], qv[idx])
             result = Solve(prog, q_guess)
             q = result.GetSolution(qv)
-            sol = self._check(arm, X_WT, q, idx)
+            sol = self._check(arm, X_WT, q, idx, axis)
             if best is None or _score(sol) < _score(best):
                 best = sol
-            if result.is_success() and self._acceptable(sol):
+            if self._acceptable(sol):      # the check's own verdict, not the solver's (see the module doc)
                 return sol
         raise UnreachablePose(self._explain(arm, X_WT, best))
 
-    def _check(self, arm, X_WT, q, idx) -> IKSolution:
-        dp, da = pose_error(self.tool_pose(q, arm), X_WT)
+    def _check(self, arm, X_WT, q, idx, axis=None) -> IKSolution:
+        X = self.tool_pose(q, arm)
+        dp, da = pose_error(X, X_WT)
+        if axis is not None:
+            da = axis_error_deg(X, X_WT, axis)
         return IKSolution(q, q[idx], dp, da, self.min_distance(q))
 
     def _acceptable(self, s: IKSolution) -> bool:
@@ -140,6 +156,13 @@ class PoseIK:
         p = np.round(X_WT.translation(), 4).tolist()
         return (f"arm {arm!r}: tool pose at {p} is unreachable: {why} "
                 f"(best residual {s.position_error * 1e3:.1f} mm, {s.angle_error_deg:.1f} deg)")
+
+
+def axis_error_deg(X_a, X_b, axis) -> float:
+    """Angle [deg] between the tool-frame `axis` of two RigidTransforms (the turn about it ignored)."""
+    a = X_a.rotation().matrix() @ axis
+    b = X_b.rotation().matrix() @ axis
+    return float(np.degrees(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0))))
 
 
 def _score(s: IKSolution) -> float:

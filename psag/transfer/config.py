@@ -28,16 +28,20 @@ class ToolMount:
     rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)  # its axes (extrinsic xyz, deg)
     # a tool round about this category axis (a roller): its turning about it is not the robot's to follow
     spin_axis: tuple[float, float, float] | None = None
+    # the robot's tool is round about this axis of its own (robot tool) frame through its origin (the carton's
+    # cylinder, its liquid centred on it): the pose IK may turn it about that axis to reach a key pose
+    ik_free_axis: tuple[float, float, float] | None = None
 
 
 def _default_tools() -> dict[str, ToolMount]:
     # knife: the robot's blade box is centred 3 cm above its edge, its z pointing from the flange to the edge;
     # rolling pin and slicer: the roller / wheel axis through the origin, z away from the flange (down);
-    # carton: the robot's carton is centred 3.5 cm behind and 9 cm below the pouring lip
+    # carton: the robot's carton is centred 3.5 cm behind and 9 cm below the pouring lip; a cylinder about its
+    # tool z (it pours over whichever rim point is lowest), so the IK may turn it about that axis
     return {"knife": ToolMount((0.0, 0.0, 0.03), (180.0, 0.0, 0.0)),
             "rolling_pin": ToolMount((0.0, 0.0, 0.0), (180.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
             "slicer": ToolMount((0.0, 0.0, 0.0), (180.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
-            "carton": ToolMount((-0.035, 0.0, -0.09), (0.0, 0.0, 0.0))}
+            "carton": ToolMount((-0.035, 0.0, -0.09), (0.0, 0.0, 0.0), None, (0.0, 0.0, 1.0))}
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,8 @@
 
 Key poses (the retargeted trajectory's samples) are solved by Drake's InverseKinematics
 (psag.robot.ik.PoseIK: joint limits, the clearance between the arms, restarts, each seeded by
-the previous key's solution); between them the tool pose is interpolated (linear position,
+the previous key's solution; a tool round about an axis of its frame, the carton, is free to turn
+about it: the key pose then takes the turn its IK solution found); between them the tool pose is interpolated (linear position,
 slerp orientation) and tracked by Drake's differential IK (psag.robot.ik.DiffIK) at the control
 period from the first key's solution. Checked: joint position and velocity limits,
 the tracking residual of every step, the arm-arm clearance over the program. An arm that drives
@@ -85,19 +86,24 @@ def _quat_wxyz(R: np.ndarray) -> np.ndarray:
 
 
 def plan_arm(pose_ik, diff_ik, arm: str, t_key: np.ndarray, X_key: np.ndarray, f_key: np.ndarray,
-             dt: float, q_start: np.ndarray) -> tuple[ArmProgram, np.ndarray]:
+             dt: float, q_start: np.ndarray, free_axis=None) -> tuple[ArmProgram, np.ndarray]:
     """Joint trajectory of `arm` following key tool poses X_key at times t_key; returns the
-    program and the station's full q of the first key solution."""
+    program and the station's full q of the first key solution. free_axis (tool frame): the tool is
+    round about it, the IK may turn it about that axis (each key pose takes the turn its solution has,
+    each key seeded by the one before, so the turn changes little from key to key)."""
     from psag.robot.ik import UnreachablePose, pose_error
     from pydrake.math import RigidTransform
 
     q_full = np.asarray(q_start, float).copy()
+    X_key = np.array(X_key, float)
     keys, key_res = [], []
     for k, X in enumerate(X_key):
         try:
-            sol = pose_ik.solve(arm, RigidTransform(X), q_full)
+            sol = pose_ik.solve(arm, RigidTransform(X), q_full, free_axis=free_axis)
         except UnreachablePose as exc:
             raise UnreachableKey(f"key pose {k} of {len(X_key)} (t = {t_key[k]:.3f} s): {exc}", k, len(X_key)) from None
+        if free_axis is not None:        # the turn about the free axis the solution took; the position stays the target's
+            X_key[k, :3, :3] = pose_ik.tool_pose(sol.q, arm).rotation().matrix()
         q_full = sol.q
         keys.append(sol.q_arm)
         key_res.append((sol.position_error * 1e3, sol.angle_error_deg))

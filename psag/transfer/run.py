@@ -238,7 +238,8 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
             except UnreachablePose as exc:
                 raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
             q_start, held[a.name] = sol.q, sol.q_arm
-    ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start)
+    ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start,
+                     free_axis=m.ik_free_axis)
     ap.tool = tool
     arms = {arm: ap}
     for a in scenario.arms:
@@ -268,7 +269,8 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
               "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
     p = Program(scenario.name, cfg.robot.control_dt, arms, header)
     limits = checks(p, lo, hi, vel)
-    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation,
+             "ik_free_axis": None if m.ik_free_axis is None else list(m.ik_free_axis), "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
              "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),

@@ -64,3 +64,59 @@ def test_differential_ik_streams_to_a_target_within_limits():
     from psag.robot.ik import to_rigid_transform
     dp, da = pose_error(d.tool_pose(q), to_rigid_transform(target))
     assert dp < 1e-3 and da < 1.0
+
+
+def test_pose_the_solver_calls_a_failure_is_taken_when_its_check_passes(monkeypatch):
+    # Ground truth: a configuration's forward kinematics, moved 0.2 mm and turned 0.4 deg: the known
+    # configuration is within the check's 1 mm / 1 deg. The solver is made to report failure on every
+    # solve (as SNOPT did at the edge of the workspace on the ci pouring trial, 0.2 mm / 0.4 deg off
+    # against its own 0.2 mm / 0.2 deg): the pose is still taken, on forward kinematics, limits and clearance.
+    import dataclasses
+    import pydrake.solvers as solvers
+    from pydrake.math import RigidTransform, RotationMatrix
+    ik = PoseIK(load_scenario("pour_liquid"), dataclasses.replace(RobotConfig(), ik_restarts=1))
+    q_base = ik.station.default_q()
+    idx = [ik.plant.GetJointByName(j, ik.station.arms["right"].model).position_start() for j in panda.JOINTS]
+    q = q_base.copy()
+    q[idx] = ik.station.arms["right"].q0
+    X = ik.tool_pose(q, "right")
+    target = RigidTransform(X.rotation().multiply(RotationMatrix.MakeXRotation(np.radians(0.4))),
+                            X.translation() + [2e-4, 0.0, 0.0])
+    real = solvers.Solve
+
+    class Failed:
+        def __init__(self, r):
+            self.r = r
+
+        def is_success(self):
+            return False
+
+        def GetSolution(self, v):
+            return self.r.GetSolution(v)
+
+    monkeypatch.setattr(solvers, "Solve", lambda *a, **k: Failed(real(*a, **k)))
+    s = ik.solve("right", target, q_base)
+    dp, da = pose_error(ik.tool_pose(s.q, "right"), target)
+    assert dp <= 1e-3 and da <= 1.0
+    assert np.all(s.q_arm >= ik.lo - 1e-6) and np.all(s.q_arm <= ik.hi + 1e-6)
+    assert s.min_distance >= ik.cfg.ik_min_distance - 1e-4
+
+
+def test_free_axis_turns_a_round_tool_to_reach():
+    # Ground truth: a configuration of the carton arm and its forward kinematics X. The target asks for
+    # X turned 180 deg about the carton's axis (tool z) at the same point: with the axis free, the known
+    # configuration is a solution, so the pose is reached with the axis where the target has it.
+    from pydrake.math import RigidTransform, RotationMatrix
+    ik = PoseIK(load_scenario("pour_liquid"), RobotConfig(ik_restarts=4))
+    q_base = ik.station.default_q()
+    idx = [ik.plant.GetJointByName(j, ik.station.arms["right"].model).position_start() for j in panda.JOINTS]
+    q = q_base.copy()
+    q[idx] = ik.station.arms["right"].q0
+    X = ik.tool_pose(q, "right")
+    target = RigidTransform(X.rotation().multiply(RotationMatrix.MakeZRotation(np.pi)), X.translation())
+    s = ik.solve("right", target, q_base, free_axis=(0.0, 0.0, 1.0))
+    Xs = ik.tool_pose(s.q, "right")
+    assert np.linalg.norm(Xs.translation() - target.translation()) <= 1e-3
+    z_got, z_want = Xs.rotation().matrix()[:, 2], target.rotation().matrix()[:, 2]
+    assert np.degrees(np.arccos(np.clip(z_got @ z_want, -1, 1))) <= 1.0
+    assert s.angle_error_deg <= 1.0 and s.min_distance >= ik.cfg.ik_min_distance - 1e-4

@@ -78,3 +78,28 @@ def test_slowed_stretches_each_segment_to_the_tool_limits():
     np.testing.assert_allclose(t2, [0.0, 0.25, 0.45, 0.55])
     assert f == pytest.approx(0.55 / 0.3)
     assert slowed(t, X, 1.0, 180.0)[1] == 1.0
+
+
+def test_plan_arm_with_a_free_axis_keeps_the_axis_and_follows_the_turn_it_solved():
+    # Ground truth: key poses made by forward kinematics of the carton arm's start configuration, then
+    # turned about the carton's axis (tool z) by 90 and 150 deg: a known solution keeps each axis and
+    # position. The program's key poses are the turn the IK took: the commanded pose at each key is the
+    # forward kinematics of the tracked joints there, and its axis is the target's.
+    from psag.robot.config import RobotConfig
+    from psag.robot.ik import DiffIK, PoseIK
+    from psag.robot.scenario import load_scenario
+    sc, cfg = load_scenario("pour_liquid"), RobotConfig(ik_restarts=3)
+    pose_ik, diff_ik = PoseIK(sc, cfg), DiffIK(sc, "right", cfg)
+    q0 = pose_ik.station.default_q()
+    X0 = pose_ik.tool_pose(q0, "right").GetAsMatrix4()
+    turn = lambda deg: Rotation.from_euler("z", deg, degrees=True).as_matrix()
+    X_key = np.stack([X0, X0.copy(), X0.copy()])
+    X_key[1, :3, :3] = X0[:3, :3] @ turn(90)
+    X_key[2, :3, :3] = X0[:3, :3] @ turn(150)
+    X_key[2, :3, 3] += [0.0, 0.02, 0.02]
+    ap, _ = plan_arm(pose_ik, diff_ik, "right", np.array([0.0, 0.5, 1.0]), X_key, np.zeros((3, 3)), 0.002, q0,
+                     free_axis=(0.0, 0.0, 1.0))
+    for k, s in enumerate((0, 250, 500)):
+        np.testing.assert_allclose(ap.tool_pose[s, :3, 3], X_key[k, :3, 3], atol=1e-9)
+        assert np.degrees(np.arccos(np.clip(ap.tool_pose[s, :3, 2] @ X_key[k, :3, 2], -1, 1))) <= 1.0
+    assert ap.track_residual_mm.max() < 1.0 and ap.track_residual_deg.max() < 1.0
