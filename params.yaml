@@ -490,7 +490,9 @@ profiles:
         height: 240
       key_stride: 2
       robot:
-        ik_restarts: 4
+        # the default's 12: restarts cost only where a key pose fails (a solve ~0.05 s), and 4 random seeds
+        # left the ci YODO pouring trial's key pose 4 (carton 0.67 m out) 0.3 mm / 1.1 deg short, 12 reach it
+        ik_restarts: 12
       reoptimise: true         # Eq. 1 again in the cell (psag.ground at its ci size): ~1 min a scene here
       ground:
         res: 16

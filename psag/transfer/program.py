@@ -58,6 +58,7 @@ class ArmProgram:
     track_residual_mm: np.ndarray | None = None        # (S,) FK(q) vs commanded
     track_residual_deg: np.ndarray | None = None
     branch_changes: int = 0       # key poses whose IK solution lies on another branch than the tracked joints
+    key_times: np.ndarray | None = None                # (K,) s, the key poses' times in the program
 
 
 @dataclass
@@ -86,11 +87,13 @@ def _quat_wxyz(R: np.ndarray) -> np.ndarray:
 
 
 def plan_arm(pose_ik, diff_ik, arm: str, t_key: np.ndarray, X_key: np.ndarray, f_key: np.ndarray,
-             dt: float, q_start: np.ndarray, free_axis=None) -> tuple[ArmProgram, np.ndarray]:
+             dt: float, q_start: np.ndarray, free_axis=None, retime=None) -> tuple[ArmProgram, np.ndarray]:
     """Joint trajectory of `arm` following key tool poses X_key at times t_key; returns the
     program and the station's full q of the first key solution. free_axis (tool frame): the tool is
     round about it, the IK may turn it about that axis (each key pose takes the turn its solution has,
-    each key seeded by the one before, so the turn changes little from key to key)."""
+    each key seeded by the one before, so the turn mostly changes little from key to key). retime
+    (t_key, X_key) -> key times: applied to the key poses as solved (a turn the IK took between two keys
+    must keep to the tool's rate limit too); the program's key times are then ArmProgram.key_times."""
     from psag.robot.ik import UnreachablePose, pose_error
     from pydrake.math import RigidTransform
 
@@ -107,6 +110,8 @@ def plan_arm(pose_ik, diff_ik, arm: str, t_key: np.ndarray, X_key: np.ndarray, f
         q_full = sol.q
         keys.append(sol.q_arm)
         key_res.append((sol.position_error * 1e3, sol.angle_error_deg))
+    if retime is not None:
+        t_key = np.asarray(retime(np.asarray(t_key, float), X_key), float)
     t = np.arange(0.0, t_key[-1] - t_key[0] + 1e-9, dt) + t_key[0]
     X = _interp_poses(t_key, X_key, t)
     F = np.stack([np.interp(t, t_key, f_key[:, i]) for i in range(3)], 1)
@@ -128,6 +133,7 @@ def plan_arm(pose_ik, diff_ik, arm: str, t_key: np.ndarray, X_key: np.ndarray, f
     qd = np.vstack([np.zeros((1, 7)), np.diff(q, axis=0) / dt])
     ap = ArmProgram(arm, None, t, q, qd, X, F, key_res, res_mm, res_deg)
     ap.branch_changes = jumps
+    ap.key_times = np.asarray(t_key, float)
     return ap, q_full
 
 

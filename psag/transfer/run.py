@@ -238,8 +238,14 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
             except UnreachablePose as exc:
                 raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
             q_start, held[a.name] = sol.q, sol.q_arm
+    # a turn about a free axis that the IK took is slowed like the rest (the key times from the solved poses)
+    retime = None if m.ik_free_axis is None else (
+        lambda t, X: slowed(times[keys], X, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)[0])
     ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start,
-                     free_axis=m.ik_free_axis)
+                     free_axis=m.ik_free_axis, retime=retime)
+    if retime is not None:
+        t_key = ap.key_times
+        stretch = float((t_key[-1] - t_key[0]) / (times[keys][-1] - times[keys][0])) if len(keys) > 1 else 1.0
     ap.tool = tool
     arms = {arm: ap}
     for a in scenario.arms:

@@ -97,9 +97,16 @@ def test_plan_arm_with_a_free_axis_keeps_the_axis_and_follows_the_turn_it_solved
     X_key[1, :3, :3] = X0[:3, :3] @ turn(90)
     X_key[2, :3, :3] = X0[:3, :3] @ turn(150)
     X_key[2, :3, 3] += [0.0, 0.02, 0.02]
+    from psag.transfer.run import slowed
     ap, _ = plan_arm(pose_ik, diff_ik, "right", np.array([0.0, 0.5, 1.0]), X_key, np.zeros((3, 3)), 0.002, q0,
-                     free_axis=(0.0, 0.0, 1.0))
-    for k, s in enumerate((0, 250, 500)):
+                     free_axis=(0.0, 0.0, 1.0), retime=lambda t, X: slowed(t, X, 0.2, 45.0)[0])
+    for k, tk in enumerate(ap.key_times):
+        s = int(round((tk - ap.key_times[0]) / 0.002))
         np.testing.assert_allclose(ap.tool_pose[s, :3, 3], X_key[k, :3, 3], atol=1e-9)
         assert np.degrees(np.arccos(np.clip(ap.tool_pose[s, :3, 2] @ X_key[k, :3, 2], -1, 1))) <= 1.0
     assert ap.track_residual_mm.max() < 1.0 and ap.track_residual_deg.max() < 1.0
+    # the retimed program keeps to the tool's limits whatever turn the IK took (45 deg/s, 0.2 m/s)
+    R = ap.tool_pose[:, :3, :3]
+    rate = [np.degrees(Rotation.from_matrix(R[i].T @ R[i + 1]).magnitude()) / 0.002 for i in range(len(R) - 1)]
+    assert max(rate) <= 45.0 * 1.01
+    assert np.linalg.norm(np.diff(ap.tool_pose[:, :3, 3], axis=0), axis=1).max() / 0.002 <= 0.2 * 1.01
