@@ -238,7 +238,14 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
             except UnreachablePose as exc:
                 raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
             q_start, held[a.name] = sol.q, sol.q_arm
-    ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start)
+    # a turn about a free axis that the IK took is slowed like the rest (the key times from the solved poses)
+    retime = None if m.ik_free_axis is None else (
+        lambda t, X: slowed(times[keys], X, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)[0])
+    ap, _ = plan_arm(pose_ik, diff_ik, arm, t_key, X_key, force[keys], cfg.robot.control_dt, q_start,
+                     free_axis=m.ik_free_axis, retime=retime)
+    if retime is not None:
+        t_key = ap.key_times
+        stretch = float((t_key[-1] - t_key[0]) / (times[keys][-1] - times[keys][0])) if len(keys) > 1 else 1.0
     ap.tool = tool
     arms = {arm: ap}
     for a in scenario.arms:
@@ -268,7 +275,8 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
               "force_source": "psag edges" if has_force else "none: the PSAG carries no forces (targets are zero)"}
     p = Program(scenario.name, cfg.robot.control_dt, arms, header)
     limits = checks(p, lo, hi, vel)
-    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation, "key_poses": int(len(keys)), "steps": int(len(ap.t)),
+    facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation,
+             "ik_free_axis": None if m.ik_free_axis is None else list(m.ik_free_axis), "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
              "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
