@@ -184,6 +184,10 @@ def _wrench_rows(g, names) -> list[dict]:
 
 def summarize(cfg: GroundConfig, ws: Workspace, results) -> dict:
     from psag.ground.metrics import summary
+    # dvc.yaml names every source's folder as an output and DVC refuses a missing one: a source that is
+    # not configured (default: graph only) leaves its folder there, empty
+    for folder in SOURCES.values():
+        ws.data(folder).mkdir(parents=True, exist_ok=True)
     return summary(results)
 
 
