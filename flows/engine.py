@@ -72,6 +72,10 @@ def shared_api() -> Iterator[str]:
     from prefect.settings import PREFECT_API_URL, temporary_settings
 
     server = SubprocessASGIServer()
+    # a singleton: inside a flow that started it (the batch flow's own temporary server) it is running
+    # already, and stopping it here would cut that flow off from its API before it reports its end
+    # (`psag batch` then exited 1 with every stage done)
+    started_here = not server.running
     server.start()
     os.environ["PREFECT_API_URL"] = server.api_url
     try:
@@ -79,7 +83,8 @@ def shared_api() -> Iterator[str]:
             yield server.api_url
     finally:
         os.environ.pop("PREFECT_API_URL", None)
-        server.stop()
+        if started_here:
+            server.stop()
 
 
 def task_runner(address: str):

@@ -69,3 +69,25 @@ def test_two_workers_write_the_bytes_and_records_of_one(tmp_path):
     assert [k for k in one if one[k] != two[k]] == []
     assert _records(roots[1]) == _records(roots[2]) and len(_records(roots[1])) == len(VIDEOS)
     assert os.environ.get("PREFECT_API_URL") == api   # the shared server is gone with its context
+
+
+def test_shared_api_leaves_a_server_it_did_not_start_running(monkeypatch):
+    # The batch flow runs on Prefect's temporary server (a singleton) and opens the local Dask cluster
+    # inside it: leaving that cluster must not stop the flow's server, or the flow cannot report its
+    # end (`psag batch` exited 1 after every stage had finished). A server it started, it stops.
+    from prefect.server.api.server import SubprocessASGIServer
+
+    monkeypatch.delenv("PREFECT_API_URL", raising=False)
+    server = SubprocessASGIServer()
+    assert not server.running
+    try:
+        server.start()                        # as Prefect does for a flow without an API URL
+        with engine.shared_api() as url:
+            assert url == server.api_url
+        assert server.running
+    finally:
+        server.stop()
+    with engine.shared_api() as url:
+        own = SubprocessASGIServer()          # the singleton shared_api started itself
+        assert own.running and own.api_url == url
+    assert not own.running
