@@ -11,7 +11,9 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing system packages: ${missing[*]}"
   if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+  # debconf's "delaying package configuration, since apt-utils is not installed" is harmless here
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" 2>&1 >/dev/null \
+    | { grep -v "^debconf: delaying package configuration" || true; } >&2
 fi
 
 PY=${PYTHON:-python3.11}
@@ -26,6 +28,8 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   quiet() { "$@" 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }; return "${PIPESTATUS[0]}"; }
   quiet .venv/bin/pip install -q --upgrade pip
   quiet .venv/bin/pip install -q -r requirements.txt
-  quiet .venv/bin/pip install -q --no-deps -e .
+  # PYTHONWARNINGS: setuptools' "Editable installation" banner (a BuildBackendWarning about
+  # same-named folders, which this layout does not have) says nothing a user can act on
+  PYTHONWARNINGS=ignore quiet .venv/bin/pip install -q --no-deps -e .
   echo "$want" > "$stamp"
 fi
