@@ -2,6 +2,8 @@
 import json
 import os
 import pathlib
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -71,23 +73,35 @@ def test_two_workers_write_the_bytes_and_records_of_one(tmp_path):
     assert os.environ.get("PREFECT_API_URL") == api   # the shared server is gone with its context
 
 
-def test_shared_api_leaves_a_server_it_did_not_start_running(monkeypatch):
+# In a fresh interpreter: Prefect's temporary server is a process-wide singleton that an earlier test's
+# flow may have started already (the test would then see it running before it starts it).
+_SERVER_CHECK = """
+import os
+from flows import engine
+from prefect.server.api.server import SubprocessASGIServer
+os.environ.pop("PREFECT_API_URL", None)
+server = SubprocessASGIServer()
+assert not server.running
+try:
+    server.start()                        # as Prefect does for a flow without an API URL
+    with engine.shared_api() as url:
+        assert url == server.api_url
+    assert server.running, "shared_api stopped a server it did not start"
+finally:
+    server.stop()
+with engine.shared_api() as url:
+    own = SubprocessASGIServer()          # the singleton shared_api started itself
+    assert own.running and own.api_url == url
+assert not own.running, "shared_api left the server it started running"
+print("ok")
+"""
+
+
+def test_shared_api_leaves_a_server_it_did_not_start_running():
     # The batch flow runs on Prefect's temporary server (a singleton) and opens the local Dask cluster
     # inside it: leaving that cluster must not stop the flow's server, or the flow cannot report its
     # end (`psag batch` exited 1 after every stage had finished). A server it started, it stops.
-    from prefect.server.api.server import SubprocessASGIServer
-
-    monkeypatch.delenv("PREFECT_API_URL", raising=False)
-    server = SubprocessASGIServer()
-    assert not server.running
-    try:
-        server.start()                        # as Prefect does for a flow without an API URL
-        with engine.shared_api() as url:
-            assert url == server.api_url
-        assert server.running
-    finally:
-        server.stop()
-    with engine.shared_api() as url:
-        own = SubprocessASGIServer()          # the singleton shared_api started itself
-        assert own.running and own.api_url == url
-    assert not own.running
+    env = {k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"}
+    proc = subprocess.run([sys.executable, "-c", _SERVER_CHECK], cwd=ROOT, env=env, capture_output=True,
+                          text=True, timeout=240)
+    assert proc.returncode == 0 and proc.stdout.strip().endswith("ok"), proc.stderr[-3000:]
