@@ -11,6 +11,7 @@ scene re-renders that video alone.
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 
 import pyarrow as pa
@@ -24,7 +25,7 @@ from psag.corpus.scene import load_spec, spec_path
 from psag.stage import Item, ItemResult, Stage, Workspace
 
 MANIFEST = TableContract(
-    name="corpus_manifest", version=2,
+    name="corpus_manifest", version=3,   # v3: paths relative to the manifest's folder
     fields=tuple(pa.field(n, t, nullable=nl) for n, t, nl in (
         ("video", pa.string(), False), ("task", pa.string(), True), ("scene", pa.string(), True),
         ("frames", pa.int32(), False), ("fps", pa.float64(), False), ("width", pa.int32(), False),
@@ -105,13 +106,21 @@ def summarize(cfg: CorpusConfig, results: dict[str, dict]) -> dict:
 
 
 def write_manifest(results: dict[str, dict], path) -> None:
+    """One row per video; its paths relative to the manifest's folder, so a clone elsewhere writes the same
+    bytes (absolute paths made data/corpus's hash differ between checkouts)."""
+    path = pathlib.Path(path)
+    here = path.parent.resolve()
+
+    def rel(p) -> str | None:
+        return None if p is None else os.path.relpath(pathlib.Path(p).resolve(), here)
+
     rows = []
     for video, paths in sorted(results.items()):
         meta = json.loads(pathlib.Path(paths["meta"]).read_text())
         rows.append(dict(video=video, task=meta.get("task"), scene=meta.get("scene"), frames=meta["frames"],
                          fps=meta["fps"], width=meta["width"], height=meta["height"],
-                         success=meta.get("success", {}).get("success"), dir=str(pathlib.Path(paths["meta"]).parent),
-                         video_path=paths["video"], gt_path=paths.get("gt"), meta_path=paths["meta"]))
+                         success=meta.get("success", {}).get("success"), dir=rel(pathlib.Path(paths["meta"]).parent),
+                         video_path=rel(paths["video"]), gt_path=rel(paths.get("gt")), meta_path=rel(paths["meta"])))
     MANIFEST.write(rows, path)
 
 

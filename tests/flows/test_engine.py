@@ -60,7 +60,7 @@ def test_two_workers_write_the_bytes_and_records_of_one(tmp_path):
     root, roots = tmp_path / "ws", {n: tmp_path / f"workers{n}" for n in (1, 2)}
     with engine.shared_api():   # one Prefect server for both runs and their workers
         for n, kept in roots.items():
-            root.mkdir()        # the same place each time: the manifest holds absolute paths
+            root.mkdir()        # the same place each time: the Prefect records name absolute paths
             with engine.scheduler("local", n) as address:
                 outcome = stage_flow(corpus, address)(profile="ci", params_path=str(tmp_path / "params.yaml"),
                                                       root=str(root))
