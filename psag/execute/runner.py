@@ -45,8 +45,9 @@ def tool_arm(scenario, transfer: TransferConfig) -> tuple[str, str]:
     return robot_tool(scenario, transfer)
 
 
-def tool_plan(arm_program, tool: str, normal: np.ndarray | None):
-    """The ToolPlan of equation 2 from a tool arm's program (times from zero)."""
+def tool_plan(arm_program, tool: str, normal: np.ndarray | None, free_axis=None):
+    """The ToolPlan of equation 2 from a tool arm's program (times from zero), with the program's
+    joints (the posture the controller keeps the arm near) and the tool's free axis, if any."""
     from psag.robot.plan import ToolPlan
 
     X = arm_program.tool_pose
@@ -60,7 +61,8 @@ def tool_plan(arm_program, tool: str, normal: np.ndarray | None):
         n[norm > 1e-9] /= norm[norm > 1e-9, None]
         n[norm <= 1e-9] = 0.0
     return ToolPlan(tool, arm_program.t - arm_program.t[0], X[:, :3, 3].copy(), quats, -np.asarray(arm_program.force, float),
-                    normal=n)
+                    normal=n, q=np.asarray(arm_program.q, float).copy(),
+                    free_axis=None if free_axis is None else tuple(float(v) for v in free_axis))
 
 
 def _status(out_dir, method, trial, status, cause, control="", k2=0.0, duration=0.0) -> dict:
@@ -142,7 +144,8 @@ def execute_program(name, mp, params, trial, spec, cfg: ExecuteConfig, transfer:
     X0 = DiffIK(scenario, arm, robot).tool_pose(ap.q[0]).GetAsMatrix4()
     tw = build_test_world(spec, cfg, transfer.cell.scene_origin, transfer.seed, scenario, {tool: X0})
     scenario = thickened_tools(scenario, [tool], tw.world.dx)
-    plan = tool_plan(ap, tool, mp.contact_normal if k2 > 0 else None)
+    mount = transfer.tools.get(tool)
+    plan = tool_plan(ap, tool, mp.contact_normal if k2 > 0 else None, mount.ik_free_axis if mount else None)
     supports = [s for s in tw.supports if s in {c.name for c in tw.static}]
     observer = Observer([tool], cfg.contact_distance_m, tw.obstacle, supports)
     # a tool the transfer mounts free to spin about an axis (the rolling pin, the pizza wheel) rolls over the material
@@ -175,25 +178,12 @@ def _picture_scene(final_state: pathlib.Path, tw, scenario, tool: str, lg) -> di
     (at most 3000 particles each), the supports' tops, the tool's lowest point per rollout sample (a
     knife's edge, a wheel's or a pin's underside: exact for round shapes, a box's lowest corner else)."""
     from psag.geometry import pose_matrix
+    from psag.robot.geometry import lowest_z
 
     z = np.load(final_state)
     step = max(1, len(z["x"]) // 3000)
-    shapes = [(s, pose_matrix(s.pose.pos, s.pose.quat)) for s in scenario.tool(tool).shapes]
-
-    def lowest(T: np.ndarray) -> float:
-        out = np.inf
-        for s, X in shapes:
-            W = T @ X
-            if s.kind in ("cylinder", "capsule", "cup"):      # round about its axis (shape z): exact
-                r, h, az = s.dim("radius"), s.dim("half_height"), float(W[2, 2])
-                rim = r if s.kind == "capsule" else r * np.sqrt(max(0.0, 1.0 - az * az))
-                out = min(out, W[2, 3] - h * abs(az) - rim)
-            else:                                               # its box's lowest corner
-                e = s.bounding_half_extents()
-                out = min(out, W[2, 3] - float(np.abs(W[2, :3]) @ e))
-        return float(out)
-
-    low = np.array([lowest(pose_matrix(p, q)) for p, q in zip(lg.tool_pos, lg.tool_quat)]) if len(lg.t) else None
+    shapes = scenario.tool(tool).shapes
+    low = np.array([lowest_z(shapes, pose_matrix(p, q)) for p, q in zip(lg.tool_pos, lg.tool_quat)]) if len(lg.t) else None
     return {"x0": z["x0"][::step], "x": z["x"][::step], "supports": dict(tw.supports), "tool_low": low}
 
 

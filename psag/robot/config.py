@@ -34,6 +34,8 @@ class RobotConfig:
     ik_seed: int = 0
     # Differential IK: fraction of the Panda's joint velocity limits the streaming IK may use.
     diff_ik_velocity_scale: float = 0.8
+    # Differential IK: gain [1/s] drawing the arm's self-motion towards a planned joint path (the program's)
+    diff_ik_centering_gain: float = 20.0
     # Force/torque sensor mount between flange and tool [m].
     sensor_thickness: float = 0.035
     # Meshcat recording frame rate [Hz].
@@ -45,6 +47,8 @@ class RobotConfig:
                      "diff_ik_velocity_scale", "max_force_offset"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"robot.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.diff_ik_centering_gain < 0:
+            raise ValueError(f"robot.diff_ik_centering_gain must be >= 0, got {self.diff_ik_centering_gain!r}")
         if self.ki < 0 or self.ik_min_distance < 0 or self.ik_restarts < 1:
             raise ValueError("robot.ki and robot.ik_min_distance must be >= 0, robot.ik_restarts >= 1")
         ratio = self.control_dt / self.plant_dt

@@ -126,3 +126,23 @@ class ShapeSpec:
         if self.kind == "cup":
             return sim.Shape.cup(d["radius"], d["half_height"], d["wall"], **kw)
         return sim.Shape.tray(d["half_extents"], d["wall"], **kw)
+
+
+def lowest_z(shapes, X_world_owner: np.ndarray) -> float:
+    """The lowest world z of shapes (ShapeSpec, in their owner's frame) with the owner at the 4x4 pose
+    X_world_owner: exact for the round shapes about their axis (cylinder, capsule, cup, sphere: the rim
+    or cap of the lowest end), a box's or tray's lowest corner."""
+    from psag.geometry import pose_matrix
+    out = np.inf
+    for s in shapes:
+        W = np.asarray(X_world_owner, float) @ pose_matrix(s.pose.pos, s.pose.quat)
+        if s.kind == "sphere":
+            out = min(out, W[2, 3] - s.dim("radius"))
+        elif s.kind in ("cylinder", "capsule", "cup"):
+            r, h, az = s.dim("radius"), s.dim("half_height"), float(W[2, 2])
+            rim = r if s.kind == "capsule" else r * np.sqrt(max(0.0, 1.0 - az * az))
+            out = min(out, W[2, 3] - h * abs(az) - rim)
+        else:
+            e = s.bounding_half_extents()
+            out = min(out, W[2, 3] - float(np.abs(W[2, :3]) @ e))
+    return float(out)

@@ -6,7 +6,9 @@ with n the current contact's normal (the plan's per-sample `normal`, from the PS
 yields only along the contact's force direction. A plan without normals keeps the per-world-axis
 form p_cmd = k1 * p_sim + k2 * (f_measured - f_sim), k2 one gain per axis.
 
-tracked through differential IK and the arm's joint-space PD (inverse-dynamics) controller.
+tracked through differential IK and the arm's joint-space PD (inverse-dynamics) controller; where
+the plan carries the program's joints, the differential IK keeps the arm's self-motion near them
+(the program's branch), and a tool round about an axis (plan.free_axis) is not turned about it.
 Forces are those exerted by the material on the tool (world frame), so with k2 > 0 the tool
 yields (moves along the excess force) when it meets more resistance than the plan expected.
 Above the force limit the arm stops: it backs off along the measured force and holds there,
@@ -73,7 +75,7 @@ def make_hybrid_controller(scenario, arm: str, plan: ToolPlan, cfg: RobotConfig,
         def __init__(self):
             super().__init__()
             self.arm, self.plan, self.cfg = arm, plan, cfg
-            self.diffik = DiffIK(scenario, arm, cfg, dt=cfg.control_dt)
+            self.diffik = DiffIK(scenario, arm, cfg, dt=cfg.control_dt, free_axis=plan.free_axis)
             self.f_in = self.DeclareVectorInputPort("measured_wrench", 6)
             self.x_in = self.DeclareVectorInputPort("arm_state", 14)
             q0a = np.asarray(q0, float)
@@ -111,11 +113,11 @@ def make_hybrid_controller(scenario, arm: str, plan: ToolPlan, cfg: RobotConfig,
                 x[28:32] = X.rotation().ToQuaternion().wxyz()
                 q_d = q_meas
             if x[20] > 0.5:
-                p_cmd, quat = x[25:28], x[28:32]
+                p_cmd, quat, q_nom = x[25:28], x[28:32], None
             else:
                 p_cmd = commanded_position(p_s, x[14:17], f_s, self.cfg.k1, self.cfg.k2, self.cfg.max_force_offset, n_s)
-                quat = quat_s
-            q_next, v, _ = self.diffik.step(q_d, (p_cmd, quat))
+                quat, q_nom = quat_s, self.plan.q_at(t)
+            q_next, v, _ = self.diffik.step(q_d, (p_cmd, quat), q_nominal=q_nom)
             x[0:7], x[7:14], x[17:20] = q_next, v, p_cmd
             discrete_state.set_value(self.xd, x)
 

@@ -26,7 +26,9 @@ PANDA_REACH = 0.855  # published maximum reach of the Panda from joint 2 [m]
 
 
 class UnreachablePose(ValueError):
-    """No joint configuration within limits and clearances puts the tool at the target."""
+    """No joint configuration within limits and clearances puts the tool at the target; `best` (where
+    PoseIK raises it) is the least-residual IKSolution it tried."""
+    best = None
 
 
 @dataclass(frozen=True)
@@ -81,10 +83,12 @@ class PoseIK:
         pairs = qo.ComputeSignedDistancePairwiseClosestPoints(max_distance=1.0)
         return min([p.distance for p in pairs], default=np.inf)
 
-    def solve(self, arm: str, X_WT, q_current: np.ndarray | None = None, free_axis=None) -> IKSolution:
+    def solve(self, arm: str, X_WT, q_current: np.ndarray | None = None, free_axis=None,
+              restarts: bool = True) -> IKSolution:
         """Joint angles of `arm` that put its tool frame at X_WT; the other arm stays at q_current.
         free_axis (tool frame): only that axis's direction is constrained (the turn about it is free)
-        and the solution's angle error is that axis's."""
+        and the solution's angle error is that axis's. restarts=False: from q_current's own joints
+        only (a continuation along a path: the solution stays on q_current's branch, or none)."""
         from pydrake.multibody.inverse_kinematics import InverseKinematics
         from pydrake.solvers import Solve
 
@@ -99,8 +103,10 @@ class PoseIK:
         tol_p, tol_a = self.cfg.ik_position_tol, np.radians(self.cfg.ik_angle_tol_deg)
         axis = None if free_axis is None else np.asarray(free_axis, float) / np.linalg.norm(free_axis)
 
-        seeds = [q_current[idx], panda.HOME_Q, np.array(a.q0)]
-        seeds += [self._rng.uniform(self.lo, self.hi) for _ in range(self.cfg.ik_restarts)]
+        seeds = [q_current[idx]]
+        if restarts:
+            seeds += [panda.HOME_Q, np.array(a.q0)]
+            seeds += [self._rng.uniform(self.lo, self.hi) for _ in range(self.cfg.ik_restarts)]
         best = None
         for seed in seeds:
             ik = InverseKinematics(plant, self.plant_context, with_joint_limits=True)
@@ -127,7 +133,9 @@ class PoseIK:
                 best = sol
             if self._acceptable(sol):      # the check's own verdict, not the solver's (see the module doc)
                 return sol
-        raise UnreachablePose(self._explain(arm, X_WT, best))
+        exc = UnreachablePose(self._explain(arm, X_WT, best))
+        exc.best = best                    # the least-residual solution tried (IKSolution)
+        raise exc
 
     def _check(self, arm, X_WT, q, idx, axis=None) -> IKSolution:
         X = self.tool_pose(q, arm)
@@ -165,6 +173,18 @@ def axis_error_deg(X_a, X_b, axis) -> float:
     return float(np.degrees(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0))))
 
 
+def free_axis_flag(axis) -> np.ndarray:
+    """Drake's end-effector velocity flag (angular x, y, z, then linear, tool frame) that leaves the turn
+    about `axis`, a coordinate axis of the tool frame, untracked."""
+    a = np.abs(np.asarray(axis, float)) / np.linalg.norm(axis)
+    k = int(np.argmax(a))
+    if a[k] < 1.0 - 1e-9:
+        raise ValueError(f"DiffIK: free_axis must be a coordinate axis of the tool frame, got {list(axis)}")
+    flag = np.ones(6, bool)
+    flag[k] = False
+    return flag
+
+
 def _score(s: IKSolution) -> float:
     return s.position_error / 1e-3 + s.angle_error_deg + 10 * max(0.0, -s.min_distance)
 
@@ -179,9 +199,15 @@ def _arm_position_indices(plant, model) -> list[int]:
 
 
 class DiffIK:
-    """Streaming Cartesian targets -> joint positions for one arm (Drake differential IK)."""
+    """Streaming Cartesian targets -> joint positions for one arm (Drake differential IK).
 
-    def __init__(self, scenario: Scenario, arm: str, cfg: RobotConfig, dt: float | None = None):
+    free_axis (a coordinate axis of the tool frame): the tool is round about it, its turn about that
+    axis is not tracked (Drake's end-effector velocity flag). `step(..., q_nominal=)` regulates the
+    arm's self-motion (the null space of the tracked task) towards q_nominal, at
+    robot.diff_ik_centering_gain: a planned joint path keeps the arm on the plan's branch, where
+    the least-norm step alone drifts along the self-motion into a joint limit and stalls there."""
+
+    def __init__(self, scenario: Scenario, arm: str, cfg: RobotConfig, dt: float | None = None, free_axis=None):
         from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsParameters
         from psag.robot.station import arm_control_plant
         self.plant, self.model, self.tool_body = arm_control_plant(scenario, arm, cfg)
@@ -197,16 +223,26 @@ class DiffIK:
         p.set_joint_velocity_limits((-v, v))
         p.set_nominal_joint_position(np.array(panda.HOME_Q))
         p.set_joint_centering_gain(np.eye(7) * 0.0)
+        if free_axis is not None:
+            p.set_end_effector_velocity_flag(free_axis_flag(free_axis))
+        self.free_axis = None if free_axis is None else np.asarray(free_axis, float)
+        self.centering = np.eye(7) * cfg.diff_ik_centering_gain
         self.params = p
 
     def tool_pose(self, q: np.ndarray):
         self.plant.SetPositions(self.context, q)
         return self.plant.EvalBodyPoseInWorld(self.context, self.tool_body)
 
-    def step(self, q: np.ndarray, X_WT_desired) -> tuple[np.ndarray, np.ndarray, str]:
-        """One step toward the target: (q_next, v, status name)."""
+    def step(self, q: np.ndarray, X_WT_desired, q_nominal=None) -> tuple[np.ndarray, np.ndarray, str]:
+        """One step toward the target: (q_next, v, status name); q_nominal: the posture the arm's
+        self-motion is drawn to (none: no regulation)."""
         from pydrake.multibody.inverse_kinematics import (DoDifferentialInverseKinematics,
                                                           DifferentialInverseKinematicsStatus)
+        if q_nominal is None:
+            self.params.set_joint_centering_gain(np.zeros((7, 7)))
+        else:
+            self.params.set_nominal_joint_position(np.asarray(q_nominal, float))
+            self.params.set_joint_centering_gain(self.centering)
         self.plant.SetPositions(self.context, q)
         self.plant.SetVelocities(self.context, np.zeros(7))
         res = DoDifferentialInverseKinematics(self.plant, self.context, to_rigid_transform(X_WT_desired),

@@ -19,6 +19,12 @@ class ToolPlan:
     # (T, 3) the contact normal of equation 2's correction (unit; zero rows: no correction there);
     # None: the correction acts per world axis
     normal: np.ndarray | None = None
+    # (T, 7) the program's joints of the tool arm at these samples (its branch): the posture the
+    # controller's differential IK keeps the arm's self-motion near; None: no posture regulation
+    q: np.ndarray | None = None
+    # a coordinate axis of the robot tool frame the tool is round about (the carton): its turn about
+    # it is not tracked; None: the full orientation is
+    free_axis: tuple | None = None
 
     def __post_init__(self):
         T = len(self.t)
@@ -38,6 +44,11 @@ class ToolPlan:
             if len(bad):
                 raise ValueError(f"plan of {self.tool}: normal at sample {bad[0]} is neither unit nor zero")
             object.__setattr__(self, "normal", n)
+        if self.q is not None:
+            qj = np.asarray(self.q, float)
+            if qj.shape != (T, 7) or not np.all(np.isfinite(qj)):
+                raise ValueError(f"plan of {self.tool}: q has shape {qj.shape} (expected {(T, 7)}) or non-finite rows")
+            object.__setattr__(self, "q", qj)
         bad = np.where(np.abs(np.linalg.norm(self.quat, axis=1) - 1.0) > 1e-3)[0]
         if len(bad):
             raise ValueError(f"plan of {self.tool}: quaternion at sample {bad[0]} is not unit norm (w, x, y, z)")
@@ -64,6 +75,13 @@ class ToolPlan:
         f = np.array([np.interp(tc, self.t, self.force[:, i]) for i in range(3)])
         q = wxyz_from_rotation(self._slerp([tc])[0])
         return pos, q, f
+
+    def q_at(self, t: float) -> np.ndarray | None:
+        """The planned joints at time t (linear between samples, held at the ends); None without them."""
+        if self.q is None:
+            return None
+        tc = float(np.clip(t, self.t[0], self.t[-1]))
+        return np.array([np.interp(tc, self.t, self.q[:, j]) for j in range(7)])
 
     def normal_at(self, t: float) -> np.ndarray | None:
         """The contact normal in force at time t: the last sample's at or before t (a normal is a

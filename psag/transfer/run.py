@@ -21,7 +21,7 @@ from psag.geometry import pose_matrix, quat, quat_euler_deg
 from psag.transfer.calibration import calibrate
 from psag.transfer.config import SCENARIOS, TransferConfig
 from psag.transfer.errors import TransferError
-from psag.transfer.nunocs import CanonicalFrame, retarget_poses
+from psag.transfer.nunocs import CanonicalFrame, carry, retarget_poses
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
 from psag.transfer.retarget import DemoTrajectory, read_demo
 from psag.transfer.scene_model import SceneModel, build_scene_model, prompted_categories
@@ -175,6 +175,23 @@ def slowed(t: np.ndarray, X: np.ndarray, speed: float, rate_deg: float) -> tuple
     return t2, float((t2[-1] - t2[0]) / (t[-1] - t[0]))
 
 
+TABLE_CLEARANCE_M = 0.005     # the robot's tool keeps this far above the table top (z = 0 in the cell)
+
+
+def above_table(X_key: np.ndarray, shapes, clearance: float = TABLE_CLEARANCE_M) -> tuple[np.ndarray, np.ndarray]:
+    """(key poses, lift per key [m]): each robot-tool pose whose tool (its shapes, psag.robot.geometry)
+    would reach below the table top plus `clearance` raised just enough. The robot's tool is not the
+    demonstration's (the robot's carton is 18 cm tall, the video's 13 cm: its lip where the video's
+    lip is, upright on the table, puts the robot's carton 2 cm into the table); a tool acting on what
+    lies on the table (a board, the dough) stays above the table anyway and is never moved."""
+    from psag.robot.geometry import lowest_z
+
+    out = np.array(X_key, float)
+    lift = np.array([max(0.0, clearance - lowest_z(shapes, X)) for X in out])
+    out[:, 2, 3] += lift
+    return out, lift
+
+
 @dataclass
 class PlannedProgram:
     program: Program
@@ -222,6 +239,7 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
         X_key[:, :3, 3] = X_tool[keys, :3, 3]
         X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
         orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
+    X_key, lifted = above_table(X_key, scenario.tool(tool).shapes)
     t_key, stretch = slowed(times[keys], X_key, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
@@ -276,11 +294,12 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
     p = Program(scenario.name, cfg.robot.control_dt, arms, header)
     limits = checks(p, lo, hi, vel)
     facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation,
+             "key_poses_lifted_above_table": int(np.count_nonzero(lifted > 0)), "most_lifted_mm": round(float(lifted.max()) * 1e3, 2),
              "ik_free_axis": None if m.ik_free_axis is None else list(m.ik_free_axis), "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
              "worst_key_residual_deg": round(max(r[1] for r in ap.key_residuals), 4),
-             "key_poses_on_another_branch": int(ap.branch_changes),
+             "path_samples_out_of_reach": int(ap.branch_changes),
              "worst_track_residual_mm": round(float(ap.track_residual_mm.max()), 4),
              "worst_track_residual_deg": round(float(ap.track_residual_deg.max()), 4),
              "min_arm_clearance_m": round(float(min(clear)), 4), "limits": limits,
@@ -358,13 +377,87 @@ def demo_video(cfg: TransferConfig, task: str) -> str:
     return video
 
 
-def retarget_demo(video: str, psag_dir: pathlib.Path, model: SceneModel, library_points, scene: str) -> Retargeted:
-    """Read the demonstration's PSAG, pick the test anchor, NUNOCS-retarget the tool's poses onto it."""
+def retarget_demo(video: str, psag_dir: pathlib.Path, model: SceneModel, library_points, scene: str,
+                  start: np.ndarray | None = None, library_categories=None) -> Retargeted:
+    """Read the demonstration's PSAG, pick the test anchor, NUNOCS-retarget the tool's poses onto it.
+    A rigid anchor of a category round about its up axis (round_category: a cup) has no heading of its
+    own, in the video nor in the cell (its fitted frame's heading is the fit's noise): its frame is then
+    turned about the vertical through its CoM to the heading that starts the tool nearest `start` (the
+    tool's cell position at the robot's start, robot_tool_start), where one is given."""
     demo = read_demo(video, psag_dir, library_points)
     anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
     frame = test_frame(anchor, demo.anchor_frame)
+    if (start is not None and not anchor.deformable
+            and round_category(anchor.category, library_points, library_categories)):
+        frame = heading_nearest(demo.anchor_frame, frame, demo.tool_world[0, :3, 3], start)
     X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
     return Retargeted(demo, anchor, matched, frame, X_tool)
+
+
+ROUND_MIN = 0.97         # outline radius, least over greatest of 8 headings, of a shape round about its up axis
+HEADING_STEP_DEG = 5     # headings tried for a round anchor
+
+
+def round_category(category: str, library_points, library_categories) -> bool:
+    """Whether every shape of `category` in the shape library is round about its up axis (round_about_up);
+    False without a library. The category, not the fitted shape: the fit scales its library shape along
+    the shape's principal axes and may lie it on its side, so a fitted cup need not be round about any
+    axis of its frame, while the object stands upright on the table (CanonicalFrame.level)."""
+    if library_points is None or library_categories is None:
+        return False
+    shapes = [p for p, c in zip(library_points, library_categories) if c == category]
+    return bool(shapes) and all(round_about_up(p) for p in shapes)
+
+
+def round_about_up(model: np.ndarray, sectors: int = 8) -> bool:
+    """Whether a shape (points in its category frame) is round about the category's up axis (z,
+    psag.graph.fit.CATEGORY_UP: the axis that stands vertical when the object rests): its outline across
+    z reaches as far out (the 95th percentile of the radius, each axis normalised by its extent) in each
+    of `sectors` headings to within ROUND_MIN. A box's outline reaches sqrt(2) further at its corners
+    (ratio 0.71), a board's or a carton's ~0.75; a cup's, a bottle's 0.98-1.0 (the ci shape library)."""
+    P = np.asarray(model, float)
+    lo, hi = P.min(0)[:2], P.max(0)[:2]
+    U = (P[:, :2] - (lo + hi) / 2) / np.maximum((hi - lo) / 2, 1e-9)
+    ang, rad = np.arctan2(U[:, 1], U[:, 0]), np.hypot(U[:, 0], U[:, 1])
+    k = np.floor((ang + np.pi / sectors) / (2 * np.pi / sectors)).astype(int) % sectors
+    reach = [np.percentile(rad[k == i], 95) if np.count_nonzero(k == i) >= 3 else 0.0 for i in range(sectors)]
+    return max(reach) > 0 and min(reach) / max(reach) >= ROUND_MIN
+
+
+def heading_nearest(demo: CanonicalFrame, test: CanonicalFrame, p_demo: np.ndarray, start: np.ndarray) -> CanonicalFrame:
+    """The test frame turned about the vertical through its CoM (in HEADING_STEP_DEG steps) so that the
+    demonstration point p_demo (demo world), carried onto it, lands nearest `start` (cell)."""
+    p0 = np.asarray(p_demo, float)[None]
+    return min((turned_about_up(test, d) for d in range(0, 360, HEADING_STEP_DEG)),
+               key=lambda F: float(np.linalg.norm(carry(demo, F, p0)[0] - np.asarray(start, float))))
+
+
+def turned_about_up(frame: CanonicalFrame, deg: float) -> CanonicalFrame:
+    """The canonical frame turned by `deg` about the world vertical through its CoM (extents kept)."""
+    from scipy.spatial.transform import Rotation
+
+    T = np.asarray(frame.world_from_object, float)
+    Rz = Rotation.from_euler("z", deg, degrees=True).as_matrix()
+    com_w = T[:3, :3] @ np.asarray(frame.com, float) + T[:3, 3]
+    out = np.eye(4)
+    out[:3, :3] = Rz @ T[:3, :3]
+    out[:3, 3] = com_w - out[:3, :3] @ np.asarray(frame.com, float)
+    return CanonicalFrame(out, np.asarray(frame.com, float), np.asarray(frame.extents, float))
+
+
+def robot_tool_start(cfg: TransferConfig, task: str) -> np.ndarray | None:
+    """Where (cell frame) the PSAG tool's category frame is when the robot's tool arm is at its
+    scenario's start pose (None: the scenario gives the arm no start)."""
+    from psag.robot.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIOS[task])
+    arm, tool = robot_tool(scenario, cfg)
+    start = scenario.arm(arm).start
+    if start is None:
+        return None
+    m = cfg.tools[tool]
+    X = pose_matrix(start.pos, start.quat) @ np.linalg.inv(pose_matrix(m.pos, quat_euler_deg(m.rpy_deg)))
+    return X[:3, 3]
 
 
 @dataclass
@@ -403,7 +496,8 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
     from psag.transfer.transferred import AnchorMap, write_transferred
 
     video = demo_video(cfg, view.task)
-    rt = retarget_demo(video, psag_dir, model, retriever.points, scene)
+    rt = retarget_demo(video, psag_dir, model, retriever.points, scene, robot_tool_start(cfg, view.task),
+                       retriever.categories)
     demo, anchor, frame, X_tool = rt.demo, rt.anchor, rt.frame, rt.X_tool
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,

@@ -110,3 +110,32 @@ def test_plan_arm_with_a_free_axis_keeps_the_axis_and_follows_the_turn_it_solved
     rate = [np.degrees(Rotation.from_matrix(R[i].T @ R[i + 1]).magnitude()) / 0.002 for i in range(len(R) - 1)]
     assert max(rate) <= 45.0 * 1.01
     assert np.linalg.norm(np.diff(ap.tool_pose[:, :3, 3], axis=0), axis=1).max() / 0.002 <= 0.2 * 1.01
+
+
+def test_plan_arm_follows_a_pour_at_the_workspace_edge_where_differential_ik_alone_strays():
+    # Two key poses of a ci pour (the carton 0.67 m out, tilting): differential IK from the first key's
+    # joints alone ran joint 7 into its limit between them and missed the path by 1.6 mm / 3.8 deg (on
+    # the whole pour by 98 mm). Expectation, independent of the planner: the tool's position, by
+    # forward kinematics of the program's joints, on the straight segment between the two key
+    # positions at every step (linear in time), and the carton's axis at the last step the key's axis.
+    from psag.robot.config import RobotConfig
+    from psag.robot.ik import DiffIK, PoseIK
+    from psag.robot.scenario import load_scenario
+    from psag.transfer.run import slowed
+    sc, cfg = load_scenario("pour_liquid"), RobotConfig(ik_restarts=3)
+    pose_ik, diff_ik = PoseIK(sc, cfg), DiffIK(sc, "right", cfg)
+    X_key = np.tile(np.eye(4), (2, 1, 1))
+    X_key[0, :3, :3] = Rotation.from_matrix([[-0.12441, -0.7073, -0.69588], [0.91606, 0.1876, -0.35445],
+                                             [0.38125, -0.68157, 0.62459]]).as_matrix()
+    X_key[1, :3, :3] = Rotation.from_matrix([[-0.29957, -0.54253, -0.7848], [0.68933, 0.44562, -0.57119],
+                                             [0.65961, -0.7121, 0.24049]]).as_matrix()
+    X_key[:, :3, 3] = [[0.66897, 0.01405, 0.1244], [0.65674, -0.00053, 0.16454]]
+    ap, _ = plan_arm(pose_ik, diff_ik, "right", np.array([0.0, 0.614]), X_key, np.zeros((2, 3)), 0.002,
+                     pose_ik.station.default_q(), free_axis=(0.0, 0.0, 1.0),
+                     retime=lambda t, X: slowed(t, X, 0.2, 45.0)[0])
+    u = (ap.t - ap.t[0]) / (ap.key_times[-1] - ap.key_times[0])
+    expected = X_key[0, :3, 3] + u[:, None] * (X_key[1, :3, 3] - X_key[0, :3, 3])
+    fk = np.array([diff_ik.tool_pose(q).GetAsMatrix4() for q in ap.q])
+    assert np.linalg.norm(fk[:, :3, 3] - expected, axis=1).max() < 1e-3
+    assert np.degrees(np.arccos(np.clip(fk[-1, :3, 2] @ X_key[1, :3, 2], -1, 1))) < 1.0
+    assert ap.branch_changes == 0
