@@ -120,3 +120,36 @@ def test_free_axis_turns_a_round_tool_to_reach():
     z_got, z_want = Xs.rotation().matrix()[:, 2], target.rotation().matrix()[:, 2]
     assert np.degrees(np.arccos(np.clip(z_got @ z_want, -1, 1))) <= 1.0
     assert s.angle_error_deg <= 1.0 and s.min_distance >= ik.cfg.ik_min_distance - 1e-4
+
+
+def test_differential_ik_leaves_a_free_axis_turn_alone_and_draws_the_self_motion_to_a_nominal_posture():
+    # Expectations from geometry alone: (1) a target turned only about the carton's axis (tool z) is
+    # already met for a tool round about that axis, so the step is (nearly) zero, while without the
+    # free axis the arm turns; (2) a target at the current pose with a nominal posture that differs
+    # in the arm's self-motion: the joints move towards it and the tool stays where it is.
+    from pydrake.math import RigidTransform, RotationMatrix
+    sc, cfg = load_scenario("pour_liquid"), RobotConfig()
+    q0 = np.array(sc.arm("right").q0)
+    free, full = DiffIK(sc, "right", cfg, free_axis=(0.0, 0.0, 1.0)), DiffIK(sc, "right", cfg)
+    X0 = free.tool_pose(q0)
+    turned = RigidTransform(X0.rotation().multiply(RotationMatrix.MakeZRotation(0.01)), X0.translation())
+    _, v_free, _ = free.step(q0, turned)
+    _, v_full, _ = full.step(q0, turned)
+    assert np.linalg.norm(v_free) < 1e-3 * np.linalg.norm(v_full)
+    # the self-motion of the 7-joint arm: a joint-space direction that leaves the tool pose unchanged
+    J = np.zeros((6, 7))
+    for j in range(7):
+        d = np.zeros(7)
+        d[j] = 1e-6
+        Xd = full.tool_pose(q0 + d)
+        J[:3, j] = (Xd.translation() - X0.translation()) / 1e-6
+        J[3:, j] = (RotationMatrix(X0.rotation().inverse().multiply(Xd.rotation())).ToAngleAxis().axis()
+                    * RotationMatrix(X0.rotation().inverse().multiply(Xd.rotation())).ToAngleAxis().angle() / 1e-6)
+    null = np.linalg.svd(J)[2][-1]
+    q_nom = q0 + 0.2 * null
+    q = q0.copy()
+    for _ in range(50):
+        q, _, _ = full.step(q, X0, q_nominal=q_nom)
+    dp, da = pose_error(full.tool_pose(q), X0)
+    assert np.linalg.norm(q - q_nom) < 0.5 * np.linalg.norm(q0 - q_nom)
+    assert dp < 1e-3 and da < 0.5
