@@ -132,6 +132,25 @@ def consistent_flips(X: np.ndarray, R_first: np.ndarray | None) -> np.ndarray:
     return out
 
 
+def lip_leading(X: np.ndarray, axis) -> np.ndarray:
+    """The poses of a pouring tool (its category frame: origin at the lip on the +x rim, z up its axis,
+    the robot's round tool free to turn about `axis`, z) with the lip on the side the pour tilts to:
+    a box fit cannot tell the lip's side from the opposite one (the sign flips of consistent_flips),
+    but a pour tips the axis towards the lip, the lowest rim point it pours over. Where the first pose's
+    x axis points against the horizontal way the tool's axis leans at the pose tilted most from
+    upright, every pose is turned by 180 deg about the axis (the flip diag(-1, -1, 1), which keeps the
+    axis)."""
+    e = np.asarray(axis, float) / np.linalg.norm(axis)
+    if not np.allclose(np.abs(e), [0.0, 0.0, 1.0]):
+        return X
+    z = X[:, :3, 2]
+    k = int(np.argmin(z[:, 2]))                    # tilted most from upright
+    lean = z[k, :2]
+    if np.linalg.norm(lean) < 1e-6 or float(X[0, :2, 0] @ lean) >= 0.0:
+        return X
+    return X @ np.diag([-1.0, -1.0, 1.0, 1.0])
+
+
 def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The smallest rotation taking unit vector a to unit vector b."""
     from scipy.spatial.transform import Rotation
@@ -231,6 +250,8 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
     if tool_label == tool:
         R_first = None if R_start is None else R_start @ X_mount[:3, :3].T
         X_cat = consistent_flips(X_tool[keys], R_first)
+        if m.ik_free_axis is not None:
+            X_cat = lip_leading(X_cat, m.ik_free_axis)
         if m.spin_axis is not None:
             X_cat = without_spin(X_cat, m.spin_axis, R_first)
         X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"

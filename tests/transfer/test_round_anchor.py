@@ -62,3 +62,18 @@ def test_above_table_lifts_the_robot_carton_out_of_the_table_only():
     np.testing.assert_allclose(lift, [0.04 + TABLE_CLEARANCE_M, 0.0], atol=1e-9)
     assert abs(lowest_z(shapes, X[0]) - TABLE_CLEARANCE_M) < 1e-9
     np.testing.assert_allclose(X[1], side)
+
+
+def test_lip_leading_puts_the_lip_on_the_side_the_pour_tilts_to():
+    # A pour tilting the carton's axis 120 deg about world y: its top leans to +x, so the lip (category
+    # +x, the rim it pours over) must face +x. A path whose x was flipped (the fit's sign ambiguity) is
+    # turned 180 deg about the axis; the correct one is left as it is; the axis is kept either way.
+    from psag.transfer.run import lip_leading
+    X = np.tile(np.eye(4), (4, 1, 1))
+    for k, a in enumerate((0, 40, 80, 120)):
+        X[k, :3, :3] = Rotation.from_euler("y", a, degrees=True).as_matrix()
+    flipped = X @ np.diag([-1.0, -1.0, 1.0, 1.0])
+    np.testing.assert_allclose(lip_leading(X, (0, 0, 1)), X)
+    out = lip_leading(flipped, (0, 0, 1))
+    np.testing.assert_allclose(out, X, atol=1e-12)
+    np.testing.assert_allclose(out[:, :3, 2], flipped[:, :3, 2])
