@@ -199,10 +199,11 @@ TABLE_CLEARANCE_M = 0.005     # the robot's tool keeps this far above the table 
 
 def above_table(X_key: np.ndarray, shapes, clearance: float = TABLE_CLEARANCE_M) -> tuple[np.ndarray, np.ndarray]:
     """(key poses, lift per key [m]): each robot-tool pose whose tool (its shapes, psag.robot.geometry)
-    would reach below the table top plus `clearance` raised just enough. The robot's tool is not the
-    demonstration's (the robot's carton is 18 cm tall, the video's 13 cm: its lip where the video's
-    lip is, upright on the table, puts the robot's carton 2 cm into the table); a tool acting on what
-    lies on the table (a board, the dough) stays above the table anyway and is never moved."""
+    would reach below the table top plus `clearance` raised just enough: no arm can drive its tool
+    into the table. The robot's tool is not the demonstration's (the robot's carton is 18 cm tall, the
+    video's 13 cm: its lip where the video's lip is, upright on the table, puts the robot's carton 2-3 cm
+    into the table), and a perceived path may run low (the ci pizza PSAG's wheel centre 2 cm below the
+    demonstration's, its rim 1.5 cm under the table top). A pose above the table is never moved."""
     from psag.robot.geometry import lowest_z
 
     out = np.array(X_key, float)
