@@ -73,9 +73,6 @@ stages:
     outs:
       - data/corpus:
           persist: true
-      - reports/bench/timings/corpus.json:   # each item's seconds, out of the metrics
-          cache: false
-          persist: true
     metrics:
       - reports/metrics/corpus.json:
           cache: false
@@ -133,9 +130,6 @@ stages:
       - profiles.paper.shapes
     outs:
       - data/shapes:
-          persist: true
-      - reports/bench/timings/shapes.json:   # each item's seconds, out of the metrics
-          cache: false
           persist: true
     metrics:
       - reports/metrics/shapes.json:
@@ -229,9 +223,6 @@ stages:
           persist: true
       - data/graph_gt:       # graph.compare_source (gt): the same from ground-truth perception
           persist: true
-      - reports/bench/timings/graph.json:   # each item's seconds, out of the metrics
-          cache: false
-          persist: true
     metrics:
       - reports/metrics/graph.json:
           cache: false
@@ -298,9 +289,6 @@ stages:
       - profiles.default.vision
       - profiles.paper.vision
     outs:
-      - reports/bench/timings/vision.json:   # each item's seconds, out of the metrics
-          cache: false
-          persist: true
       - data/vision:
           persist: true
     metrics:
@@ -375,9 +363,6 @@ stages:
       - profiles.paper.perceive
     outs:
       - data/perceive:
-          persist: true
-      - reports/bench/timings/perceive.json:   # each item's seconds, out of the metrics
-          cache: false
           persist: true
     metrics:
       - reports/metrics/perceive.json:
@@ -467,9 +452,6 @@ stages:
       - profiles.paper.depth
     outs:
       - data/depth:
-          persist: true
-      - reports/bench/timings/depth.json:   # each item's seconds, out of the metrics
-          cache: false
           persist: true
     metrics:
       - reports/metrics/depth.json:
@@ -583,9 +565,6 @@ stages:
       - data/ground:         # the grounded PSAG of data/graph
           persist: true
       - data/ground_gt:      # of data/graph_gt (ground.sources)
-          persist: true
-      - reports/bench/timings/ground.json:   # each item's seconds, out of the metrics
-          cache: false
           persist: true
     metrics:
       - reports/metrics/ground.json:
@@ -732,9 +711,6 @@ stages:
       - profiles.paper.transfer
     outs:
       - data/transfer:
-          persist: true
-      - reports/bench/timings/transfer.json:   # each item's seconds, out of the metrics
-          cache: false
           persist: true
     metrics:
       - reports/metrics/transfer.json:
@@ -905,9 +881,6 @@ stages:
       - profiles.default.transfer
       - profiles.paper.transfer
     outs:
-      - reports/bench/timings/execute.json:   # each item's seconds, out of the metrics
-          cache: false
-          persist: true
       - data/execute:
           persist: true
     metrics:
@@ -1016,9 +989,6 @@ stages:
       - profiles.default.execute
       - profiles.paper.execute
     outs:
-      - reports/bench/timings/evaluate.json:   # each item's seconds, out of the metrics
-          cache: false
-          persist: true
       - data/evaluate:
           persist: true
       - reports/evaluate/table1.md:
@@ -1101,9 +1071,6 @@ stages:
       - graph.compare_source
       - profiles.default.report
     outs:
-      - reports/bench/timings/report.json:   # each item's seconds, out of the metrics
-          cache: false
-          persist: true
       - reports/index.html:
           cache: false
           persist: true
