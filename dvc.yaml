@@ -510,6 +510,7 @@ stages:
       - psag/corpus/world.py
       - psag/depth/__init__.py
       - psag/depth/reader.py
+      - psag/determinism.py
       - psag/evaluation.py
       - psag/geometry.py
       - psag/graph/__init__.py

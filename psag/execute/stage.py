@@ -24,6 +24,7 @@ from psag.execute.metrics import read_statuses, summarize_trials
 from psag.execute.trials import Trial, Variation, trial_json, trials_of, varied_spec
 from psag.shapes.config import library_dir
 from psag.shapes.novelty import check_test_scene
+from psag.determinism import pin
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 from psag.transfer.config import TransferConfig
 
@@ -70,6 +71,7 @@ def _demo_psag(cfg: ExecuteConfig, inputs) -> pathlib.Path:
 
 
 def run_item(cfg: ExecuteConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    pin()   # open3d, torch and OpenCV pinned: two processes write the same bytes (psag/determinism.py)
     from psag.execute.methods import METHODS, MethodContext
     from psag.execute.perceive import perceive
     from psag.execute.runner import _status, run_method

@@ -21,6 +21,7 @@ import numpy as np
 from psag.config import to_plain
 from psag.contracts import EDGES, NODES, SUBTASKS, write_json
 from psag.ground.config import SOURCES, GroundConfig
+from psag.determinism import pin
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 
 EVAL_FILES = ("meta.json", "wrench.parquet", "nodes.parquet")
@@ -65,6 +66,7 @@ def check(cfg: GroundConfig, ws: Workspace) -> None:
 
 
 def run_item(cfg: GroundConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    pin()   # open3d, torch and OpenCV pinned: two processes write the same bytes (psag/determinism.py)
     from psag.ground import augment, evaluate, figures, tables
     from psag.ground.pipeline import ground_psag
     from psag.ground.reference import load_psag

@@ -18,6 +18,7 @@ import time
 from psag.corpus.scene import resolve_spec_path
 from psag.shapes.config import library_dir
 from psag.shapes.novelty import check_test_scene
+from psag.determinism import pin
 from psag.stage import Item, ItemResult, Stage, Workspace, require
 from psag.transfer.config import TransferConfig
 from psag.transfer.metrics import summarize_scenes
@@ -50,6 +51,7 @@ def check(cfg: TransferConfig, ws: Workspace) -> None:
 
 
 def run_item(cfg: TransferConfig, item: Item, inputs, out_dir: pathlib.Path) -> ItemResult:
+    pin()   # open3d, torch and OpenCV pinned: two processes write the same bytes (psag/determinism.py)
     from psag.transfer.run import run_scene
 
     t0 = time.perf_counter()
