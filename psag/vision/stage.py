@@ -37,9 +37,9 @@ def run_item(cfg: VisionConfig, item: Item, inputs, out_dir: pathlib.Path) -> It
 
 def summary(cfg: VisionConfig, ws: Workspace, results) -> dict:
     r = results["models"]
+    # results only: the render and training seconds are the run's facts (reports/bench/timings/vision.json)
     return {**json.loads(pathlib.Path(r.artifacts["summary"]).read_text()),
-            **{k: r.facts[k] for k in ("render_seconds", "train_seconds", "render_cpu_seconds",
-                                                        "train_cpu_seconds", "threads", "seconds") if k in r.facts}}
+            **{k: r.facts[k] for k in ("threads",) if k in r.facts}}
 
 
 STAGE = Stage(name="vision", config=VisionConfig, entry=__name__, items=items, run_item=run_item, summarize=summary)
