@@ -37,17 +37,23 @@ def write_losses_of(video: str, rows: list[dict], out_dir: pathlib.Path) -> path
 
 
 def depth_rows(depth_metrics: dict) -> list[dict]:
+    """One row per video of every backend section in reports/metrics/depth.json ({backend: {video:
+    metrics, "mean": ...}}, as the depth stage writes it). With more than one backend a row's label
+    names its backend too, so the plots' y axis keeps them apart."""
+    sections = {b: s for b, s in sorted(depth_metrics.items()) if isinstance(s, dict)}
     rows = []
-    for video, m in sorted(depth_metrics.items()):
-        if not (isinstance(m, dict) and "before" in m and "after" in m):
-            continue   # the summary's "mean" and other non-video keys
-        row = {"video": video}
-        for key in DEPTH_METRICS:
-            row[f"{key}_before"], row[f"{key}_after"] = m["before"].get(key), m["after"].get(key)
-        rows.append(row)
+    for backend, section in sections.items():
+        for video, m in sorted(section.items()):
+            if not (isinstance(m, dict) and "before" in m and "after" in m):
+                continue   # the section's "mean"
+            label = video if len(sections) == 1 else f"{video} ({backend})"
+            row = {"video": label, "backend": backend}
+            for key in DEPTH_METRICS:
+                row[f"{key}_before"], row[f"{key}_after"] = m["before"].get(key), m["after"].get(key)
+            rows.append(row)
     return rows
 
 
 def write_depth(rows: list[dict], path: pathlib.Path) -> pathlib.Path:
-    columns = ("video",) + tuple(f"{k}_{w}" for k in DEPTH_METRICS for w in ("before", "after"))
+    columns = ("video", "backend") + tuple(f"{k}_{w}" for k in DEPTH_METRICS for w in ("before", "after"))
     return write_text(path, _csv(rows, columns))

@@ -100,8 +100,8 @@ def test_loss_plot_data_is_the_ground_table_in_step_order(ws):
         [(w["subtask"], w["iteration"], w["total"]) for w in want]
     with open(ws.root / "reports/plots/depth.csv") as f:
         depth = {r["video"]: r for r in csv.DictReader(f)}
-    metrics = json.loads((ws.root / "reports/metrics/depth.json").read_text())
-    assert float(depth["cutting_avocado"]["abs_rel_after"]) == metrics["cutting_avocado"]["after"]["abs_rel"]
+    (section,) = json.loads((ws.root / "reports/metrics/depth.json").read_text()).values()   # one backend ran
+    assert float(depth["cutting_avocado"]["abs_rel_after"]) == section["cutting_avocado"]["after"]["abs_rel"]
 
 
 def test_table1_and_a_second_run_give_the_same_bytes(ws):
