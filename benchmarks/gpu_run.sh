@@ -13,6 +13,8 @@
 #       is left behind): peer then engine on cuda:0 at every size (SIZES=...) in one run, the engine's
 #       fwd+bwd with hand-written and with warp's adjoints, the per-kernel profile (PROFILE=size,
 #       default 128), then test_cuda_graphs and (PSAG_TEST_DEVICE=cuda:0) test_gradients, test_adjoints
+#   benchmarks/gpu_run.sh segment-gpu   # carry warp-cuda: the engine on cuda:0 with SEGMENT (50)
+#       substeps between checkpoints, and its peak memory against the rollout length on the card
 #   benchmarks/gpu_run.sh cpu    # carry .cache/gpu_wheels/warp-clang.tar.xz
 #       the engine on the CPU (twin, 48) beside the peer on the CPU when Taichi is still there;
 #       peak memory against rollout length on the CPU (twin), lengths in parallel processes
@@ -58,6 +60,16 @@ peer-gpu)
   PSAG_TEST_DEVICE=cuda:0 timeout 40 python3 -m pytest -q -p no:cacheprovider -W ignore --tb=line \
     tests/sim/test_gradients.py tests/sim/test_adjoints.py 2>&1 | grep -v '^  ' | tail -12 | tee -a "$OUT/test.log"
   ;;
+segment-gpu)
+  # the engine alone on cuda:0 with checkpoints every SEGMENT substeps (a multiple of the 25 substeps
+  # of an action step leaves the grad rollout one run length, so one CUDA graph), then its peak
+  # memory against the rollout length on the card
+  [ $have_warp = 1 ] || exit 5
+  timeout 300 $B --devices cuda:0 --gpu-sizes ${SIZES:-twin,48,96,128} --repeat 2 --peer none \
+    --segment ${SEGMENT:-50} --json "$OUT/segment.json" 2>&1 | tee "$OUT/segment.log"
+  timeout 200 $B --devices none --peer none --segment ${SEGMENT:-50} --memory cuda:0:48:1000,5000,10000 \
+    --json "$OUT/mem_cuda.json" 2>&1 | tee "$OUT/mem_cuda.log"
+  ;;
 cpu)
   [ $have_clang = 1 ] || exit 5
   export PSAG_WARP_CACHE=/tmp/wcache_cpu
@@ -70,5 +82,5 @@ cpu)
   wait
   cat "$OUT/cpu_mem.log"
   ;;
-*) echo "usage: $0 gpu|peer|peer-gpu|cpu"; exit 2 ;;
+*) echo "usage: $0 gpu|peer|peer-gpu|segment-gpu|cpu"; exit 2 ;;
 esac

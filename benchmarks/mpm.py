@@ -414,7 +414,7 @@ def run_child(args: list[str], sample_gpu: bool = False, timeout: float = 900.0)
         th = threading.Thread(target=sampler, daemon=True)
         th.start()
     try:
-        p = subprocess.run([sys.executable, os.path.abspath(__file__), "--_child", *args], capture_output=True,
+        p = subprocess.run([sys.executable, os.path.abspath(__file__), "--segment", str(SEGMENT), "--_child", *args], capture_output=True,
                            text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         return {"error": f"timed out after {timeout:.0f} s (--child-timeout)"}
@@ -590,6 +590,7 @@ def fmt_rate(r):
 
 
 def main() -> None:
+    global SEGMENT
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--devices", default="cpu", help="engine devices, comma-separated (cpu, cuda:0)")
     ap.add_argument("--sizes", default="twin,48", help=f"comma-separated, of {list(SIZES)}")
@@ -609,10 +610,13 @@ def main() -> None:
                     help="on CUDA, also time the engine without CUDA graphs (kernel by kernel)")
     ap.add_argument("--no-warp-adjoints", action="store_true",
                     help="skip the reference fwd+bwd with warp's generated adjoints (Simulator(adjoints='warp'))")
+    ap.add_argument("--segment", type=int, default=SEGMENT,
+                    help="substeps between the checkpointed backward's checkpoints (psag ground.segment)")
     ap.add_argument("--json", default=None, help="write all results here (rewritten after each part)")
     ap.add_argument("--child-timeout", type=float, default=900.0, help="seconds for each peer or memory process")
     ap.add_argument("--_child", nargs="+", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    SEGMENT = a.segment
 
     if a._child:
         kind, rest = a._child[0], a._child[1:]
@@ -626,7 +630,7 @@ def main() -> None:
         return
 
     devices = [d for d in a.devices.split(",") if d and d != "none"]
-    results = dict(host=platform.node(), cpu_count=os.cpu_count(), python=platform.python_version(),
+    results = dict(host=platform.node(), cpu_count=os.cpu_count(), python=platform.python_version(), segment=SEGMENT,
                    numpy=np.__version__, loadavg=list(os.getloadavg()), engine=[], peer=[], memory=[], notes=[])
     wp = None
     if devices or a.memory or a.unroll_check:  # the engine is needed; a peer-only run needs no warp
