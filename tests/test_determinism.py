@@ -1,6 +1,7 @@
 """Same inputs, same bytes, from separate processes with different hash seeds: a graph built from
 noisy clouds and written as Parquet, the subtasks picked among simultaneous contact changes, and the
 shape library and encoder of the ci profile."""
+import ast
 import hashlib
 import json
 import os
@@ -86,3 +87,36 @@ def test_ci_shape_library_and_encoder_are_byte_identical_across_processes(tmp_pa
         runs.append(digests(out))
     assert {"library.npz", "encoder.pt", "embeddings.npy", "summary.json"} <= set(runs[0])
     assert runs[0] == runs[1]
+
+
+
+TRANSFER_FIT = """
+import hashlib, numpy as np
+from psag.determinism import pin
+pin()   # as the transfer stage's run_item does before each scene
+from psag.transfer.scene_model import SegmentConfig, fit_object, segment
+from tests.graph.retriever import exact_retriever
+from tests.transfer.test_scene_model import _scene
+cloud = np.concatenate(_scene(np.random.default_rng(0)))
+cfg = SegmentConfig(voxel_m=0.003)
+retriever = exact_retriever()
+seen = []
+for repeat in range(6):
+    plane, clusters = segment(cloud, cfg)
+    h = hashlib.sha256(plane.tobytes())
+    for c in clusters:
+        fit = fit_object(c, retriever, cfg, rest=plane)
+        h.update(c.tobytes()); h.update(np.asarray(fit.T).tobytes()); h.update(np.asarray(fit.model).tobytes())
+    seen.append(f"{len(clusters)} {h.hexdigest()}")
+print(sorted(set(seen)))
+"""
+
+
+def test_transfer_scene_fit_is_the_same_on_every_call_and_in_every_process():
+    """The test scene's segmentation and ICP fits. Unpinned, open3d's threaded reductions gave 3
+    distinct results in 8 identical calls of one process here (and two default runs' transfer
+    outputs differed in the last digits) before the stage pinned them."""
+    runs = {in_process(TRANSFER_FIT, seed) for seed in (1, 2)}
+    assert len(runs) == 1, runs
+    (digests_of_run,) = ast.literal_eval(next(iter(runs)))
+    assert digests_of_run.startswith("3 ")
