@@ -1,6 +1,6 @@
 """Same inputs, same bytes, from separate processes with different hash seeds: a graph built from
 noisy clouds and written as Parquet, the subtasks picked among simultaneous contact changes, and the
-shape library and encoder of the ci profile."""
+shape library and encoder of the ci profile, and a test scene's segmentation and ICP fits."""
 import ast
 import hashlib
 import json
