@@ -46,12 +46,12 @@ def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
     return poses, problems, model
 
 
-def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> CanonicalFrame:
-    """The test object's canonical frame (origin at its CoM: its box centre, a deformable's centroid),
-    stood upright on the table (CanonicalFrame.level); among the axis-sign flips about the CoM that
-    map its fitted shape onto itself (a box's, a round body's; any for a deformable's principal axes,
-    whose signs are arbitrary), the one closest to the demonstration anchor's frame (both worlds are
-    z-up)."""
+def anchor_frames(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> list[CanonicalFrame]:
+    """The test object's candidate canonical frames (origin at its CoM: its box centre, a deformable's
+    centroid), each stood upright on the table (CanonicalFrame.level): one per axis-sign flip about the
+    CoM that maps its fitted shape onto itself (a box's, a round body's; any for a deformable's principal
+    axes, whose signs are arbitrary), distinct ones only, the one closest to the demonstration anchor's
+    frame first (both worlds are z-up). What perception sees cannot tell them apart."""
     from scipy.spatial import cKDTree
 
     from psag.graph.fit import SIGN_FLIPS
@@ -59,7 +59,7 @@ def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0
     lo, hi = obj.box
     c = np.zeros(3) if obj.deformable else (lo + hi) / 2
     tree = cKDTree(obj.model)
-    best = None
+    found = []
     for D in SIGN_FLIPS:
         if not obj.deformable and not np.array_equal(D, np.eye(3)):
             gap = float(tree.query((obj.model - c) @ D + c)[0].mean())
@@ -69,11 +69,18 @@ def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0
         M[:3, :3], M[:3, 3] = D, c
         F = CanonicalFrame(obj.T @ M, np.zeros(3), obj.extents).level()
         T = F.world_from_object
+        if any(np.allclose(T, G.world_from_object, atol=1e-9) for _, _, G in found):
+            continue
         angle = 0.0 if demo is None else float(np.arccos(np.clip(
             (np.trace(np.asarray(demo.world_from_object)[:3, :3].T @ T[:3, :3]) - 1) / 2, -1, 1)))
-        if best is None or angle < best[0] - 1e-9:
-            best = (angle, F)
-    return best[1]
+        found.append((round(angle, 9), len(found), F))
+    return [F for _, _, F in sorted(found, key=lambda a: (a[0], a[1]))]
+
+
+def test_frame(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> CanonicalFrame:
+    """The test object's canonical frame: of its candidates (anchor_frames), the one closest to the
+    demonstration anchor's frame."""
+    return anchor_frames(obj, demo, symmetric_tol)[0]
 
 
 SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of the demo anchor's may stand in for it
@@ -212,6 +219,87 @@ def above_table(X_key: np.ndarray, shapes, clearance: float = TABLE_CLEARANCE_M)
     return out, lift
 
 
+def robot_key_poses(cfg: TransferConfig, scenario, X_tool: np.ndarray, n_frames: int,
+                    tool_label: str) -> tuple[np.ndarray, np.ndarray, str, np.ndarray]:
+    """(key frame indices, key poses of the robot's tool frame, how their orientation was made, lift per
+    key [m]) of the PSAG tool's poses X_tool (category frame), as plan_program drives them: every
+    key_stride-th frame and the last, the tool's axis-sign flips made continuous from the scenario's
+    start (a pouring tool's lip leading, a roller's spin taken out), through the tool's mount, lifted
+    above the table. A tool retrieved as another category keeps the path's positions and the start's
+    orientation."""
+    arm, tool = robot_tool(scenario, cfg)
+    m = cfg.tools[tool]
+    X_mount = pose_matrix(m.pos, quat_euler_deg(m.rpy_deg))
+    keys = np.arange(0, n_frames, cfg.key_stride)
+    if keys[-1] != n_frames - 1:
+        keys = np.r_[keys, n_frames - 1]
+    start = scenario.arm(arm).start
+    R_start = pose_matrix(start.pos, start.quat)[:3, :3] if start else None
+    if tool_label == tool:
+        R_first = None if R_start is None else R_start @ X_mount[:3, :3].T
+        X_cat = consistent_flips(X_tool[keys], R_first)
+        if m.ik_free_axis is not None:
+            X_cat = lip_leading(X_cat, m.ik_free_axis)
+        if m.spin_axis is not None:
+            X_cat = without_spin(X_cat, m.spin_axis, R_first)
+        X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
+    else:
+        X_key = np.tile(np.eye(4), (len(keys), 1, 1))
+        X_key[:, :3, 3] = X_tool[keys, :3, 3]
+        X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
+        orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
+    X_key, lifted = above_table(X_key, scenario.tool(tool).shapes)
+    return keys, X_key, orientation, lifted
+
+
+def holding(cfg: TransferConfig, scenario, arm: str, pose_ik, held_at: np.ndarray | None) -> tuple[np.ndarray, dict]:
+    """(the station's q with every arm but `arm` that carries a holder (cfg.holders) holding the perceived
+    object at `held_at` (its CoM), the others at their start configuration; {holder arm: its joints})."""
+    from psag.robot.ik import UnreachablePose
+    from pydrake.math import RigidTransform
+
+    q_start, held = pose_ik.station.default_q().copy(), {}
+    for a in scenario.arms:             # a holder holds the perceived object where it is
+        if a.name != arm and a.holds in cfg.holders and held_at is not None and a.start is not None:
+            X_h = pose_matrix(a.start.pos, a.start.quat)
+            X_h[:3, 3] = np.asarray(held_at, float) - X_h[:3, :3] @ np.asarray(cfg.holders[a.holds], float)
+            try:
+                sol = pose_ik.solve(a.name, RigidTransform(X_h), q_start)
+            except UnreachablePose as exc:
+                raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
+            q_start, held[a.name] = sol.q, sol.q_arm
+    return q_start, held
+
+
+def keys_reached(cfg: TransferConfig, task: str, X_tool: np.ndarray, tool_label: str,
+                 held_at: np.ndarray | None = None, pose_ik=None) -> tuple[int, float]:
+    """How far the task's robot gets along the PSAG tool's poses X_tool (category frame): (the key poses
+    of plan_program reached by pose IK in a row from the first, each seeded by the one before, as
+    plan_arm solves them; the residual score of the first one missed, mm + deg, 0 where none is).
+    The other arms hold as in plan_program. `pose_ik`: a psag.robot.ik.PoseIK of the task's scenario to
+    reuse."""
+    from psag.robot.ik import PoseIK, UnreachablePose
+    from psag.robot.scenario import load_scenario
+    from pydrake.math import RigidTransform
+
+    scenario = load_scenario(SCENARIOS[task])
+    arm, tool = robot_tool(scenario, cfg)
+    free_axis = cfg.tools[tool].ik_free_axis
+    _, X_key, _, _ = robot_key_poses(cfg, scenario, np.asarray(X_tool, float), len(X_tool), tool_label)
+    pose_ik = pose_ik if pose_ik is not None else PoseIK(scenario, cfg.robot)
+    try:
+        q, _ = holding(cfg, scenario, arm, pose_ik, held_at)
+    except TransferError:
+        return 0, float("inf")
+    for k, X in enumerate(X_key):
+        try:
+            q = pose_ik.solve(arm, RigidTransform(X), q, free_axis=free_axis).q
+        except UnreachablePose as exc:
+            b = exc.best
+            return k, float(b.position_error * 1e3 + b.angle_error_deg) if b is not None else float("inf")
+    return len(X_key), 0.0
+
+
 @dataclass
 class PlannedProgram:
     program: Program
@@ -242,42 +330,12 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
     scenario = load_scenario(SCENARIOS[task])
     arm, tool = robot_tool(scenario, cfg)
     m = cfg.tools[tool]
-    X_mount = pose_matrix(m.pos, quat_euler_deg(m.rpy_deg))
-    keys = np.arange(0, len(times), cfg.key_stride)
-    if keys[-1] != len(times) - 1:
-        keys = np.r_[keys, len(times) - 1]
-    start = scenario.arm(arm).start
-    R_start = pose_matrix(start.pos, start.quat)[:3, :3] if start else None
-    if tool_label == tool:
-        R_first = None if R_start is None else R_start @ X_mount[:3, :3].T
-        X_cat = consistent_flips(X_tool[keys], R_first)
-        if m.ik_free_axis is not None:
-            X_cat = lip_leading(X_cat, m.ik_free_axis)
-        if m.spin_axis is not None:
-            X_cat = without_spin(X_cat, m.spin_axis, R_first)
-        X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
-    else:
-        X_key = np.tile(np.eye(4), (len(keys), 1, 1))
-        X_key[:, :3, 3] = X_tool[keys, :3, 3]
-        X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
-        orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
-    X_key, lifted = above_table(X_key, scenario.tool(tool).shapes)
+    keys, X_key, orientation, lifted = robot_key_poses(cfg, scenario, X_tool, len(times), tool_label)
     t_key, stretch = slowed(times[keys], X_key, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
     q_default = pose_ik.station.default_q()
-    q_start, held = q_default.copy(), {}
-    for a in scenario.arms:             # a holder holds the perceived object where it is
-        if a.name != arm and a.holds in cfg.holders and held_at is not None and a.start is not None:
-            X_h = pose_matrix(a.start.pos, a.start.quat)
-            X_h[:3, 3] = np.asarray(held_at, float) - X_h[:3, :3] @ np.asarray(cfg.holders[a.holds], float)
-            from psag.robot.ik import UnreachablePose
-            from pydrake.math import RigidTransform
-            try:
-                sol = pose_ik.solve(a.name, RigidTransform(X_h), q_start)
-            except UnreachablePose as exc:
-                raise TransferError(f"holding the object with the {a.holds}: {exc}") from None
-            q_start, held[a.name] = sol.q, sol.q_arm
+    q_start, held = holding(cfg, scenario, arm, pose_ik, held_at)
     # a turn about a free axis that the IK took is slowed like the rest (the key times from the solved poses)
     retime = None if m.ik_free_axis is None else (
         lambda t, X: slowed(times[keys], X, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)[0])
@@ -400,20 +458,57 @@ def demo_video(cfg: TransferConfig, task: str) -> str:
 
 
 def retarget_demo(video: str, psag_dir: pathlib.Path, model: SceneModel, library_points, scene: str,
-                  start: np.ndarray | None = None, library_categories=None) -> Retargeted:
+                  start: np.ndarray | None = None, library_categories=None, reach=None) -> Retargeted:
     """Read the demonstration's PSAG, pick the test anchor, NUNOCS-retarget the tool's poses onto it.
-    A rigid anchor of a category round about its up axis (round_category: a cup) has no heading of its
-    own, in the video nor in the cell (its fitted frame's heading is the fit's noise): its frame is then
-    turned about the vertical through its CoM to the heading that starts the tool nearest `start` (the
-    tool's cell position at the robot's start, robot_tool_start), where one is given."""
+    The anchor's frame is one of its candidates (anchor_frames: the axis-sign flips its fitted shape, or a
+    deformable's principal axes, cannot tell apart), the one closest to the demonstration anchor's frame,
+    unless the robot cannot follow the path it gives: `reach` ((T,4,4) tool poses, cell; the tool's
+    label; the object's CoM, where a holder holds it -> (key poses reached in a row from the first,
+    residual score of the first missed), robot_reach) then takes, of
+    the candidates, the one whose path the robot gets furthest along (ties: the closest to the
+    demonstration's). The two worlds share only their up axis, so that closeness says nothing of the
+    anchor's heading; the robot that is to follow the path does. A rigid anchor of a category round about
+    its up axis (round_category: a cup) has no heading of its own, in the video nor in the cell (its
+    fitted frame's heading is the fit's noise): its frame is then turned about the vertical through its
+    CoM to the heading that starts the tool nearest `start` (the tool's cell position at the robot's
+    start, robot_tool_start), where one is given."""
     demo = read_demo(video, psag_dir, library_points)
     anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
-    frame = test_frame(anchor, demo.anchor_frame)
-    if (start is not None and not anchor.deformable
-            and round_category(anchor.category, library_points, library_categories)):
+    frames = anchor_frames(anchor, demo.anchor_frame)
+    mapped = lambda F: retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), F)
+    round_ = (start is not None and not anchor.deformable
+              and round_category(anchor.category, library_points, library_categories))
+    frame = frames[0] if reach is None or round_ else reached_frame(frames, mapped, reach, demo.tool_label)
+    if round_:
         frame = heading_nearest(demo.anchor_frame, frame, demo.tool_world[0, :3, 3], start)
-    X_tool = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), frame)
-    return Retargeted(demo, anchor, matched, frame, X_tool)
+    return Retargeted(demo, anchor, matched, frame, mapped(frame))
+
+
+def reached_frame(frames: list[CanonicalFrame], mapped, reach, tool_label: str) -> CanonicalFrame:
+    """Of the anchor's candidate frames (closest to the demonstration's first), the one whose mapped
+    tool path (`mapped`: frame -> (T,4,4)) the robot gets furthest along (`reach`, robot_reach: key poses
+    reached in a row from the first, then the least residual of the first one missed); the first
+    whose path is reached whole (those after it are not tried), the first where none gets further."""
+    if len(frames) == 1:
+        return frames[0]
+    best = None
+    for F in frames:
+        got, miss = reach(mapped(F), tool_label, F.world_from_object[:3, 3])
+        if miss == 0.0:
+            return F                       # reached whole
+        if best is None or (-got, miss) < best[0]:
+            best = ((-got, miss), F)
+    return best[1]
+
+
+def robot_reach(cfg: TransferConfig, task: str):
+    """The `reach` of retarget_demo for the task's robot: (X_tool (T,4,4) PSAG tool poses, category frame,
+    cell; tool_label; held_at) -> keys_reached, one PoseIK of the task's scenario for every call."""
+    from psag.robot.ik import PoseIK
+    from psag.robot.scenario import load_scenario
+
+    pose_ik = PoseIK(load_scenario(SCENARIOS[task]), cfg.robot)
+    return lambda X, tool_label, held_at: keys_reached(cfg, task, X, tool_label, held_at, pose_ik)
 
 
 ROUND_MIN = 0.97         # outline radius, least over greatest of 8 headings, of a shape round about its up axis
@@ -519,7 +614,7 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
 
     video = demo_video(cfg, view.task)
     rt = retarget_demo(video, psag_dir, model, retriever.points, scene, robot_tool_start(cfg, view.task),
-                       retriever.categories)
+                       retriever.categories, robot_reach(cfg, view.task))
     demo, anchor, frame, X_tool = rt.demo, rt.anchor, rt.frame, rt.X_tool
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,

@@ -37,11 +37,13 @@ def library_points(ctx: MethodContext):
 
 
 def retargeted(ctx: MethodContext, psag_dir: pathlib.Path):
-    """psag.transfer.run.Retargeted: the demonstration of `psag_dir` NUNOCS-mapped onto the test anchor (a
-    round anchor turned to start the tool nearest the robot's start)."""
-    from psag.transfer.run import retarget_demo, robot_tool_start
+    """psag.transfer.run.Retargeted: the demonstration of `psag_dir` NUNOCS-mapped onto the test anchor (of
+    the anchor's frames perception cannot tell apart, one whose path the robot follows; a round anchor
+    turned to start the tool nearest the robot's start)."""
+    from psag.transfer.run import retarget_demo, robot_reach, robot_tool_start
     return retarget_demo(video_of(ctx), pathlib.Path(psag_dir), ctx.model, library_points(ctx), ctx.scene,
-                         robot_tool_start(ctx.transfer, ctx.task), getattr(ctx.retriever, "categories", None))
+                         robot_tool_start(ctx.transfer, ctx.task), getattr(ctx.retriever, "categories", None),
+                         robot_reach(ctx.transfer, ctx.task))
 
 
 def transferred_psag(ctx: MethodContext, rt, psag_dir: pathlib.Path) -> pathlib.Path:
