@@ -252,7 +252,7 @@ ground:
   iterations: 4              # Adam steps per subtask with contact ...
   plateau: 0.01              # ... ended at an iterate that lowers the best loss by less than this fraction (0: never)
   lr: 0.01
-  segment: 64                # substeps between the backward's checkpoints; on a GPU a multiple of the twin's substeps per action step is faster (one CUDA graph: reports/bench/mpm.md)
+  segment: 64                # substeps between the backward's checkpoints; on CUDA rounded to whole action steps (psag.ground.optimize.checkpoint_segment: one CUDA graph, reports/bench/mpm.md)
   seed: 0
   device: cpu
   evaluate: true

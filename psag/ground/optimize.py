@@ -179,6 +179,17 @@ class Problem:
         return out, state_grads, direct
 
 
+def checkpoint_segment(segment: int, simulator) -> int:
+    """The backward's checkpoint spacing for this simulator: ground.segment as it is on the CPU; with
+    CUDA graphs, rounded to whole action steps (at least one), so the grad rollout runs in pieces of one
+    length, one captured graph, not one per distinct piece (reports/bench/mpm.md: CUDA fwd+bwd 5.1-5.9x
+    the forward at segment 32 against 3.9-4.5x at 50, with 25 substeps a step)."""
+    if not getattr(simulator, "cuda_graphs", False):
+        return segment
+    S = simulator.cfg.substeps
+    return max(1, round(segment / S)) * S
+
+
 def _adam(cfg: GroundConfig):
     b1, b2, eps = 0.9, 0.999, 1e-8
     state = {"m": None, "v": None, "t": 0}
@@ -283,7 +294,7 @@ def optimize_subtask(problem: "Problem", tw0: np.ndarray, iters: int, radius: li
         s.restore(snap)
         t = time.perf_counter()
         try:
-            r = s.rollout(tw, grad=grad, record=record, segment=cfg.segment)
+            r = s.rollout(tw, grad=grad, record=record, segment=checkpoint_segment(cfg.segment, s))
         except sim.SimulationDiverged as exc:
             raise GroundError(f"video {video!r}: subtask {goal.subtask}, iteration {it}: {exc}") from None
         clock["forward"] += time.perf_counter() - t
