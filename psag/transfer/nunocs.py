@@ -122,3 +122,59 @@ def retarget_poses(tool_world: np.ndarray, demo_frames: list[CanonicalFrame], te
         R_demo = np.asarray(f.world_from_object, float)[:3, :3]
         out[t, :3, :3] = R_test @ R_demo.T @ X[:3, :3]
     return out
+
+
+def carried_axes_frame(demo_object: CanonicalFrame, demo_anchor: CanonicalFrame, test_anchor: CanonicalFrame,
+                       centre: np.ndarray, points_world: np.ndarray) -> CanonicalFrame:
+    """A test object's canonical frame with the heading the anchor's map gives it: the demonstration object's
+    axes turned by the anchor's map (both level, so a turn about the vertical), its origin at the test object's
+    centre (`centre`, cell), its extents those of its points (`points_world`, its fitted shape in the cell)
+    along those axes. The object's position and size on its receptacle are the test object's; its heading
+    relative to the receptacle the demonstration's (a round or soft body's own axes are noise)."""
+    R = (np.asarray(test_anchor.world_from_object, float)[:3, :3]
+         @ np.asarray(demo_anchor.world_from_object, float)[:3, :3].T
+         @ np.asarray(demo_object.world_from_object, float)[:3, :3])
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, np.asarray(centre, float)
+    local = (np.atleast_2d(np.asarray(points_world, float)) - T[:3, 3]) @ R
+    lo, hi = local.min(0), local.max(0)
+    ext = np.maximum(hi - lo, 1e-4)
+    return CanonicalFrame(T, np.zeros(3), ext)
+
+
+def contact_weight(times: np.ndarray, contact: np.ndarray) -> np.ndarray:
+    """(T,) in [0, 1]: 1 from the first to the last frame in contact, easing (smoothstep) from 0 at the first
+    frame up to the first contact and from the last contact down to 0 at the last frame (no time constant:
+    the whole approach and the whole retreat); zeros where there is no contact."""
+    t, c = np.asarray(times, float), np.asarray(contact, bool)
+    w = np.zeros(len(t))
+    if not c.any():
+        return w
+    k0, k1 = int(np.flatnonzero(c)[0]), int(np.flatnonzero(c)[-1])
+    w[k0:k1 + 1] = 1.0
+    ease = lambda s: 3 * s ** 2 - 2 * s ** 3
+    if k0 > 0:
+        s = np.clip((t[:k0] - t[0]) / max(t[k0] - t[0], 1e-12), 0.0, 1.0)
+        w[:k0] = ease(s)
+    if k1 < len(t) - 1:
+        s = np.clip((t[-1] - t[k1 + 1:]) / max(t[-1] - t[k1], 1e-12), 0.0, 1.0)
+        w[k1 + 1:] = ease(s)
+    return w
+
+
+@dataclass(frozen=True)
+class ObjectShift:
+    """The horizontal correction that carries the demonstrated contact region onto the test object: the
+    anchor's map (`carry` through the receptacle) puts a point where the demonstration's object lay on its
+    receptacle; this one moves it (horizontally: heights stay the receptacle's, a cut still goes down to the
+    board) to where `carry` through the object's own frames puts it, the same NUNOCS point of the test object."""
+    demo_anchor: CanonicalFrame
+    test_anchor: CanonicalFrame
+    demo_object: CanonicalFrame
+    test_object: CanonicalFrame
+
+    def __call__(self, points_world: np.ndarray) -> np.ndarray:
+        P = np.atleast_2d(np.asarray(points_world, float))
+        d = carry(self.demo_object, self.test_object, P) - carry(self.demo_anchor, self.test_anchor, P)
+        d[:, 2] = 0.0
+        return d

@@ -39,6 +39,16 @@ class DemoTrajectory:
     force: np.ndarray             # (T,3) N, force the tool exerts on the anchor side (zeros where the PSAG has none)
     has_force: bool
     anchor_frame: CanonicalFrame
+    # the node the tool acts on (the object it touches most, not the anchor, pieces counted with their
+    # whole), None where it touches none but the anchor; its canonical frame where first seen; the
+    # node and its pieces; per tool frame, whether the tool touches it (a PSAG contact edge)
+    object: str | None = None
+    object_label: str | None = None
+    object_frame: CanonicalFrame | None = None
+    object_family: frozenset = frozenset()
+    object_contact: np.ndarray | None = None
+    object_contact_points: np.ndarray | None = None   # (T,3) the centroid of those edges' contact regions (NaN: none)
+    tool_frames: np.ndarray | None = None             # (T,) the PSAG frames of the tool's rows
 
 
 def _rows(nodes, node: str) -> list[dict]:
@@ -74,9 +84,52 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
     frame = _frame(arows[0], library_points)
     times = np.array([r["time"] for r in trows], float)
     tool_world = np.stack([pose_matrix(r["pos_world"], r["quat_world"]) for r in trows])
-    force, has_force = _tool_force(edges_t.to_pylist(), tool, [r["frame"] for r in trows])
+    edges = edges_t.to_pylist()
+    force, has_force = _tool_force(edges, tool, [r["frame"] for r in trows])
+    obj, family, contact, where = acted_on(nodes, edges, tool, anchor, [r["frame"] for r in trows])
+    oframe = _frame(_rows(nodes, obj)[0], library_points) if obj is not None else None
     return DemoTrajectory(video, tool, trows[0]["label"], anchor, arows[0]["label"], arows[0]["role"], times,
-                          tool_world, force, has_force, frame)
+                          tool_world, force, has_force, frame, obj, _rows(nodes, obj)[0]["label"] if obj else None,
+                          oframe, family, contact, where, np.array([r["frame"] for r in trows], int))
+
+
+def acted_on(nodes: list[dict], edges: list[dict], tool: str, anchor: str,
+             frames: list[int]):
+    """(the whole node the tool touches in most frames besides the anchor, the hands and their pieces; that
+    node with its pieces; per tool frame, whether a contact edge joins the tool and one of them; per tool
+    frame, the centroid of those edges' contact regions, NaN where none is recorded). None, empty, None,
+    None where the tool touches nothing else."""
+    parent = {r["node"]: r["parent"] for r in nodes}
+
+    def root(n):
+        seen = set()
+        while parent.get(n) and n not in seen:
+            seen.add(n)
+            n = parent[n]
+        return n
+
+    frames_of: dict[str, set] = {}
+    regions: dict[tuple[str, int], list] = {}
+    for e in edges:
+        if e["relation"] != "contact" or not e["contact"] or tool not in (e["src"], e["dst"]):
+            continue
+        other = e["dst"] if e["src"] == tool else e["src"]
+        r = root(other)
+        if other == tool or is_hand(other) or r in (anchor, tool) or r not in parent:
+            continue
+        frames_of.setdefault(r, set()).add(int(e["frame"]))
+        if e.get("contact_points"):
+            regions.setdefault((r, int(e["frame"])), []).extend(e["contact_points"])
+    if not frames_of:
+        return None, frozenset(), None, None
+    obj = min(frames_of, key=lambda n: (-len(frames_of[n]), n))
+    family = frozenset(n for n in parent if root(n) == obj)
+    where = np.full((len(frames), 3), np.nan)
+    for k, f in enumerate(frames):
+        pts = regions.get((obj, int(f)))
+        if pts:
+            where[k] = np.asarray(pts, float).reshape(-1, 3).mean(0)
+    return obj, family, np.array([int(f) in frames_of[obj] for f in frames], bool), where
 
 
 ANCHOR_ROLES = ("receptacle", "object", "other")

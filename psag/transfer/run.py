@@ -21,7 +21,7 @@ from psag.geometry import pose_matrix, quat, quat_euler_deg
 from psag.transfer.calibration import calibrate
 from psag.transfer.config import SCENARIOS, TransferConfig
 from psag.transfer.errors import TransferError
-from psag.transfer.nunocs import CanonicalFrame, carry, retarget_poses
+from psag.transfer.nunocs import CanonicalFrame, ObjectShift, carried_axes_frame, carry, contact_weight, retarget_poses
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
 from psag.transfer.retarget import DemoTrajectory, read_demo
 from psag.transfer.scene_model import SceneModel, build_scene_model, prompted_categories
@@ -448,6 +448,108 @@ class Retargeted:
     matched: str                  # how the anchor matched ("category" | "size")
     frame: CanonicalFrame         # the test anchor's canonical frame
     X_tool: np.ndarray            # (T,4,4) the tool's category-frame poses, cell frame
+    on_object: "OnObject | None" = None   # the contact region carried onto the test object (None: no object)
+
+
+@dataclass
+class OnObject:
+    """The tool's path moved onto the test object standing in for the demonstration's object (the node the
+    tool acts on, besides the anchor): per tool frame the horizontal shift added to the anchor-mapped path
+    (the weight times the shift of the contact region), and the shift of the object itself."""
+    test_object: object           # FittedObject
+    frame: CanonicalFrame         # its canonical frame (carried_axes_frame)
+    shift: ObjectShift
+    weight: np.ndarray            # (T,) contact_weight of the tool frames
+    tool_shift: np.ndarray        # (T,3) cell, m
+    object_shift: np.ndarray      # (3,) cell, m: the demonstration object's centre, anchor-mapped, to the test object's
+
+
+def object_centre(obj) -> np.ndarray:
+    """A fitted object's centre (cell): its box centre (rigid), its frame's origin, the centroid (deformable),
+    as anchor_frames takes it."""
+    lo, hi = obj.box
+    c = np.zeros(3) if obj.deformable else (lo + hi) / 2
+    return obj.T[:3, :3] @ c + obj.T[:3, 3]
+
+
+def object_points(obj) -> np.ndarray:
+    """A fitted object's shape (its fitted model, a deformable's points) in the cell."""
+    return np.asarray(obj.model, float) @ obj.T[:3, :3].T + obj.T[:3, 3]
+
+
+def pick_object(model: SceneModel, label: str | None, exclude: set[str], anchor_frame: CanonicalFrame,
+                near: np.ndarray):
+    """The test object standing in for the demonstration's object (the one the tool acts on, resting on the
+    anchor): of the fitted objects but the anchor (`exclude`), those whose centre lies over the test anchor
+    (inside its box across the vertical); of its category the one nearest `near` (the demonstration object's
+    centre, anchor-mapped), else the nearest; None where none lies over the anchor."""
+    over = []
+    for o in model.objects:
+        if o.id in exclude:
+            continue
+        n = anchor_frame.to_nunocs(object_centre(o)[None])[0]
+        if np.all(np.abs(n[:2]) <= 0.5):
+            over.append(o)
+    if not over:
+        return None
+    d = lambda o: float(np.linalg.norm((object_centre(o) - near)[:2]))
+    same = [o for o in over if o.category == label]
+    return min(same or over, key=d)
+
+
+def on_object(demo: DemoTrajectory, model: SceneModel, anchor, F: CanonicalFrame) -> OnObject | None:
+    """Where the PSAG has the tool in contact with an object besides the anchor (demo.object), the shift that
+    carries the contact region (the centroid of the contact edges' regions, the tool's origin where none is
+    recorded) from where the anchor's map puts it to the same NUNOCS point of the test object standing in for
+    it (pick_object), horizontally; the tool's path takes it fully from its first to its last contact frame
+    and eases in over the approach and out over the retreat (contact_weight), so it stays continuous and
+    starts and ends where the anchor's map has it."""
+    if demo.object is None or demo.object_frame is None or demo.object_contact is None or not demo.object_contact.any():
+        return None
+    near = carry(demo.anchor_frame, F, demo.object_frame.world_from_object[:3, 3][None])[0]
+    obj = pick_object(model, demo.object_label, {anchor.id}, F, near)
+    if obj is None:
+        return None
+    frame = carried_axes_frame(demo.object_frame, demo.anchor_frame, F, object_centre(obj), object_points(obj))
+    shift = ObjectShift(demo.anchor_frame, F, demo.object_frame, frame)
+    c = demo.object_contact
+    where = np.where(np.isfinite(demo.object_contact_points), demo.object_contact_points, demo.tool_world[:, :3, 3]) \
+        if demo.object_contact_points is not None else demo.tool_world[:, :3, 3]
+    d = shift(where)
+    idx = np.flatnonzero(c)
+    nearest = idx[np.argmin(np.abs(np.arange(len(c))[:, None] - idx[None]), axis=1)]
+    w = contact_weight(demo.times, c)
+    tool_shift = w[:, None] * d[nearest]
+    return OnObject(obj, frame, shift, w, tool_shift, shift(demo.object_frame.world_from_object[:3, 3][None])[0])
+
+
+def node_shift(rt: "Retargeted"):
+    """The transferred PSAG's share of the contact-region correction (psag.transfer.transferred.NodeShift:
+    the object the tool acts on and its pieces, and the tool), None where the path has none."""
+    from psag.transfer.transferred import NodeShift
+    if rt.on_object is None or rt.demo.tool_frames is None:
+        return None
+    return NodeShift(rt.on_object, rt.demo.tool, rt.demo.object_family, rt.demo.tool_frames)
+
+
+def on_object_facts(rt: "Retargeted") -> dict | None:
+    """What the contact-region correction did, for the metrics (None: no object besides the anchor)."""
+    on = rt.on_object
+    if on is None:
+        return None
+    return {"demo_object": rt.demo.object, "test_object": on.test_object.id,
+            "contact_frames": int(np.count_nonzero(rt.demo.object_contact)),
+            "object_shift_mm": np.round(on.object_shift * 1e3, 2).tolist(),
+            "most_tool_shift_mm": round(float(np.linalg.norm(on.tool_shift, axis=1).max()) * 1e3, 2)}
+
+
+def mapped_on_object(demo: DemoTrajectory, model: SceneModel, anchor, F: CanonicalFrame):
+    """((T,4,4) the tool's poses mapped through the anchor frame F, moved onto the test object; OnObject)."""
+    X = retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), F)
+    on = on_object(demo, model, anchor, F)
+    if on is not None:
+        X[:, :3, 3] += on.tool_shift
+    return X, on
 
 
 def demo_video(cfg: TransferConfig, task: str) -> str:
@@ -475,13 +577,14 @@ def retarget_demo(video: str, psag_dir: pathlib.Path, model: SceneModel, library
     demo = read_demo(video, psag_dir, library_points)
     anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
     frames = anchor_frames(anchor, demo.anchor_frame)
-    mapped = lambda F: retarget_poses(demo.tool_world, [demo.anchor_frame] * len(demo.times), F)
+    mapped = lambda F: mapped_on_object(demo, model, anchor, F)[0]
     round_ = (start is not None and not anchor.deformable
               and round_category(anchor.category, library_points, library_categories))
     frame = frames[0] if reach is None or round_ else reached_frame(frames, mapped, reach, demo.tool_label)
     if round_:
         frame = heading_nearest(demo.anchor_frame, frame, demo.tool_world[0, :3, 3], start)
-    return Retargeted(demo, anchor, matched, frame, mapped(frame))
+    X, on = mapped_on_object(demo, model, anchor, frame)
+    return Retargeted(demo, anchor, matched, frame, X, on)
 
 
 def reached_frame(frames: list[CanonicalFrame], mapped, reach, tool_label: str) -> CanonicalFrame:
@@ -620,8 +723,9 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
                            "anchor_matched_by": rt.matched, "frames": int(len(demo.times))}
     _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
-                                   AnchorMap(demo.anchor_frame, frame), model, cfg.match_m)
+                                   AnchorMap(demo.anchor_frame, frame), model, cfg.match_m, node_shift(rt))
     metrics["retarget"]["transferred_psag"] = carried
+    metrics["retarget"]["on_object"] = on_object_facts(rt)
     times, force, has_force = demo.times, demo.force, demo.has_force
     if cfg.reoptimise:           # Eq. 1 again, in the cell at the test objects' size, from the mapped trajectory
         r = reoptimise_in_cell(cfg.ground, out_dir / "psag", shapes_dir, scene, out_dir / "psag_grounded",

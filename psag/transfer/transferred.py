@@ -73,8 +73,9 @@ def match_nodes(nodes: list[dict], skip: set[str], model, amap: AnchorMap, radiu
 
 
 def transfer_nodes(nodes: list[dict], anchor: str, anchor_T: np.ndarray, amap: AnchorMap,
-                   ratios: dict[str, np.ndarray]) -> list[dict]:
-    """Rows of the transferred nodes; `ratios`: node -> per-axis size ratio of its matched test object."""
+                   ratios: dict[str, np.ndarray], shift=None) -> list[dict]:
+    """Rows of the transferred nodes; `ratios`: node -> per-axis size ratio of its matched test object;
+    `shift`: (node, frame) -> (3,) cell displacement added to the carried position (NodeShift), or None."""
     T_anchor = np.asarray(anchor_T, float)
     out = []
     for r in nodes:
@@ -88,6 +89,8 @@ def transfer_nodes(nodes: list[dict], anchor: str, anchor_T: np.ndarray, amap: A
             pos, q = amap.pose(r["pos_world"], r["quat_world"])
             s = np.asarray(r["scale"], float)
             scale = s * ratios[n] if n in ratios else s * _axis_ratio(amap, q, r["pos_world"])
+            if shift is not None:
+                pos = (np.asarray(pos, float) + shift(n, r["frame"])).tolist()
         scale = np.asarray(scale, float)
         row.update(pos_world=list(map(float, pos)), quat_world=list(map(float, q)), scale=scale.tolist(),
                    size_nunocs=(scale / scale.max()).tolist())
@@ -119,17 +122,35 @@ def _axis_ratio(amap: AnchorMap, q, pos=None) -> np.ndarray:
     return np.sqrt((A ** 2).T @ ratio ** 2)
 
 
-def transfer_edges(edges: list[dict], kept: set[str], amap: AnchorMap) -> list[dict]:
+class NodeShift:
+    """The displacement the contact-region correction (psag.transfer.run.OnObject) adds to a carried node's
+    position: the object the tool acts on and its pieces move by the object's shift, the tool by its shift of
+    the frame, every other node not at all."""
+
+    def __init__(self, on, tool: str, family, tool_frames):
+        self.on, self.tool, self.family = on, tool, frozenset(family)
+        self.at = {int(f): k for k, f in enumerate(tool_frames)}
+
+    def __call__(self, node: str, frame: int) -> np.ndarray:
+        if node in self.family:
+            return np.asarray(self.on.object_shift, float)
+        if node == self.tool and int(frame) in self.at:
+            return np.asarray(self.on.tool_shift[self.at[int(frame)]], float)
+        return np.zeros(3)
+
+
+def transfer_edges(edges: list[dict], kept: set[str], amap: AnchorMap, shift=None) -> list[dict]:
     out = []
+    moved = (lambda n, f: shift(n, f)) if shift is not None else (lambda n, f: np.zeros(3))
     for e in edges:
         if e["src"] not in kept or e["dst"] not in kept:
             continue
         r = dict(e)
-        for k in ("closest_src", "closest_dst"):
+        for k, n in (("closest_src", e["src"]), ("closest_dst", e["dst"])):
             if r[k] is not None:
-                r[k] = amap.point(r[k])
-        if r["contact_points"] is not None:
-            r["contact_points"] = amap.points(r["contact_points"]).astype(np.float32).tolist()
+                r[k] = (np.asarray(amap.point(r[k])) + moved(n, e["frame"])).tolist()
+        if r["contact_points"] is not None:      # the region on dst
+            r["contact_points"] = (amap.points(r["contact_points"]) + moved(e["dst"], e["frame"])).astype(np.float32).tolist()
         for k in ("contact_normal", "force", "torque"):
             if r[k] is not None:
                 r[k] = amap.vector(r[k])
@@ -139,18 +160,20 @@ def transfer_edges(edges: list[dict], kept: set[str], amap: AnchorMap) -> list[d
 
 def write_transferred(folder: pathlib.Path, psag_dir: pathlib.Path, anchor: str, tool: str, anchor_T: np.ndarray,
                       amap: AnchorMap,
-                      model, radius: float) -> tuple[dict[str, pathlib.Path], dict]:
-    """The transferred PSAG in `folder`, and what was matched (node -> test object id)."""
+                      model, radius: float, shift: "NodeShift | None" = None) -> tuple[dict[str, pathlib.Path], dict]:
+    """The transferred PSAG in `folder`, and what was matched (node -> test object id); `shift`: the
+    contact-region correction of the tool and the object it acts on (NodeShift), None: the anchor's map alone."""
     from psag.graph.reader import read_psag
 
     nodes_t, edges, subtasks = read_psag(psag_dir)
     nodes = nodes_t.to_pylist()
     ratios = match_nodes(nodes, {anchor, tool}, model, amap, radius)
-    rows = transfer_nodes(nodes, anchor, anchor_T, amap, ratios)
+    rows = transfer_nodes(nodes, anchor, anchor_T, amap, ratios, shift)
     kept = {r["node"] for r in rows}
     folder.mkdir(parents=True, exist_ok=True)
     paths = {k: folder / f"{k}.parquet" for k in ("nodes", "edges", "subtasks")}
     NODES.write(rows, paths["nodes"])
-    EDGES.write(transfer_edges(edges.to_pylist(), kept, amap), paths["edges"])
+    EDGES.write(transfer_edges(edges.to_pylist(), kept, amap, shift), paths["edges"])
     SUBTASKS.write(subtasks, paths["subtasks"])
-    return paths, {"matched_nodes": sorted(ratios), "nodes": sorted(kept)}
+    return paths, {"matched_nodes": sorted(ratios), "nodes": sorted(kept),
+                   "moved_onto_test_object": None if shift is None else sorted(shift.family | {shift.tool})}

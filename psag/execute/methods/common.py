@@ -49,10 +49,11 @@ def retargeted(ctx: MethodContext, psag_dir: pathlib.Path):
 def transferred_psag(ctx: MethodContext, rt, psag_dir: pathlib.Path) -> pathlib.Path:
     """The demonstration's PSAG carried into the cell on the test anchor (psag.transfer.transferred):
     work_dir/psag, the input of Eq. 1 in the cell."""
+    from psag.transfer.run import node_shift
     from psag.transfer.transferred import AnchorMap, write_transferred
     out = pathlib.Path(ctx.work_dir) / "psag"
     write_transferred(out, pathlib.Path(psag_dir), rt.demo.anchor, rt.demo.tool, rt.anchor.T,
-                      AnchorMap(rt.demo.anchor_frame, rt.frame), ctx.model, ctx.transfer.match_m)
+                      AnchorMap(rt.demo.anchor_frame, rt.frame), ctx.model, ctx.transfer.match_m, node_shift(rt))
     return out
 
 
