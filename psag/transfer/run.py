@@ -46,6 +46,13 @@ def scene_model_of(view: CellView, retriever, cfg: TransferConfig):
     return poses, problems, model
 
 
+def com_in_object(obj) -> np.ndarray:
+    """A fitted object's CoM in its own frame: its box centre (rigid); its frame's origin, the centroid
+    (deformable)."""
+    lo, hi = obj.box
+    return np.zeros(3) if obj.deformable else (lo + hi) / 2
+
+
 def anchor_frames(obj, demo: CanonicalFrame | None = None, symmetric_tol: float = 0.03) -> list[CanonicalFrame]:
     """The test object's candidate canonical frames (origin at its CoM: its box centre, a deformable's
     centroid), each stood upright on the table (CanonicalFrame.level): one per axis-sign flip about the
@@ -56,8 +63,7 @@ def anchor_frames(obj, demo: CanonicalFrame | None = None, symmetric_tol: float 
 
     from psag.graph.fit import SIGN_FLIPS
 
-    lo, hi = obj.box
-    c = np.zeros(3) if obj.deformable else (lo + hi) / 2
+    c = com_in_object(obj)
     tree = cKDTree(obj.model)
     found = []
     for D in SIGN_FLIPS:
@@ -282,11 +288,11 @@ def keys_reached(cfg: TransferConfig, task: str, X_tool: np.ndarray, tool_label:
     from psag.robot.scenario import load_scenario
     from pydrake.math import RigidTransform
 
-    scenario = load_scenario(SCENARIOS[task])
+    pose_ik = pose_ik if pose_ik is not None else PoseIK(load_scenario(SCENARIOS[task]), cfg.robot)
+    scenario = pose_ik.station.scenario
     arm, tool = robot_tool(scenario, cfg)
     free_axis = cfg.tools[tool].ik_free_axis
     _, X_key, _, _ = robot_key_poses(cfg, scenario, np.asarray(X_tool, float), len(X_tool), tool_label)
-    pose_ik = pose_ik if pose_ik is not None else PoseIK(scenario, cfg.robot)
     try:
         q, _ = holding(cfg, scenario, arm, pose_ik, held_at)
     except TransferError:
@@ -465,11 +471,8 @@ class OnObject:
 
 
 def object_centre(obj) -> np.ndarray:
-    """A fitted object's centre (cell): its box centre (rigid), its frame's origin, the centroid (deformable),
-    as anchor_frames takes it."""
-    lo, hi = obj.box
-    c = np.zeros(3) if obj.deformable else (lo + hi) / 2
-    return obj.T[:3, :3] @ c + obj.T[:3, 3]
+    """A fitted object's centre (cell): com_in_object carried by its pose."""
+    return obj.T[:3, :3] @ com_in_object(obj) + obj.T[:3, 3]
 
 
 def object_points(obj) -> np.ndarray:
@@ -530,6 +533,15 @@ def node_shift(rt: "Retargeted"):
     if rt.on_object is None or rt.demo.tool_frames is None:
         return None
     return NodeShift(rt.on_object, rt.demo.tool, rt.demo.object_family, rt.demo.tool_frames)
+
+
+def write_retargeted_psag(rt: "Retargeted", psag_dir: pathlib.Path, folder: pathlib.Path, model,
+                         match_m: float) -> tuple[dict[str, pathlib.Path], dict]:
+    """The demonstration's PSAG (psag_dir) carried into the cell as `rt` retargeted it, in `folder`
+    (psag.transfer.transferred.write_transferred: its files, what was matched)."""
+    from psag.transfer.transferred import AnchorMap, write_transferred
+    return write_transferred(folder, pathlib.Path(psag_dir), rt.demo.anchor, rt.demo.tool, rt.anchor.T,
+                             AnchorMap(rt.demo.anchor_frame, rt.frame), model, match_m, node_shift(rt))
 
 
 def on_object_facts(rt: "Retargeted") -> dict | None:
@@ -713,8 +725,6 @@ def reoptimise_in_cell(ground_cfg, transferred: pathlib.Path, shapes_dir: pathli
 def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, out_dir, reports_dir, metrics, facts):
     """Retargeting, the transferred PSAG and the program of one scene (metrics filled in place)."""
     from psag.transfer import figures
-    from psag.transfer.transferred import AnchorMap, write_transferred
-
     video = demo_video(cfg, view.task)
     rt = retarget_demo(video, psag_dir, model, retriever.points, scene, robot_tool_start(cfg, view.task),
                        retriever.categories, robot_reach(cfg, view.task))
@@ -722,8 +732,7 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
     metrics["retarget"] = {"video": video, "tool": demo.tool, "tool_label": demo.tool_label, "anchor": demo.anchor,
                            "anchor_label": demo.anchor_label, "anchor_role": demo.anchor_role, "test_anchor": anchor.id,
                            "anchor_matched_by": rt.matched, "frames": int(len(demo.times))}
-    _, carried = write_transferred(out_dir / "psag", psag_dir, demo.anchor, demo.tool, anchor.T,
-                                   AnchorMap(demo.anchor_frame, frame), model, cfg.match_m, node_shift(rt))
+    _, carried = write_retargeted_psag(rt, psag_dir, out_dir / "psag", model, cfg.match_m)
     metrics["retarget"]["transferred_psag"] = carried
     metrics["retarget"]["on_object"] = on_object_facts(rt)
     times, force, has_force = demo.times, demo.force, demo.has_force

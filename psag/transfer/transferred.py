@@ -141,7 +141,7 @@ class NodeShift:
 
 def transfer_edges(edges: list[dict], kept: set[str], amap: AnchorMap, shift=None) -> list[dict]:
     out = []
-    moved = (lambda n, f: shift(n, f)) if shift is not None else (lambda n, f: np.zeros(3))
+    moved = shift if shift is not None else (lambda n, f: np.zeros(3))
     for e in edges:
         if e["src"] not in kept or e["dst"] not in kept:
             continue

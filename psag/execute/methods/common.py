@@ -49,11 +49,9 @@ def retargeted(ctx: MethodContext, psag_dir: pathlib.Path):
 def transferred_psag(ctx: MethodContext, rt, psag_dir: pathlib.Path) -> pathlib.Path:
     """The demonstration's PSAG carried into the cell on the test anchor (psag.transfer.transferred):
     work_dir/psag, the input of Eq. 1 in the cell."""
-    from psag.transfer.run import node_shift
-    from psag.transfer.transferred import AnchorMap, write_transferred
+    from psag.transfer.run import write_retargeted_psag
     out = pathlib.Path(ctx.work_dir) / "psag"
-    write_transferred(out, pathlib.Path(psag_dir), rt.demo.anchor, rt.demo.tool, rt.anchor.T,
-                      AnchorMap(rt.demo.anchor_frame, rt.frame), ctx.model, ctx.transfer.match_m, node_shift(rt))
+    write_retargeted_psag(rt, psag_dir, out, ctx.model, ctx.transfer.match_m)
     return out
 
 
