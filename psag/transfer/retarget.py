@@ -49,6 +49,10 @@ class DemoTrajectory:
     object_contact: np.ndarray | None = None
     object_contact_points: np.ndarray | None = None   # (T,3) the centroid of those edges' contact regions (NaN: none)
     tool_frames: np.ndarray | None = None             # (T,) the PSAG frames of the tool's rows
+    # per tool frame, whether a contact edge joins the tool and the anchor (the knife on the board)
+    anchor_contact: np.ndarray | None = None
+    divides: bool = False         # the tool divides the object it acts on (a cut: divided())
+    delivers: bool = False        # the tool delivers a flowing material into its anchor (a pour: delivers_into())
 
 
 def _rows(nodes, node: str) -> list[dict]:
@@ -90,7 +94,52 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
     oframe = _frame(_rows(nodes, obj)[0], library_points) if obj is not None else None
     return DemoTrajectory(video, tool, trows[0]["label"], anchor, arows[0]["label"], arows[0]["role"], times,
                           tool_world, force, has_force, frame, obj, _rows(nodes, obj)[0]["label"] if obj else None,
-                          oframe, family, contact, where, np.array([r["frame"] for r in trows], int))
+                          oframe, family, contact, where, np.array([r["frame"] for r in trows], int),
+                          touches(edges, tool, anchor, [r["frame"] for r in trows]),
+                          divided(nodes, obj, family, [r["frame"] for r, c in zip(trows, contact) if c]
+                                  if contact is not None else []),
+                          delivers_into(edges, tool, anchor, flowing(nodes)))
+
+
+def flowing(nodes: list[dict]) -> frozenset:
+    """The nodes whose material (the engine preset the PSAG names) flows: a liquid, a granular medium."""
+    from psag.sim.materials import MATERIALS
+    return frozenset(r["node"] for r in nodes if r.get("material") in MATERIALS
+                     and MATERIALS[r["material"]].model in ("fluid", "drucker_prager"))
+
+
+def delivers_into(edges: list[dict], tool: str, anchor: str, flowable: frozenset) -> bool:
+    """Whether the tool delivers a flowing material into its anchor: a node of `flowable` (flowing()) touches
+    the tool, and later, not before, the anchor (the liquid leaving the carton, then landing in the cup)."""
+    first: dict[tuple[str, str], int] = {}
+    for e in edges:
+        if e["relation"] != "contact" or not e["contact"]:
+            continue
+        for a, b in ((e["src"], e["dst"]), (e["dst"], e["src"])):
+            if a in (tool, anchor) and b in flowable and b not in (tool, anchor):
+                first[(a, b)] = min(first.get((a, b), 1 << 30), int(e["frame"]))
+    return any((anchor, n) in first and first[(anchor, n)] > f for (a, n), f in first.items() if a == tool)
+
+
+def divided(nodes: list[dict], obj: str | None, family, contact_frames: list[int]) -> bool:
+    """Whether the tool divides the object it acts on: the PSAG has pieces of it (its family), or a node of
+    its label first seen after the tool first touched it (a piece the hierarchy left unattached)."""
+    if obj is None or not contact_frames:
+        return False
+    if len(family) > 1:
+        return True
+    label = next(r["label"] for r in nodes if r["node"] == obj)
+    first: dict[str, int] = {}
+    for r in nodes:
+        if r["label"] == label and r["node"] != obj:
+            first[r["node"]] = min(first.get(r["node"], 1 << 30), int(r["frame"]))
+    return any(f > min(contact_frames) for f in first.values())
+
+
+def touches(edges: list[dict], a: str, b: str, frames: list[int]) -> np.ndarray:
+    """(len(frames),) bool: whether a contact edge joins nodes a and b at each of `frames`."""
+    at = {int(e["frame"]) for e in edges if e["relation"] == "contact" and e["contact"] and {e["src"], e["dst"]} == {a, b}}
+    return np.array([int(f) in at for f in frames], bool)
 
 
 def acted_on(nodes: list[dict], edges: list[dict], tool: str, anchor: str,

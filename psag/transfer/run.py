@@ -25,6 +25,8 @@ from psag.transfer.nunocs import CanonicalFrame, ObjectShift, carried_axes_frame
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
 from psag.transfer.retarget import DemoTrajectory, read_demo
 from psag.transfer.scene_model import SceneModel, build_scene_model, prompted_categories
+from psag.transfer.pour import pour_target, toward
+from psag.transfer.touch import SupportContact, lowered_onto, support_contact
 
 CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
 
@@ -96,17 +98,22 @@ SIZE_MATCH = 1.6     # a test object whose extents are all within this factor of
 EXTENT_SLACK_M = 0.02
 
 
-def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str):
+def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str, near: np.ndarray | None = None):
     """The test object standing in for the demonstration's anchor, (object, how it matched): of its
-    category and its size (sorted extents, each plus EXTENT_SLACK_M, all within SIZE_MATCH; the
-    closest in log size first); failing that, of its size alone (retrieval among the prompt's few
-    categories names the clutter too, and may name a flat dough a board while a cup takes the
-    dough's name, or a board a pizza and a bottle the board); failing that, of its category at any size."""
+    category and its size (sorted extents, each plus EXTENT_SLACK_M, all within SIZE_MATCH), the one
+    nearest `near` across the table (the robot tool's start, robot_tool_start: the cell presents the task's
+    object where the tool arm starts over it, and retrieval among the prompt's few words names a mug or an
+    apple beside it a cup too), else the closest in log size; failing that, of its size alone (retrieval
+    may name a flat dough a board while a cup takes the dough's name, or a board a pizza and a bottle the
+    board); failing that, of its category at any size."""
     want = np.log(np.sort(extents) + EXTENT_SLACK_M)
     size = lambda o: float(np.abs(np.log(np.sort(o.extents) + EXTENT_SLACK_M) - want).max())
     fits = lambda o: size(o) <= np.log(SIZE_MATCH)
     found = sorted(model.find(label), key=size)
     if found and fits(found[0]):
+        if near is not None:
+            across = lambda o: float(np.linalg.norm((object_centre(o) - np.asarray(near, float))[:2]))
+            return min((o for o in found if fits(o)), key=across), "category"
         return found[0], "category"
     near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if fits(o))
     if near:
@@ -226,11 +233,16 @@ def above_table(X_key: np.ndarray, shapes, clearance: float = TABLE_CLEARANCE_M)
 
 
 def robot_key_poses(cfg: TransferConfig, scenario, X_tool: np.ndarray, n_frames: int,
-                    tool_label: str) -> tuple[np.ndarray, np.ndarray, str, np.ndarray]:
+                    tool_label: str, support: SupportContact | None = None,
+                    times: np.ndarray | None = None,
+                    pour_into: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, str, np.ndarray, np.ndarray]:
     """(key frame indices, key poses of the robot's tool frame, how their orientation was made, lift per
-    key [m]) of the PSAG tool's poses X_tool (category frame), as plan_program drives them: every
-    key_stride-th frame and the last, the tool's axis-sign flips made continuous from the scenario's
-    start (a pouring tool's lip leading, a roller's spin taken out), through the tool's mount, lifted
+    key [m], touch-down correction per key [m]) of the PSAG tool's poses X_tool (category frame), as
+    plan_program drives them: every key_stride-th frame and the last, the tool's axis-sign flips made
+    continuous from the scenario's start (a pouring tool's lip leading, a roller's spin taken out),
+    through the tool's mount, its contact with the receptacle kept where `support` has one (on the
+    receptacle's top at its contact frames, psag.transfer.touch; `times`: the frames' times), a pouring
+    tool leaning toward the receptacle's axis `pour_into` where one is given (psag.transfer.pour), lifted
     above the table. A tool retrieved as another category keeps the path's positions and the start's
     orientation."""
     arm, tool = robot_tool(scenario, cfg)
@@ -246,6 +258,8 @@ def robot_key_poses(cfg: TransferConfig, scenario, X_tool: np.ndarray, n_frames:
         X_cat = consistent_flips(X_tool[keys], R_first)
         if m.ik_free_axis is not None:
             X_cat = lip_leading(X_cat, m.ik_free_axis)
+            if pour_into is not None:
+                X_cat, _ = toward(X_cat, pour_into)
         if m.spin_axis is not None:
             X_cat = without_spin(X_cat, m.spin_axis, R_first)
         X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
@@ -254,8 +268,14 @@ def robot_key_poses(cfg: TransferConfig, scenario, X_tool: np.ndarray, n_frames:
         X_key[:, :3, 3] = X_tool[keys, :3, 3]
         X_key[:, :3, :3] = R_start if R_start is not None else X_tool[keys[0], :3, :3] @ X_mount[:3, :3]
         orientation = f"scenario start (the PSAG's tool was retrieved as {tool_label!r}, not {tool!r})"
+    touched = np.zeros(len(keys))
+    if support is not None:
+        if times is None:
+            raise ValueError("robot_key_poses: a support contact needs the frames' times")
+        X_key, touched = lowered_onto(X_key, np.asarray(times, float)[keys], scenario.tool(tool).shapes,
+                                      support.contact[keys], support.top_z)
     X_key, lifted = above_table(X_key, scenario.tool(tool).shapes)
-    return keys, X_key, orientation, lifted
+    return keys, X_key, orientation, lifted, touched
 
 
 def holding(cfg: TransferConfig, scenario, arm: str, pose_ik, held_at: np.ndarray | None) -> tuple[np.ndarray, dict]:
@@ -292,7 +312,7 @@ def keys_reached(cfg: TransferConfig, task: str, X_tool: np.ndarray, tool_label:
     scenario = pose_ik.station.scenario
     arm, tool = robot_tool(scenario, cfg)
     free_axis = cfg.tools[tool].ik_free_axis
-    _, X_key, _, _ = robot_key_poses(cfg, scenario, np.asarray(X_tool, float), len(X_tool), tool_label)
+    _, X_key, _, _, _ = robot_key_poses(cfg, scenario, np.asarray(X_tool, float), len(X_tool), tool_label)
     try:
         q, _ = holding(cfg, scenario, arm, pose_ik, held_at)
     except TransferError:
@@ -316,19 +336,23 @@ class PlannedProgram:
 
 
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
-                  has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> tuple[Program, dict]:
+                  has_force: bool, tool_label: str, held_at: np.ndarray | None = None,
+                  support: SupportContact | None = None, pour_into: np.ndarray | None = None) -> tuple[Program, dict]:
     """(program, facts) of plan_program."""
-    pp = plan_program(cfg, task, X_tool, times, force, has_force, tool_label, held_at)
+    pp = plan_program(cfg, task, X_tool, times, force, has_force, tool_label, held_at, support, pour_into)
     return pp.program, pp.facts
 
 
 def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
-                 has_force: bool, tool_label: str, held_at: np.ndarray | None = None) -> PlannedProgram:
+                 has_force: bool, tool_label: str, held_at: np.ndarray | None = None,
+                 support: SupportContact | None = None, pour_into: np.ndarray | None = None) -> PlannedProgram:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
     tool). Where the PSAG retrieved the tool as another category (its node frame then is not the
     tool's category frame), only the path's positions are kept and the tool holds the scenario's
     start orientation; the facts say which. The other arm holds its start configuration, or, where it
-    carries a holder (cfg.holders), holds the perceived object at `held_at` (its CoM)."""
+    carries a holder (cfg.holders), holds the perceived object at `held_at` (its CoM). `support`: the
+    PSAG's tool-receptacle contact of a cut, kept (psag.transfer.touch); `pour_into`: the receptacle's axis
+    a pour leans toward (psag.transfer.pour)."""
     from psag.robot import panda
     from psag.robot.ik import DiffIK, PoseIK
     from psag.robot.scenario import load_scenario
@@ -336,7 +360,8 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
     scenario = load_scenario(SCENARIOS[task])
     arm, tool = robot_tool(scenario, cfg)
     m = cfg.tools[tool]
-    keys, X_key, orientation, lifted = robot_key_poses(cfg, scenario, X_tool, len(times), tool_label)
+    keys, X_key, orientation, lifted, touched = robot_key_poses(cfg, scenario, X_tool, len(times), tool_label,
+                                                                support, times, pour_into)
     t_key, stretch = slowed(times[keys], X_key, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
@@ -381,6 +406,12 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
     limits = checks(p, lo, hi, vel)
     facts = {"arm": arm, "tool": tool, "holding": sorted(held), "time_stretch": round(stretch, 3), "tool_orientation": orientation,
              "key_poses_lifted_above_table": int(np.count_nonzero(lifted > 0)), "most_lifted_mm": round(float(lifted.max()) * 1e3, 2),
+             "support_contact": None if support is None else {
+                 "receptacle": support.receptacle, "top_z_m": round(support.top_z, 4),
+                 "contact_keys": int(np.count_nonzero(support.contact[keys])),
+                 "most_lowered_mm": round(float(max(0.0, -touched.min())) * 1e3, 2),
+                 "most_raised_mm": round(float(max(0.0, touched.max())) * 1e3, 2)},
+             "pour_into": None if pour_into is None else np.round(pour_into, 4).tolist(),
              "ik_free_axis": None if m.ik_free_axis is None else list(m.ik_free_axis), "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
@@ -587,7 +618,7 @@ def retarget_demo(video: str, psag_dir: pathlib.Path, model: SceneModel, library
     CoM to the heading that starts the tool nearest `start` (the tool's cell position at the robot's
     start, robot_tool_start), where one is given."""
     demo = read_demo(video, psag_dir, library_points)
-    anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene)
+    anchor, matched = pick_anchor(model, demo.anchor_label, demo.anchor_frame.extents, scene, start)
     frames = anchor_frames(anchor, demo.anchor_frame)
     mapped = lambda F: mapped_on_object(demo, model, anchor, F)[0]
     round_ = (start is not None and not anchor.deformable
@@ -749,7 +780,8 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
     figures.scene_picture(view, poses, model, X_tool, anchor, reports_dir / f"{scene}_scene.png")
     t2 = time.perf_counter()
     program, pf = build_program(cfg, view.task, X_tool, times - times[0], force, has_force,
-                                demo.tool_label, held_at=frame.world_from_object[:3, 3])
+                                demo.tool_label, held_at=frame.world_from_object[:3, 3],
+                                support=support_contact(rt), pour_into=pour_target(rt))
     facts["program_s"] = round(time.perf_counter() - t2, 2)
     write_program(program, out_dir)
     metrics["program"] = pf

@@ -58,3 +58,26 @@ def test_a_flat_anchor_thinner_in_the_cell_than_in_the_video_is_still_of_its_siz
     half_board = _obj("pizza_1", (0.17, 0.14, 0.019))
     got, how = pick_anchor(_model(half_board, bottle_as_board), "board", demo_board, "s")
     assert (got.id, how) == ("board_1", "category, not its size")
+
+
+def _at(obj: FittedObject, xyz) -> FittedObject:
+    T = np.eye(4)
+    T[:3, 3] = xyz
+    return FittedObject(obj.id, obj.category, obj.deformable, obj.similarity, obj.points + xyz, T, obj.model)
+
+
+def test_of_several_cups_the_one_the_robot_tool_starts_over_is_the_receptacle():
+    # the default tall-cup scene: the prompt says "cup", and retrieval names the glass, the mug beside it and
+    # an apple cups; the mug (a cup of the demonstration cup's size more than the narrow, tall glass is) lies
+    # 30 cm from where the carton starts, the glass under it
+    demo_cup = np.array([0.09, 0.10, 0.11])
+    glass = _at(_obj("cup_1", (0.084, 0.080, 0.120)), (0.571, 0.0, 0.057))
+    mug = _at(_obj("cup_2", (0.104, 0.106, 0.097)), (0.234, 0.147, 0.042))
+    apple = _at(_obj("cup_3", (0.067, 0.065, 0.056)), (0.70, 0.198, 0.036))
+    model = _model(mug, glass, apple)
+    assert pick_anchor(model, "cup", demo_cup, "s")[0].id == "cup_2"                 # by size alone
+    got, how = pick_anchor(model, "cup", demo_cup, "s", near=np.array([0.415, -0.06, 0.37]))
+    assert (got.id, how) == ("cup_1", "category")
+    # nearness chooses among the plausible sizes only: a cup-named board under the start stays out
+    tray = _at(_obj("cup_4", (0.40, 0.30, 0.02)), (0.42, -0.05, 0.01))
+    assert pick_anchor(_model(mug, glass, tray), "cup", demo_cup, "s", near=np.array([0.415, -0.06, 0.37]))[0].id == "cup_1"

@@ -31,6 +31,8 @@ def _psag(ctx: MethodContext, name: str, reoptimise: bool, fixed: dict, from_dem
           forces: bool = True) -> MethodProgram:
     from psag.execute.methods.irl import optimised_from_plunge
     from psag.transfer.run import reoptimise_in_cell
+    from psag.transfer.pour import pour_target
+    from psag.transfer.touch import support_contact
 
     if not ctx.demo_psag.is_dir():
         raise MethodError(f"{name}: no grounded PSAG at {ctx.demo_psag} (the ground stage did not ground this video)")
@@ -59,7 +61,7 @@ def _psag(ctx: MethodContext, name: str, reoptimise: bool, fixed: dict, from_dem
         notes["force_targets"] = "none (position control)" if not forces else (
             "grounded PSAG edges" if force is not None else "none: the PSAG carries no forces (targets zero)")
         pp = planned(ctx, X, rt.demo.times, force if forces else None, rt.demo.tool_label,
-                     rt.frame.world_from_object[:3, 3], name)
+                     rt.frame.world_from_object[:3, 3], name, support_contact(rt), pour_target(rt))
         phase = contact_phase(folder, rt.demo.tool, X)
     return method_program(pp, phase, "hybrid" if forces else "position", notes)
 
