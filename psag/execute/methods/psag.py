@@ -11,7 +11,10 @@ ablation of Eq. 1 then has no program). Control is hybrid (Eq. 2): per step of t
 transferred PSAG's contact edges between the tool and the material (pointing from the material to
 the tool); a contact frame whose edges carry no normal takes the tool's direction of motion into the
 object; a frame out of contact the nearest contact frame's normal (notes say how many of each).
-contact_expected: the PSAG's contact phase (the tool touching the material).
+contact_expected: the PSAG's contact phase (the tool touching the material). The PSAG's contacts are kept in
+the cell where the baselines only replay poses: a cut's tool ends on the test board's top between its first
+and last contact with the receptacle (psag.transfer.touch), a pour leans toward the receptacle's axis where
+the PSAG has the tool deliver a flowing material into it (psag.transfer.pour).
 
 Ablations (Table I's lower rows): `psag_no_contact` re-optimises with lambda1 = 0 (no contact
 term); `psag_no_ref` with lambda2 = 0 and from the IRL baseline's plunge instead of the mapped
