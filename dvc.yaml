@@ -697,12 +697,14 @@ stages:
       - psag/transfer/figures.py
       - psag/transfer/metrics.py
       - psag/transfer/nunocs.py
+      - psag/transfer/pour.py
       - psag/transfer/program.py
       - psag/transfer/reoptimise.py
       - psag/transfer/retarget.py
       - psag/transfer/run.py
       - psag/transfer/scene_model.py
       - psag/transfer/stage.py
+      - psag/transfer/touch.py
       - psag/transfer/transferred.py
     params:
       - profile
@@ -865,11 +867,13 @@ stages:
       - psag/transfer/evaluate.py
       - psag/transfer/figures.py
       - psag/transfer/nunocs.py
+      - psag/transfer/pour.py
       - psag/transfer/program.py
       - psag/transfer/reoptimise.py
       - psag/transfer/retarget.py
       - psag/transfer/run.py
       - psag/transfer/scene_model.py
+      - psag/transfer/touch.py
       - psag/transfer/transferred.py
     params:
       - profile
