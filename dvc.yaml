@@ -697,7 +697,6 @@ stages:
       - psag/transfer/figures.py
       - psag/transfer/metrics.py
       - psag/transfer/nunocs.py
-      - psag/transfer/pour.py
       - psag/transfer/program.py
       - psag/transfer/reoptimise.py
       - psag/transfer/retarget.py
@@ -867,7 +866,6 @@ stages:
       - psag/transfer/evaluate.py
       - psag/transfer/figures.py
       - psag/transfer/nunocs.py
-      - psag/transfer/pour.py
       - psag/transfer/program.py
       - psag/transfer/reoptimise.py
       - psag/transfer/retarget.py

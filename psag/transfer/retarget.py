@@ -52,7 +52,6 @@ class DemoTrajectory:
     # per tool frame, whether a contact edge joins the tool and the anchor (the knife on the board)
     anchor_contact: np.ndarray | None = None
     divides: bool = False         # the tool divides the object it acts on (a cut: divided())
-    delivers: bool = False        # the tool delivers a flowing material into its anchor (a pour: delivers_into())
 
 
 def _rows(nodes, node: str) -> list[dict]:
@@ -97,28 +96,7 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
                           oframe, family, contact, where, np.array([r["frame"] for r in trows], int),
                           touches(edges, tool, anchor, [r["frame"] for r in trows]),
                           divided(nodes, obj, family, [r["frame"] for r, c in zip(trows, contact) if c]
-                                  if contact is not None else []),
-                          delivers_into(edges, tool, anchor, flowing(nodes)))
-
-
-def flowing(nodes: list[dict]) -> frozenset:
-    """The nodes whose material (the engine preset the PSAG names) flows: a liquid, a granular medium."""
-    from psag.sim.materials import MATERIALS
-    return frozenset(r["node"] for r in nodes if r.get("material") in MATERIALS
-                     and MATERIALS[r["material"]].model in ("fluid", "drucker_prager"))
-
-
-def delivers_into(edges: list[dict], tool: str, anchor: str, flowable: frozenset) -> bool:
-    """Whether the tool delivers a flowing material into its anchor: a node of `flowable` (flowing()) touches
-    the tool, and later, not before, the anchor (the liquid leaving the carton, then landing in the cup)."""
-    first: dict[tuple[str, str], int] = {}
-    for e in edges:
-        if e["relation"] != "contact" or not e["contact"]:
-            continue
-        for a, b in ((e["src"], e["dst"]), (e["dst"], e["src"])):
-            if a in (tool, anchor) and b in flowable and b not in (tool, anchor):
-                first[(a, b)] = min(first.get((a, b), 1 << 30), int(e["frame"]))
-    return any((anchor, n) in first and first[(anchor, n)] > f for (a, n), f in first.items() if a == tool)
+                                  if contact is not None else []))
 
 
 def divided(nodes: list[dict], obj: str | None, family, contact_frames: list[int]) -> bool:

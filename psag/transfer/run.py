@@ -25,7 +25,6 @@ from psag.transfer.nunocs import CanonicalFrame, ObjectShift, carried_axes_frame
 from psag.transfer.program import Program, checks, hold_arm, plan_arm, write_program
 from psag.transfer.retarget import DemoTrajectory, read_demo
 from psag.transfer.scene_model import SceneModel, build_scene_model, prompted_categories
-from psag.transfer.pour import pour_target, toward
 from psag.transfer.touch import SupportContact, lowered_onto, support_contact
 
 CLEARANCE_EVERY_S = 0.05       # arm-arm clearance is checked at this period over the program
@@ -234,15 +233,13 @@ def above_table(X_key: np.ndarray, shapes, clearance: float = TABLE_CLEARANCE_M)
 
 def robot_key_poses(cfg: TransferConfig, scenario, X_tool: np.ndarray, n_frames: int,
                     tool_label: str, support: SupportContact | None = None,
-                    times: np.ndarray | None = None,
-                    pour_into: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, str, np.ndarray, np.ndarray]:
+                    times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, str, np.ndarray, np.ndarray]:
     """(key frame indices, key poses of the robot's tool frame, how their orientation was made, lift per
     key [m], touch-down correction per key [m]) of the PSAG tool's poses X_tool (category frame), as
     plan_program drives them: every key_stride-th frame and the last, the tool's axis-sign flips made
     continuous from the scenario's start (a pouring tool's lip leading, a roller's spin taken out),
     through the tool's mount, its contact with the receptacle kept where `support` has one (on the
-    receptacle's top at its contact frames, psag.transfer.touch; `times`: the frames' times), a pouring
-    tool leaning toward the receptacle's axis `pour_into` where one is given (psag.transfer.pour), lifted
+    receptacle's top at its contact frames, psag.transfer.touch; `times`: the frames' times), lifted
     above the table. A tool retrieved as another category keeps the path's positions and the start's
     orientation."""
     arm, tool = robot_tool(scenario, cfg)
@@ -258,8 +255,6 @@ def robot_key_poses(cfg: TransferConfig, scenario, X_tool: np.ndarray, n_frames:
         X_cat = consistent_flips(X_tool[keys], R_first)
         if m.ik_free_axis is not None:
             X_cat = lip_leading(X_cat, m.ik_free_axis)
-            if pour_into is not None:
-                X_cat, _ = toward(X_cat, pour_into)
         if m.spin_axis is not None:
             X_cat = without_spin(X_cat, m.spin_axis, R_first)
         X_key, orientation = X_cat @ X_mount, "psag (axis-sign flips made continuous from the scenario's start)"
@@ -337,22 +332,21 @@ class PlannedProgram:
 
 def build_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
                   has_force: bool, tool_label: str, held_at: np.ndarray | None = None,
-                  support: SupportContact | None = None, pour_into: np.ndarray | None = None) -> tuple[Program, dict]:
+                  support: SupportContact | None = None) -> tuple[Program, dict]:
     """(program, facts) of plan_program."""
-    pp = plan_program(cfg, task, X_tool, times, force, has_force, tool_label, held_at, support, pour_into)
+    pp = plan_program(cfg, task, X_tool, times, force, has_force, tool_label, held_at, support)
     return pp.program, pp.facts
 
 
 def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray,
                  has_force: bool, tool_label: str, held_at: np.ndarray | None = None,
-                 support: SupportContact | None = None, pour_into: np.ndarray | None = None) -> PlannedProgram:
+                 support: SupportContact | None = None) -> PlannedProgram:
     """The program of the task's station following the tool poses X_tool (category frame of the PSAG's
     tool). Where the PSAG retrieved the tool as another category (its node frame then is not the
     tool's category frame), only the path's positions are kept and the tool holds the scenario's
     start orientation; the facts say which. The other arm holds its start configuration, or, where it
     carries a holder (cfg.holders), holds the perceived object at `held_at` (its CoM). `support`: the
-    PSAG's tool-receptacle contact of a cut, kept (psag.transfer.touch); `pour_into`: the receptacle's axis
-    a pour leans toward (psag.transfer.pour)."""
+    PSAG's tool-receptacle contact of a cut, kept (psag.transfer.touch)."""
     from psag.robot import panda
     from psag.robot.ik import DiffIK, PoseIK
     from psag.robot.scenario import load_scenario
@@ -361,7 +355,7 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
     arm, tool = robot_tool(scenario, cfg)
     m = cfg.tools[tool]
     keys, X_key, orientation, lifted, touched = robot_key_poses(cfg, scenario, X_tool, len(times), tool_label,
-                                                                support, times, pour_into)
+                                                                support, times)
     t_key, stretch = slowed(times[keys], X_key, cfg.max_tool_speed_m_s, cfg.max_tool_rate_deg_s)
     pose_ik = PoseIK(scenario, cfg.robot)
     diff_ik = DiffIK(scenario, arm, cfg.robot)
@@ -411,7 +405,6 @@ def plan_program(cfg: TransferConfig, task: str, X_tool: np.ndarray, times: np.n
                  "contact_keys": int(np.count_nonzero(support.contact[keys])),
                  "most_lowered_mm": round(float(max(0.0, -touched.min())) * 1e3, 2),
                  "most_raised_mm": round(float(max(0.0, touched.max())) * 1e3, 2)},
-             "pour_into": None if pour_into is None else np.round(pour_into, 4).tolist(),
              "ik_free_axis": None if m.ik_free_axis is None else list(m.ik_free_axis), "key_poses": int(len(keys)), "steps": int(len(ap.t)),
              "ik_success_rate": 1.0,
              "worst_key_residual_mm": round(max(r[0] for r in ap.key_residuals), 4),
@@ -781,7 +774,7 @@ def _transfer(cfg, scene, view, poses, model, retriever, psag_dir, shapes_dir, o
     t2 = time.perf_counter()
     program, pf = build_program(cfg, view.task, X_tool, times - times[0], force, has_force,
                                 demo.tool_label, held_at=frame.world_from_object[:3, 3],
-                                support=support_contact(rt), pour_into=pour_target(rt))
+                                support=support_contact(rt))
     facts["program_s"] = round(time.perf_counter() - t2, 2)
     write_program(program, out_dir)
     metrics["program"] = pf

@@ -65,17 +65,16 @@ def ground_config(ctx: MethodContext, **fixed):
 
 
 def planned(ctx: MethodContext, X_tool: np.ndarray, times: np.ndarray, force: np.ndarray | None, tool_label: str,
-            held_at: np.ndarray | None, method: str, support=None, pour_into=None):
+            held_at: np.ndarray | None, method: str, support=None):
     """psag.transfer.run.PlannedProgram of the tool poses X_tool (category frame, cell world) at `times`;
     force None: no force targets (zeros); support: the PSAG's tool-receptacle contact to keep
-    (psag.transfer.touch.SupportContact, None: the path's heights as they are); pour_into: the receptacle's
-    axis a pour leans toward (psag.transfer.pour, None: the path's heading as it is)."""
+    (psag.transfer.touch.SupportContact, None: the path's heights as they are)."""
     from psag.transfer.run import plan_program
     has_force = force is not None
     f = np.asarray(force, float) if has_force else np.zeros((len(times), 3))
     with as_method_error(method):
         return plan_program(ctx.transfer, ctx.task, np.asarray(X_tool, float), np.asarray(times) - times[0], f,
-                            has_force, tool_label, held_at, support, pour_into)
+                            has_force, tool_label, held_at, support)
 
 
 @dataclass

@@ -11,10 +11,9 @@ ablation of Eq. 1 then has no program). Control is hybrid (Eq. 2): per step of t
 transferred PSAG's contact edges between the tool and the material (pointing from the material to
 the tool); a contact frame whose edges carry no normal takes the tool's direction of motion into the
 object; a frame out of contact the nearest contact frame's normal (notes say how many of each).
-contact_expected: the PSAG's contact phase (the tool touching the material). The PSAG's contacts are kept in
-the cell where the baselines only replay poses: a cut's tool ends on the test board's top between its first
-and last contact with the receptacle (psag.transfer.touch), a pour leans toward the receptacle's axis where
-the PSAG has the tool deliver a flowing material into it (psag.transfer.pour).
+contact_expected: the PSAG's contact phase (the tool touching the material). The PSAG's contact with the
+receptacle is kept in the cell where the baselines only replay poses: a cut's tool ends on the test board's
+top between its first and last contact with the receptacle (psag.transfer.touch).
 
 Ablations (Table I's lower rows): `psag_no_contact` re-optimises with lambda1 = 0 (no contact
 term); `psag_no_ref` with lambda2 = 0 and from the IRL baseline's plunge instead of the mapped
@@ -34,7 +33,6 @@ def _psag(ctx: MethodContext, name: str, reoptimise: bool, fixed: dict, from_dem
           forces: bool = True) -> MethodProgram:
     from psag.execute.methods.irl import optimised_from_plunge
     from psag.transfer.run import reoptimise_in_cell
-    from psag.transfer.pour import pour_target
     from psag.transfer.touch import support_contact
 
     if not ctx.demo_psag.is_dir():
@@ -64,7 +62,7 @@ def _psag(ctx: MethodContext, name: str, reoptimise: bool, fixed: dict, from_dem
         notes["force_targets"] = "none (position control)" if not forces else (
             "grounded PSAG edges" if force is not None else "none: the PSAG carries no forces (targets zero)")
         pp = planned(ctx, X, rt.demo.times, force if forces else None, rt.demo.tool_label,
-                     rt.frame.world_from_object[:3, 3], name, support_contact(rt), pour_target(rt))
+                     rt.frame.world_from_object[:3, 3], name, support_contact(rt))
         phase = contact_phase(folder, rt.demo.tool, X)
     return method_program(pp, phase, "hybrid" if forces else "position", notes)
 
