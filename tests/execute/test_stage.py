@@ -49,3 +49,25 @@ def test_summary_counts_statuses_per_method_and_task():
     assert out["methods"]["psag"]["per_task"]["rolling_dough"] == {"trials": 1, "completed": 0, "statuses": {"diverged": 1}}
     assert out["methods"]["yodo"]["failures"] == {"a-s0": "force_limit: x"}
     assert "seconds_per_trial_mean" not in out["methods"]["psag"]   # timings: reports/bench/timings/execute.json
+
+
+def test_a_subset_parameter_file_runs_only_its_scenes_methods_and_trials(tmp_path):
+    import sys
+    import pytest
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from params_subset import main
+
+    out = tmp_path / "subset.yaml"
+    assert main(["--out", str(out), "--scenes", "slicing_pizza_flatbread,cutting_vegetable_tomato",
+                 "--methods", "psag,yodo", "--trials", "1"]) == 0
+    st = stages.get("execute")
+    ws = Workspace(tmp_path, out, "default")
+    items = st.items(ws.config("execute", st.config), ws)
+    # the same trial ids (seeds) as the full stage's first trial of each scene
+    full = Workspace(tmp_path, ROOT / "params.yaml", "default")
+    first = {i.id for i in st.items(full.config("execute", st.config), full)}
+    assert sorted(i.id for i in items) == ["cutting_vegetable_tomato-s300", "slicing_pizza_flatbread-s800"]
+    assert {i.id for i in items} <= first
+    assert all(i.params["execute"]["methods"] == ["psag", "yodo"] for i in items)
+    with pytest.raises(SystemExit, match="not among execute.scenes"):
+        main(["--out", str(out), "--scenes", "no_such_scene"])
