@@ -86,17 +86,18 @@ def read_demo(video: str, psag_dir: pathlib.Path, library_points: np.ndarray | N
     arows, trows = _rows(nodes, anchor), _rows(nodes, tool)
     frame = _frame(arows[0], library_points)
     times = np.array([r["time"] for r in trows], float)
+    frames = [r["frame"] for r in trows]
     tool_world = np.stack([pose_matrix(r["pos_world"], r["quat_world"]) for r in trows])
     edges = edges_t.to_pylist()
-    force, has_force = _tool_force(edges, tool, [r["frame"] for r in trows])
-    obj, family, contact, where = acted_on(nodes, edges, tool, anchor, [r["frame"] for r in trows])
-    oframe = _frame(_rows(nodes, obj)[0], library_points) if obj is not None else None
+    force, has_force = _tool_force(edges, tool, frames)
+    obj, family, contact, where = acted_on(nodes, edges, tool, anchor, frames)
+    orow = _rows(nodes, obj)[0] if obj is not None else None
+    in_contact = [f for f, c in zip(frames, contact) if c] if contact is not None else []
     return DemoTrajectory(video, tool, trows[0]["label"], anchor, arows[0]["label"], arows[0]["role"], times,
-                          tool_world, force, has_force, frame, obj, _rows(nodes, obj)[0]["label"] if obj else None,
-                          oframe, family, contact, where, np.array([r["frame"] for r in trows], int),
-                          touches(edges, tool, anchor, [r["frame"] for r in trows]),
-                          divided(nodes, obj, family, [r["frame"] for r, c in zip(trows, contact) if c]
-                                  if contact is not None else []))
+                          tool_world, force, has_force, frame, obj, orow["label"] if orow else None,
+                          _frame(orow, library_points) if orow else None, family, contact, where,
+                          np.array(frames, int), touches(edges, tool, anchor, frames),
+                          divided(nodes, obj, family, in_contact))
 
 
 def divided(nodes: list[dict], obj: str | None, family, contact_frames: list[int]) -> bool:

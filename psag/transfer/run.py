@@ -111,8 +111,7 @@ def pick_anchor(model: SceneModel, label: str, extents: np.ndarray, scene: str, 
     found = sorted(model.find(label), key=size)
     if found and fits(found[0]):
         if near is not None:
-            across = lambda o: float(np.linalg.norm((object_centre(o) - np.asarray(near, float))[:2]))
-            return min((o for o in found if fits(o)), key=across), "category"
+            return min((o for o in found if fits(o)), key=lambda o: across(o, near)), "category"
         return found[0], "category"
     near = sorted((size(o), k, o) for k, o in enumerate(model.objects) if fits(o))
     if near:
@@ -499,6 +498,11 @@ def object_centre(obj) -> np.ndarray:
     return obj.T[:3, :3] @ com_in_object(obj) + obj.T[:3, 3]
 
 
+def across(obj, point: np.ndarray) -> float:
+    """A fitted object's centre's distance from `point` across the table (horizontally) [m]."""
+    return float(np.linalg.norm((object_centre(obj) - np.asarray(point, float))[:2]))
+
+
 def object_points(obj) -> np.ndarray:
     """A fitted object's shape (its fitted model, a deformable's points) in the cell."""
     return np.asarray(obj.model, float) @ obj.T[:3, :3].T + obj.T[:3, 3]
@@ -519,9 +523,8 @@ def pick_object(model: SceneModel, label: str | None, exclude: set[str], anchor_
             over.append(o)
     if not over:
         return None
-    d = lambda o: float(np.linalg.norm((object_centre(o) - near)[:2]))
     same = [o for o in over if o.category == label]
-    return min(same or over, key=d)
+    return min(same or over, key=lambda o: across(o, near))
 
 
 def on_object(demo: DemoTrajectory, model: SceneModel, anchor, F: CanonicalFrame) -> OnObject | None:
